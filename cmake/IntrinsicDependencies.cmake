@@ -1,0 +1,11 @@
+# Third-party packages, all from Debian. Each is found once here so that the modules and the
+# installed package config agree on the same list.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenImageIO 2.2 REQUIRED CONFIG)
+find_package(nlohmann_json 3.9 REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(Threads REQUIRED)
+
+if(INTRINSIC_BUILD_TOOLS)
+  find_package(CLI11 2.0 REQUIRED CONFIG)
+endif()

@@ -1,0 +1,15 @@
+#pragma once
+
+#include <filesystem>
+#include <functional>
+
+namespace intrinsic::io {
+
+// Calls write(temporary) with a temporary path beside `target` (same folder, same extension,
+// so format detection by extension still works), then renames it onto `target`. If `write`
+// throws, the temporary is removed and `target` is left as it was. Creates missing parent
+// folders.
+void write_atomically(const std::filesystem::path& target,
+                      const std::function<void(const std::filesystem::path& temporary)>& write);
+
+}  // namespace intrinsic::io

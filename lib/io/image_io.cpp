@@ -1,0 +1,174 @@
+#include "intrinsic/io/image_io.hpp"
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "intrinsic/core/error.hpp"
+#include "intrinsic/io/atomic_file.hpp"
+
+namespace intrinsic::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::unique_ptr<OIIO::ImageInput> open_input(const fs::path& path) {
+  if (!fs::exists(path)) throw IoError(path.string() + ": no such file");
+  if (!fs::is_regular_file(path)) throw IoError(path.string() + ": not a regular file");
+  auto input = OIIO::ImageInput::open(path.string());
+  if (!input) throw IoError(path.string() + ": cannot read image: " + OIIO::geterror());
+  return input;
+}
+
+// Reads the first subimage's pixels converted to `type`.
+template <typename T>
+Image<T> read_pixels(const fs::path& path, OIIO::TypeDesc type) {
+  auto input = open_input(path);
+  const OIIO::ImageSpec& spec = input->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
+    throw IoError(path.string() + ": image has no pixels");
+  Image<T> image(spec.width, spec.height, spec.nchannels);
+  const bool ok = input->read_image(0, 0, 0, spec.nchannels, type, image.data());
+  // Decoders report truncation and corruption through the error state even where they return
+  // partial pixels.
+  const std::string error = input->geterror();
+  if (!ok || !error.empty())
+    throw IoError(path.string() + ": cannot decode image: " + (error.empty() ? "read failed" : error));
+  input->close();
+  return image;
+}
+
+void write_pixels(const fs::path& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc source_type,
+                  const void* pixels) {
+  write_atomically(path, [&](const fs::path& temporary) {
+    auto output = OIIO::ImageOutput::create(temporary.string());
+    if (!output) throw IoError(path.string() + ": unsupported image format: " + OIIO::geterror());
+    if (!output->open(temporary.string(), spec) || !output->write_image(source_type, pixels) ||
+        !output->close())
+      throw IoError(path.string() + ": cannot write image: " + output->geterror());
+  });
+}
+
+}  // namespace
+
+ImageInfo read_image_info(const fs::path& path) {
+  auto input = open_input(path);
+  const OIIO::ImageSpec& spec = input->spec();
+  ImageInfo info;
+  info.width = spec.width;
+  info.height = spec.height;
+  info.channels = spec.nchannels;
+  info.is_float = spec.format.is_floating_point();
+  info.bits_per_channel = static_cast<int>(spec.format.size() * 8);
+  info.format = input->format_name();
+  info.channel_names.assign(spec.channelnames.begin(), spec.channelnames.end());
+  return info;
+}
+
+ImageF read_image(const fs::path& path, std::optional<ColorEncoding> encoding) {
+  const bool is_float = read_image_info(path).is_float;
+  ImageF image = read_pixels<float>(path, OIIO::TypeDesc::FLOAT);
+  decode_to_linear(image, encoding.value_or(is_float ? ColorEncoding::kLinear : ColorEncoding::kSrgb));
+  return image;
+}
+
+ImageU16 read_image_u16(const fs::path& path) {
+  const ImageInfo info = read_image_info(path);
+  if (info.is_float || info.bits_per_channel > 16)
+    throw IoError(path.string() + ": expected an 8- or 16-bit integer image, found " +
+                  std::to_string(info.bits_per_channel) + (info.is_float ? "-bit float" : "-bit"));
+  if (info.bits_per_channel == 16) return read_pixels<std::uint16_t>(path, OIIO::TypeDesc::UINT16);
+  const ImageU8 bytes = read_pixels<std::uint8_t>(path, OIIO::TypeDesc::UINT8);
+  ImageU16 out(bytes.width(), bytes.height(), bytes.channels());
+  std::copy(bytes.values().begin(), bytes.values().end(), out.values().begin());
+  return out;
+}
+
+ImageF read_depth(const fs::path& path, double depth_scale) {
+  require(depth_scale > 0.0, "read_depth: depth_scale must be > 0");
+  const ImageInfo info = read_image_info(path);
+  ImageF depth;
+  if (info.is_float) {
+    depth = read_pixels<float>(path, OIIO::TypeDesc::FLOAT);
+  } else {
+    const ImageU16 raw = read_image_u16(path);
+    depth = ImageF(raw.width(), raw.height(), raw.channels());
+    const float inverse = static_cast<float>(1.0 / depth_scale);
+    std::transform(raw.values().begin(), raw.values().end(), depth.values().begin(),
+                   [inverse](std::uint16_t v) { return static_cast<float>(v) * inverse; });
+  }
+  if (depth.channels() != 1) depth = extract_channel(depth, 0);
+  for (float& z : depth.values())
+    if (!std::isfinite(z) || z < 0.0f) z = 0.0f;
+  return depth;
+}
+
+std::vector<std::string> default_channel_names(int channels) {
+  switch (channels) {
+    case 1: return {"Y"};
+    case 2: return {"Y", "A"};
+    case 3: return {"R", "G", "B"};
+    case 4: return {"R", "G", "B", "A"};
+    default: {
+      std::vector<std::string> names;
+      for (int c = 0; c < channels; ++c) names.push_back("channel" + std::to_string(c));
+      return names;
+    }
+  }
+}
+
+void write_exr(const fs::path& path, const ImageF& image, std::vector<std::string> channel_names,
+               bool half) {
+  require(!image.empty(), path.string() + ": cannot write an empty image");
+  if (channel_names.empty()) channel_names = default_channel_names(image.channels());
+  require(static_cast<int>(channel_names.size()) == image.channels(),
+          path.string() + ": channel names do not match the channel count");
+  OIIO::ImageSpec spec(image.width(), image.height(), image.channels(),
+                       half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
+  spec.channelnames = channel_names;
+  spec.attribute("compression", "zip");
+  write_pixels(path, spec, OIIO::TypeDesc::FLOAT, image.data());
+}
+
+void write_png(const fs::path& path, const ImageF& linear, ColorEncoding encoding, int bits) {
+  require(bits == 8 || bits == 16, path.string() + ": PNG bits must be 8 or 16");
+  require(!linear.empty(), path.string() + ": cannot write an empty image");
+  ImageF encoded = linear;
+  for (float& v : encoded.values()) v = std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 0.0f;
+  encode_from_linear(encoded, encoding);
+  OIIO::ImageSpec spec(encoded.width(), encoded.height(), encoded.channels(),
+                       bits == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
+  // OpenImageIO rounds float to integer types to nearest.
+  write_pixels(path, spec, OIIO::TypeDesc::FLOAT, encoded.data());
+}
+
+void write_png_u16(const fs::path& path, const ImageU16& image) {
+  require(!image.empty(), path.string() + ": cannot write an empty image");
+  OIIO::ImageSpec spec(image.width(), image.height(), image.channels(), OIIO::TypeDesc::UINT16);
+  write_pixels(path, spec, OIIO::TypeDesc::UINT16, image.data());
+}
+
+void write_depth_png(const fs::path& path, const ImageF& depth_metres, double depth_scale) {
+  require(depth_scale > 0.0, "write_depth_png: depth_scale must be > 0");
+  require(depth_metres.channels() == 1, "write_depth_png: depth must have one channel");
+  ImageU16 raw(depth_metres.width(), depth_metres.height(), 1);
+  constexpr double kMax = std::numeric_limits<std::uint16_t>::max();
+  std::transform(depth_metres.values().begin(), depth_metres.values().end(), raw.values().begin(),
+                 [depth_scale](float z) {
+                   const double scaled = std::round(static_cast<double>(z) * depth_scale);
+                   return static_cast<std::uint16_t>(std::isfinite(scaled) && scaled > 0.0 && scaled <= kMax ? scaled : 0.0);
+                 });
+  write_png_u16(path, raw);
+}
+
+bool is_image_file(const fs::path& path) {
+  std::string extension = path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  static const std::vector<std::string> kKnown = {".png", ".jpg", ".jpeg", ".exr", ".tif", ".tiff"};
+  return std::find(kKnown.begin(), kKnown.end(), extension) != kKnown.end();
+}
+
+}  // namespace intrinsic::io

@@ -1,0 +1,34 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# intrinsic_add_test(<module> <file stem> [LIBS ...]): tests/<module>/<stem>.cpp -> one test
+# executable, each TEST registered with ctest.
+function(intrinsic_add_test module stem)
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  set(target test_${module}_${stem})
+  add_executable(${target} ${module}/${stem}.cpp)
+  target_link_libraries(${target} PRIVATE intrinsic_${module} intrinsic_test_support ${T_LIBS}
+                                          GTest::gtest_main)
+  intrinsic_set_warnings(${target})
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
+endfunction()
+
+add_library(intrinsic_test_support STATIC support/test_support.cpp)
+target_include_directories(intrinsic_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(intrinsic_test_support PUBLIC intrinsic_core GTest::gtest)
+set(INTRINSIC_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "The shared test data folder; tests that need it skip when it is absent")
+target_compile_definitions(intrinsic_test_support PUBLIC
+  INTRINSIC_SHARED_DATA_DIR="${INTRINSIC_SHARED_DATA_DIR}")
+
+intrinsic_add_test(core camera_test)
+intrinsic_add_test(core color_test)
+intrinsic_add_test(core parallel_test)
+intrinsic_add_test(core pose_test)
+intrinsic_add_test(core pyramid_test)
+
+add_test(NAME layering
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DLAYERS_FILE=${PROJECT_BINARY_DIR}/layers.txt
+          -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayering.cmake)
+
+intrinsic_add_test(io image_io_test)

@@ -1,0 +1,132 @@
+#include "intrinsic/io/image_io.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "intrinsic/core/error.hpp"
+#include "support/test_support.hpp"
+
+namespace intrinsic::io {
+namespace {
+
+ImageF gradient(int w, int h, int channels) {
+  ImageF image(w, h, channels);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < channels; ++c) image(x, y, c) = (x + 3 * y + 7 * c) % 17 / 16.0f;
+  return image;
+}
+
+TEST(ImageIo, ExrFloatRoundTripIsExact) {
+  test::TempDir dir;
+  const ImageF image = gradient(9, 5, 3);
+  write_exr(dir / "a.exr", image, {}, /*half=*/false);
+  EXPECT_EQ(test::max_abs_difference(read_image(dir / "a.exr"), image), 0.0);
+  const ImageInfo info = read_image_info(dir / "a.exr");
+  EXPECT_TRUE(info.is_float);
+  EXPECT_EQ(info.bits_per_channel, 32);
+}
+
+TEST(ImageIo, ExrHalfRoundTripWithinHalfPrecision) {
+  test::TempDir dir;
+  ImageF image = gradient(4, 4, 1);
+  image(1, 1) = 123.456f;
+  write_exr(dir / "h.exr", image);
+  const ImageF back = read_image(dir / "h.exr");
+  EXPECT_EQ(read_image_info(dir / "h.exr").bits_per_channel, 16);
+  for (std::size_t i = 0; i < image.size(); ++i)
+    EXPECT_NEAR(back.data()[i], image.data()[i], std::abs(image.data()[i]) * 1e-3 + 1e-4);
+}
+
+TEST(ImageIo, Png8DecodesSrgbToLinear) {
+  test::TempDir dir;
+  const ImageF linear = gradient(6, 4, 3);
+  write_png(dir / "a.png", linear);
+  const ImageInfo info = read_image_info(dir / "a.png");
+  EXPECT_EQ(info.bits_per_channel, 8);
+  EXPECT_FALSE(info.is_float);
+  const ImageF back = read_image(dir / "a.png");
+  ASSERT_TRUE(back.same_shape(linear));
+  // One 8-bit sRGB level near white is about 0.9% of linear value.
+  for (std::size_t i = 0; i < linear.size(); ++i) EXPECT_NEAR(back.data()[i], linear.data()[i], 5e-3);
+  // Raw values are the encoded levels, rounded to nearest.
+  const ImageU16 raw = read_image_u16(dir / "a.png");
+  EXPECT_EQ(raw(1, 0, 0), static_cast<int>(std::lround(linear_to_srgb(linear(1, 0, 0)) * 255.0f)));
+}
+
+TEST(ImageIo, Png16KeepsPrecision) {
+  test::TempDir dir;
+  const ImageF linear = gradient(6, 4, 3);
+  write_png(dir / "a.png", linear, ColorEncoding::kLinear, 16);
+  EXPECT_EQ(read_image_info(dir / "a.png").bits_per_channel, 16);
+  EXPECT_LT(test::max_abs_difference(read_image(dir / "a.png", ColorEncoding::kLinear), linear), 1e-5);
+}
+
+TEST(ImageIo, DepthPngRoundTripsAtTheScale) {
+  test::TempDir dir;
+  ImageF depth(3, 2, 1, 0.0f);
+  depth(0, 0) = 1.2346f;
+  depth(1, 0) = 0.0f;
+  depth(2, 1) = 100.0f;  // beyond 65535 / 5000 m: written as invalid
+  write_depth_png(dir / "d.png", depth, 5000.0);
+  const ImageU16 raw = read_image_u16(dir / "d.png");
+  EXPECT_EQ(raw(0, 0), 6173);
+  EXPECT_EQ(raw(2, 1), 0);
+  const ImageF back = read_depth(dir / "d.png", 5000.0);
+  EXPECT_FLOAT_EQ(back(0, 0), 6173.0f / 5000.0f);
+  EXPECT_EQ(back(1, 0), 0.0f);
+}
+
+TEST(ImageIo, JpegAndTiffRead) {
+  test::TempDir dir;
+  const ImageF linear = gradient(16, 16, 3);
+  write_png(dir / "a.tif", linear);
+  EXPECT_LT(test::max_abs_difference(read_image(dir / "a.tif"), linear), 5e-3);
+  write_png(dir / "a.jpg", linear);
+  const ImageF jpeg = read_image(dir / "a.jpg");
+  EXPECT_EQ(jpeg.width(), 16);
+  EXPECT_EQ(jpeg.channels(), 3);
+}
+
+TEST(ImageIo, MissingFileNamesThePath) {
+  try {
+    read_image("/nonexistent/dir/img.png");
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/img.png"), std::string::npos);
+  }
+}
+
+TEST(ImageIo, TruncatedAndCorruptFilesThrow) {
+  test::TempDir dir;
+  write_png(dir / "full.png", gradient(64, 64, 3));
+  write_png(dir / "full.jpg", gradient(64, 64, 3));
+  for (const std::string name : {"full.png", "full.jpg"}) {
+    std::ifstream in(dir / name, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    const std::string cut = "cut" + std::filesystem::path(name).extension().string();
+    test::write_text(dir / cut, bytes.substr(0, bytes.size() / 2));
+    EXPECT_THROW(read_image(dir / cut), IoError) << name;
+  }
+  test::write_text(dir / "garbage.png", "this is not a png file at all");
+  EXPECT_THROW(read_image(dir / "garbage.png"), IoError);
+  test::write_text(dir / "text.xyz", "hello");
+  EXPECT_THROW(read_image(dir / "text.xyz"), IoError);
+}
+
+TEST(ImageIo, FailedWriteLeavesNoFile) {
+  test::TempDir dir;
+  EXPECT_THROW(write_exr(dir / "bad.exr", gradient(2, 2, 3), {"R", "G"}), InvalidArgument);
+  EXPECT_THROW(write_png(dir / "x.unknownformat", gradient(2, 2, 3)), IoError);
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+TEST(ImageIo, FloatFileIsNotRawInteger) {
+  test::TempDir dir;
+  write_exr(dir / "f.exr", gradient(2, 2, 1));
+  EXPECT_THROW(read_image_u16(dir / "f.exr"), IoError);
+}
+
+}  // namespace
+}  // namespace intrinsic::io

@@ -1,0 +1,37 @@
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "intrinsic/core/image.hpp"
+
+namespace intrinsic::test {
+
+// A fresh empty directory under the system temp dir, removed when the object dies.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// The folder `../shared/data/<name>` beside the source tree, if it exists. Tests that use it
+// call GTEST_SKIP() when it is absent.
+std::optional<std::filesystem::path> shared_data(const std::string& name);
+
+// Writes `text` to `path` (creating parent folders).
+void write_text(const std::filesystem::path& path, const std::string& text);
+
+// Largest absolute element-wise difference of two same-shaped images.
+double max_abs_difference(const ImageF& a, const ImageF& b);
+
+}  // namespace intrinsic::test
