@@ -1,6 +1,5 @@
 # Installs the headers, the module libraries and a package config, so that another project can
 # write `find_package(Intrinsic CONFIG REQUIRED)` and link `Intrinsic::intrinsic`.
-include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/intrinsic ${PROJECT_BINARY_DIR}/include/intrinsic

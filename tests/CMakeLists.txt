@@ -1,12 +1,12 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# intrinsic_add_test(<module> <file stem> [LIBS ...]): tests/<module>/<stem>.cpp -> one test
-# executable, each TEST registered with ctest.
+# intrinsic_add_test(<module> <file stem> [LIBS ...]), called from tests/<module>/:
+# <stem>.cpp -> one test executable, each TEST registered with ctest.
 function(intrinsic_add_test module stem)
   cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
   set(target test_${module}_${stem})
-  add_executable(${target} ${module}/${stem}.cpp)
+  add_executable(${target} ${stem}.cpp)
   target_link_libraries(${target} PRIVATE intrinsic_${module} intrinsic_test_support ${T_LIBS}
                                           GTest::gtest_main)
   intrinsic_set_warnings(${target})
@@ -21,14 +21,9 @@ set(INTRINSIC_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
 target_compile_definitions(intrinsic_test_support PUBLIC
   INTRINSIC_SHARED_DATA_DIR="${INTRINSIC_SHARED_DATA_DIR}")
 
-intrinsic_add_test(core camera_test)
-intrinsic_add_test(core color_test)
-intrinsic_add_test(core parallel_test)
-intrinsic_add_test(core pose_test)
-intrinsic_add_test(core pyramid_test)
+add_subdirectory(core)
+add_subdirectory(io)
 
 add_test(NAME layering
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DLAYERS_FILE=${PROJECT_BINARY_DIR}/layers.txt
           -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayering.cmake)
-
-intrinsic_add_test(io image_io_test)

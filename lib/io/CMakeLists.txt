@@ -1,4 +1,11 @@
 intrinsic_add_module(NAME io
-  SOURCES atomic_file.cpp image_io.cpp
+  SOURCES
+    atomic_file.cpp
+    image_io.cpp
+    layers.cpp
+    ply.cpp
+    stroke_file.cpp
+    rgbd_sequence.cpp
+    colmap.cpp
   DEPENDS core
-  PRIVATE_LIBS OpenImageIO::OpenImageIO)
+  PRIVATE_LIBS OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)

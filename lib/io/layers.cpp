@@ -1,0 +1,1 @@
+// Implemented in the foundation issue's io work.

@@ -1,0 +1,5 @@
+intrinsic_add_test(core camera_test)
+intrinsic_add_test(core color_test)
+intrinsic_add_test(core parallel_test)
+intrinsic_add_test(core pose_test)
+intrinsic_add_test(core pyramid_test)

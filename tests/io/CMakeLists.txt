@@ -1,0 +1,1 @@
+intrinsic_add_test(io image_io_test)

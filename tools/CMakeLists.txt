@@ -1,0 +1,14 @@
+# What every tool shares: error reporting, --threads, progress output.
+add_library(intrinsic_tool_common STATIC common/tool_main.cpp common/progress.cpp)
+target_include_directories(intrinsic_tool_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(intrinsic_tool_common PUBLIC intrinsic_core CLI11::CLI11)
+intrinsic_set_warnings(intrinsic_tool_common)
+
+# intrinsic_add_tool(<name> LIBS <modules...>): tools/<name>.cpp -> executable <name>.
+function(intrinsic_add_tool name)
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE intrinsic_tool_common ${T_LIBS})
+  intrinsic_set_warnings(${name})
+  install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endfunction()
