@@ -17,7 +17,10 @@ namespace fs = std::filesystem;
 std::unique_ptr<OIIO::ImageInput> open_input(const fs::path& path) {
   if (!fs::exists(path)) throw IoError(path.string() + ": no such file");
   if (!fs::is_regular_file(path)) throw IoError(path.string() + ": not a regular file");
-  auto input = OIIO::ImageInput::open(path.string());
+  // Colour as stored: OpenImageIO would otherwise premultiply PNG/TIFF colour by alpha.
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto input = OIIO::ImageInput::open(path.string(), &config);
   if (!input) throw IoError(path.string() + ": cannot read image: " + OIIO::geterror());
   return input;
 }
@@ -40,8 +43,10 @@ Image<T> read_pixels(const fs::path& path, OIIO::TypeDesc type) {
   return image;
 }
 
-void write_pixels(const fs::path& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc source_type,
+void write_pixels(const fs::path& path, OIIO::ImageSpec spec, OIIO::TypeDesc source_type,
                   const void* pixels) {
+  // The pixels are stored as they are; OpenImageIO would otherwise divide PNG colour by alpha.
+  spec.attribute("oiio:UnassociatedAlpha", 1);
   write_atomically(path, [&](const fs::path& temporary) {
     auto output = OIIO::ImageOutput::create(temporary.string());
     if (!output) throw IoError(path.string() + ": unsupported image format: " + OIIO::geterror());

@@ -63,6 +63,20 @@ TEST(ImageIo, Png16KeepsPrecision) {
   EXPECT_LT(test::max_abs_difference(read_image(dir / "a.png", ColorEncoding::kLinear), linear), 1e-5);
 }
 
+TEST(ImageIo, RgbaPngKeepsStoredColourUnderAlpha) {
+  test::TempDir dir;
+  ImageU16 rgba(3, 1, 4, 0);
+  const std::uint16_t values[] = {65535, 65535, 65535, 0, 0, 65535, 0, 65535, 51400, 0, 0, 38550};
+  std::copy(std::begin(values), std::end(values), rgba.data());
+  write_png_u16(dir / "a.png", rgba);
+  // Neither premultiplied on reading nor divided by alpha on writing.
+  const ImageU16 back = read_image_u16(dir / "a.png");
+  for (int i = 0; i < 12; ++i) EXPECT_EQ(back.data()[i], values[i]) << i;
+  const ImageF linear = read_image(dir / "a.png", ColorEncoding::kLinear);
+  EXPECT_EQ(linear(0, 0, 0), 1.0f);
+  EXPECT_EQ(linear(0, 0, 3), 0.0f);
+}
+
 TEST(ImageIo, DepthPngRoundTripsAtTheScale) {
   test::TempDir dir;
   ImageF depth(3, 2, 1, 0.0f);
