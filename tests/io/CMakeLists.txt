@@ -1,2 +1,3 @@
 intrinsic_add_test(io image_io_test)
 intrinsic_add_test(io layers_test LIBS OpenImageIO::OpenImageIO)
+intrinsic_add_test(io ply_test)
