@@ -1,8 +1,8 @@
 find_package(GTest REQUIRED)
-include(GoogleTest)
 
 # intrinsic_add_test(<module> <file stem> [LIBS ...]), called from tests/<module>/:
-# <stem>.cpp -> one test executable, each TEST registered with ctest.
+# <stem>.cpp -> one test executable, registered with ctest as one test (one process per file
+# rather than per TEST keeps start-up costs, such as OpenImageIO's plug-in loading, once a file).
 function(intrinsic_add_test module stem)
   cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
   set(target test_${module}_${stem})
@@ -10,7 +10,8 @@ function(intrinsic_add_test module stem)
   target_link_libraries(${target} PRIVATE intrinsic_${module} intrinsic_test_support ${T_LIBS}
                                           GTest::gtest_main)
   intrinsic_set_warnings(${target})
-  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
+  add_test(NAME ${module}/${stem} COMMAND ${target})
+  set_tests_properties(${module}/${stem} PROPERTIES LABELS ${module})
 endfunction()
 
 add_library(intrinsic_test_support STATIC support/test_support.cpp)
