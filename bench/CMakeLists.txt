@@ -1,1 +1,5 @@
 find_package(benchmark REQUIRED)
+
+add_executable(bench_synth_render synth_render_bench.cpp)
+target_link_libraries(bench_synth_render PRIVATE intrinsic_synth benchmark::benchmark_main)
+intrinsic_set_warnings(bench_synth_render)

@@ -72,7 +72,7 @@ void add_building(Scene& scene, Random& random) {
     scene.add_object("arcade_column_" + std::to_string(i), make_cylinder({-6.0f + 3.0f * i, -2.7f, 0.0f}, kZ, 0.22f, 3.8f), marble);
 
   // The side wing closes the courtyard on the right; brick-like courses.
-  scene.add("wing", make_box({9.5f, -1.0f, 3.75f}, {4.0f, 18.0f, 7.5f}),
+  scene.add("wing", make_box({9.5f, 1.0f, 3.75f}, {4.0f, 14.0f, 7.5f}),
             CheckerAlbedo{jitter(random, {0.55f, 0.25f, 0.15f}, 0.04), jitter(random, {0.64f, 0.34f, 0.22f}, 0.04), {0.45f, 0.15f}});
 }
 
@@ -80,10 +80,10 @@ void add_courtyard(Scene& scene, Random& random) {
   scene.add("ground", make_rectangle({0, -10.0f, 0}, kX, Vector3f::UnitY(), 80.0f, 80.0f),
             CheckerAlbedo{jitter(random, {0.45f, 0.43f, 0.40f}, 0.03), jitter(random, {0.56f, 0.53f, 0.48f}, 0.03), {1.2f, 1.2f}});
   const int column = scene.add_material("free_column", UniformAlbedo{jitter(random, {0.80f, 0.78f, 0.72f}, 0.04)});
-  for (const float x : {-5.0f, 5.0f}) {
+  for (const float x : {-6.5f, 6.5f}) {
     const std::string side = x < 0 ? "left" : "right";
-    scene.add_object("free_column_" + side, make_cylinder({x, -9.0f, 0.0f}, kZ, 0.3f, 4.5f), column);
-    scene.add_object("free_column_ball_" + side, Sphere{{x, -9.0f, 4.9f}, 0.4f}, column);
+    scene.add_object("free_column_" + side, make_cylinder({x, -6.5f, 0.0f}, kZ, 0.25f, 4.0f), column);
+    scene.add_object("free_column_ball_" + side, Sphere{{x, -6.5f, 4.35f}, 0.35f}, column);
   }
   const int fountain = scene.add_material("fountain_stone", NoiseAlbedo{{0.55f, 0.55f, 0.52f}, {0.75f, 0.73f, 0.68f}, 0.4f, 3,
                                                                         random.next_u64()});

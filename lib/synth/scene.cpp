@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 
 #include "intrinsic/core/error.hpp"
 
@@ -170,7 +171,10 @@ void Scene::sort_by_centre(int begin, int end, int axis) {
 
 bool Scene::test_object(int index, const Ray& ray, float t_min, float& t_max, Hit* hit) const {
   const Object& object = objects_[static_cast<std::size_t>(index)];
-  const auto shape_hit = intersect(object.shape, ray, t_min, t_max);
+  // Coincident surfaces (a box standing on the floor, seen from inside) tie; the lower index
+  // wins, whatever order the hierarchy visits them in.
+  const bool wins_ties = hit && hit->object >= 0 && index < hit->object;
+  const auto shape_hit = intersect(object.shape, ray, t_min, wins_ties ? std::nextafter(t_max, kInfinity) : t_max);
   if (!shape_hit) return false;
   t_max = shape_hit->t;
   if (hit) {

@@ -1,0 +1,8 @@
+intrinsic_add_test(synth geometry_test)
+intrinsic_add_test(synth albedo_test)
+intrinsic_add_test(synth scene_test)
+intrinsic_add_test(synth shader_test)
+intrinsic_add_test(synth render_test)
+intrinsic_add_test(synth presets_test)
+intrinsic_add_test(synth depth_noise_test)
+intrinsic_add_test(synth collection_test)
