@@ -7,5 +7,6 @@ intrinsic_add_module(NAME io
     stroke_file.cpp
     rgbd_sequence.cpp
     colmap.cpp
+    text_lines.cpp
   DEPENDS core
   PRIVATE_LIBS OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)

@@ -20,8 +20,10 @@ enum class RgbdLayout {
 std::string to_string(RgbdLayout layout);
 
 struct RgbdSequenceOptions {
-  // Intrinsics; when absent, read from camera.json in the sequence folder or its parent
-  // (or 7-Scenes' camera-intrinsics.txt); an error names what is missing.
+  // Intrinsics; when given they override the files. When absent: camera.json in the sequence
+  // folder or its parent, else (7-Scenes) camera-intrinsics.txt, a 3x3 K, in the folder or its
+  // parent; an error names what is missing. A width and height of 0 (here or when the file has
+  // none) take the size of the first colour image.
   std::optional<PinholeCamera> camera;
   // Depth PNG units per metre; when absent: camera.json's "depth_scale", else 5000 for TUM,
   // 1000 for 7-Scenes and plain folders.
@@ -29,19 +31,27 @@ struct RgbdSequenceOptions {
   // TUM without associations.txt: the largest colour/depth timestamp gap accepted when pairing
   // each colour frame with its nearest depth frame (seconds).
   double max_time_gap = 0.02;
-  // groundtruth.txt poses are interpolated to frame times; frames farther than this from the
-  // nearest trajectory sample get no pose (seconds).
+  // groundtruth.txt poses are interpolated to frame times (core's interpolate between the two
+  // samples around the frame; the nearest sample's pose just outside the trajectory's time
+  // range); frames farther than this from the nearest trajectory sample get no pose (seconds).
   double max_pose_gap = 0.05;
 
+  // Throws InvalidArgument naming the bad field.
   void validate() const;
 };
 
 struct RgbdFrameInfo {
-  double timestamp = 0.0;  // seconds; the frame index for layouts without time stamps
-  std::string name;        // the colour file's stem, unique in the sequence
+  // Seconds for TUM (the colour time stamp). Layouts without time stamps: the frame number
+  // (7-Scenes' NNNNNN; a plain folder's stem when it is a number, else the frame's position).
+  double timestamp = 0.0;
+  std::string name;  // the colour file's stem (7-Scenes: "frame-NNNNNN"), unique in the sequence
   std::filesystem::path color_path;
   std::filesystem::path depth_path;
-  std::optional<Rigid3d> world_from_camera;  // ground truth, where the layout has it
+  // Ground truth where the layout has it: TUM's groundtruth.txt, 7-Scenes' pose files. A pose
+  // file's rotation is snapped to the nearest rotation (real 7-Scenes files are orthonormal only
+  // to ~1e-4; beyond 1e-3 the file is rejected); one holding non-finite values, as tracking
+  // failures are marked, gives no pose.
+  std::optional<Rigid3d> world_from_camera;
 };
 
 struct RgbdFrame {
@@ -52,7 +62,9 @@ struct RgbdFrame {
 // An RGB-D sequence on disk. The layout is detected from the folder's content.
 class RgbdSequence {
  public:
-  // Throws IoError / ParseError naming the file at fault.
+  // Throws IoError / ParseError naming the file (and line) at fault: no recognised layout,
+  // missing index files, a listed file missing, malformed lines, no frames, a first colour or
+  // depth image whose size differs from the camera.
   static RgbdSequence open(const std::filesystem::path& folder, const RgbdSequenceOptions& options = {});
 
   RgbdLayout layout() const { return layout_; }
@@ -64,9 +76,10 @@ class RgbdSequence {
   bool has_ground_truth() const;  // every frame has a pose
 
   // Reads frame `index`; colour and depth must have the camera's size (IoError otherwise).
+  // Grey colour files are repeated to three channels, alpha is dropped.
   RgbdFrame load(std::size_t index) const;
 
-  // Keeps frames [first, last) only.
+  // Keeps frames [first, last) only (InvalidArgument unless first <= last <= size()).
   void restrict_to(std::size_t first, std::size_t last);
 
  private:
@@ -77,12 +90,18 @@ class RgbdSequence {
   std::vector<RgbdFrameInfo> frames_;
 };
 
-// A TUM trajectory file: "timestamp tx ty tz qx qy qz qw" lines, '#' comments.
+// A TUM trajectory file: "timestamp tx ty tz qx qy qz qw" lines (camera-to-world), '#'
+// comments and blank lines ignored. ParseError "file:line: ..." for a malformed line or a
+// quaternion whose norm is not 1 (within 1%); quaternions are normalised.
 std::vector<TumPose> read_tum_trajectory(const std::filesystem::path& path);
+// Written atomically, numbers in their shortest exact decimal form (read back bit-identical).
 void write_tum_trajectory(const std::filesystem::path& path, const std::vector<TumPose>& poses);
 
 // camera.json as this library reads and writes it: {"width", "height", "fx", "fy", "cx", "cy",
-// optional "depth_scale"}; other keys are ignored.
+// optional "depth_scale"} in this library's pixel convention; other keys are ignored. On reading,
+// width and height may be absent (then 0: the size of the images it describes).
+// read_camera_json throws ParseError naming the file (and line, for JSON syntax errors) for
+// missing keys, wrong types or invalid values.
 struct CameraFile {
   PinholeCamera camera;
   std::optional<double> depth_scale;
