@@ -7,6 +7,9 @@ intrinsic_add_module(NAME io
     stroke_file.cpp
     rgbd_sequence.cpp
     colmap.cpp
+    colmap_camera.cpp
+    colmap_text.cpp
+    colmap_binary.cpp
     text_lines.cpp
   DEPENDS core
   PRIVATE_LIBS OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
