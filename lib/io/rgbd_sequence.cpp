@@ -113,8 +113,8 @@ struct IndexEntry {
   throw IoError(lines.file() + ":" + std::to_string(line) + ": listed file " + path.string() + " does not exist");
 }
 
-// rgb.txt / depth.txt: "timestamp filename" lines.
-std::vector<IndexEntry> read_index(const fs::path& folder, const fs::path& path) {
+// rgb.txt / depth.txt: "timestamp filename" lines; with `check_files`, each listed file must exist.
+std::vector<IndexEntry> read_index(const fs::path& folder, const fs::path& path, bool check_files) {
   TextLines lines(path);
   std::vector<IndexEntry> entries;
   std::string line;
@@ -122,7 +122,7 @@ std::vector<IndexEntry> read_index(const fs::path& folder, const fs::path& path)
     const LineFields fields(lines, line);
     fields.expect_at_least(2, "timestamp filename");
     IndexEntry entry{fields.real(0, "timestamp"), folder / fs::path(std::string(fields.rest(1))), lines.line_number()};
-    if (!is_file(entry.path)) missing_listed_file(lines, entry.line, entry.path);
+    if (check_files && !is_file(entry.path)) missing_listed_file(lines, entry.line, entry.path);
     entries.push_back(std::move(entry));
   }
   return entries;
@@ -218,15 +218,17 @@ std::vector<RgbdFrameInfo> tum_frames(const fs::path& folder, const RgbdSequence
   const fs::path associations = folder / "associations.txt";
   std::vector<RgbdFrameInfo> frames;
   if (is_file(associations)) {
-    const std::vector<IndexEntry> colors =
-        is_file(folder / "rgb.txt") ? read_index(folder, folder / "rgb.txt") : std::vector<IndexEntry>{};
+    // rgb.txt only tells which column is the colour one; its files need not all exist.
+    const std::vector<IndexEntry> colors = is_file(folder / "rgb.txt")
+                                               ? read_index(folder, folder / "rgb.txt", /*check_files=*/false)
+                                               : std::vector<IndexEntry>{};
     frames = read_associations(folder, associations, colors);
   } else {
     for (const char* index : {"rgb.txt", "depth.txt"})
       if (!is_file(folder / index))
         throw IoError((folder / index).string() + ": missing (TUM layout without associations.txt)");
-    std::vector<IndexEntry> colors = read_index(folder, folder / "rgb.txt");
-    std::vector<IndexEntry> depths = read_index(folder, folder / "depth.txt");
+    std::vector<IndexEntry> colors = read_index(folder, folder / "rgb.txt", /*check_files=*/true);
+    std::vector<IndexEntry> depths = read_index(folder, folder / "depth.txt", /*check_files=*/true);
     frames = associate(std::move(colors), std::move(depths), options.max_time_gap);
     if (frames.empty())
       throw IoError(folder.string() + ": no colour frame in rgb.txt has a depth frame in depth.txt within " +

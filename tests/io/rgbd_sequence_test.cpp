@@ -195,11 +195,15 @@ TEST(RgbdSequence, TumErrorsNameTheFileAndLine) {
   expect_error<ParseError>([&] { RgbdSequence::open(dir.path()); }, "rgb.txt:1: expected at least 2 fields");
   test::write_text(dir / "rgb.txt", "1.0 rgb/1.0.png\n");
 
+  test::write_text(dir / "rgb.txt", "1.0 rgb/1.0.png\n2.0 rgb/missing.png\n");
+  test::write_text(dir / "associations.txt", "1.0 rgb/1.0.png 1.0 depth/1.0.png\n");
+  EXPECT_EQ(RgbdSequence::open(dir.path()).size(), 1u) << "with associations, only the associated files must exist";
   test::write_text(dir / "associations.txt", "1.0 rgb/1.0.png 1.0\n");
   expect_error<ParseError>([&] { RgbdSequence::open(dir.path()); }, "associations.txt:1: expected 4 fields");
   test::write_text(dir / "associations.txt", "1.0 rgb/1.0.png 1.0 depth/nothere.png\n");
   expect_error<IoError>([&] { RgbdSequence::open(dir.path()); }, "associations.txt:1: listed file");
   fs::remove(dir / "associations.txt");
+  test::write_text(dir / "rgb.txt", "1.0 rgb/1.0.png\n");
 
   test::write_text(dir / "groundtruth.txt", "1.0 0 0 0 0 0 0 1\n1.1 0 0 0 0 0 1\n");
   expect_error<ParseError>([&] { RgbdSequence::open(dir.path()); }, "groundtruth.txt:2: expected 8 fields");
