@@ -10,6 +10,8 @@ intrinsic_add_module(NAME io
     colmap_camera.cpp
     colmap_text.cpp
     colmap_binary.cpp
+    colmap_fused.cpp
+    byte_reader.cpp
     text_lines.cpp
   DEPENDS core
   PRIVATE_LIBS OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)

@@ -111,10 +111,6 @@ void ColmapSources::fail(const ColmapProblem& problem) const {
   throw ParseError(file, static_cast<int>(position->second), problem.what);
 }
 
-void ColmapSources::fail_record(ColmapRecordKind kind, std::size_t record, const std::string& what) const {
-  throw ParseError(path(kind).string(), "record " + std::to_string(record) + ": " + what);
-}
-
 std::optional<Eigen::Matrix3d> rotation_from_colmap_quaternion(double qw, double qx, double qy, double qz) {
   const Eigen::Quaterniond q(qw, qx, qy, qz);
   if (!(q.norm() > 1e-12)) return std::nullopt;

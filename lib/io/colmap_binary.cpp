@@ -7,86 +7,19 @@
 //   points3D.bin  uint64 count; per point: uint64 id, double x y z, uint8 r g b, double error,
 //                 uint64 track length, per element: uint32 image id, uint32 point2D index
 
-#include <algorithm>
-#include <bit>
-#include <cmath>
-#include <cstring>
-#include <fstream>
 #include <limits>
 
+#include "byte_reader.hpp"
 #include "colmap_records.hpp"
-#include "intrinsic/core/error.hpp"
 
 namespace intrinsic::io::detail {
 namespace {
 
-static_assert(std::endian::native == std::endian::little, "the COLMAP binary reader assumes a little-endian host");
-
-// A whole file in memory, read front to back; running out of bytes names the record.
-class RecordReader {
- public:
-  RecordReader(const ColmapSources& sources, ColmapRecordKind kind) : sources_(sources), kind_(kind) {
-    const std::filesystem::path& path = sources.path(kind);
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw IoError(path.string() + ": cannot open file");
-    bytes_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    if (in.bad()) throw IoError(path.string() + ": read error");
-  }
-
-  // The record count at the start of the file.
-  std::uint64_t count() {
-    if (bytes_.size() < sizeof(std::uint64_t))
-      throw ParseError(sources_.path(kind_).string(), "truncated: no record count");
-    return take<std::uint64_t>();
-  }
-  void begin_record(std::size_t record) { record_ = record; }
-
-  template <typename T>
-  T take() {
-    if (bytes_.size() - offset_ < sizeof(T)) fail("truncated");
-    T value;
-    std::memcpy(&value, bytes_.data() + offset_, sizeof(T));
-    offset_ += sizeof(T);
-    return value;
-  }
-  double take_real(const char* name) {
-    const double value = take<double>();
-    if (!std::isfinite(value)) fail(std::string(name) + " is not finite");
-    return value;
-  }
-  std::string take_string() {
-    const auto end = std::find(bytes_.begin() + static_cast<std::ptrdiff_t>(offset_), bytes_.end(), '\0');
-    if (end == bytes_.end()) fail("truncated: unterminated image name");
-    std::string text(bytes_.begin() + static_cast<std::ptrdiff_t>(offset_), end);
-    offset_ += text.size() + 1;
-    return text;
-  }
-  // Fails unless `count` items of `item_size` bytes remain (guards allocations on corrupt counts).
-  void expect_items(std::uint64_t count, std::size_t item_size, const char* what) {
-    if (count > (bytes_.size() - offset_) / item_size)
-      fail("truncated: " + std::to_string(count) + " " + what + " do not fit in the remaining " +
-           std::to_string(bytes_.size() - offset_) + " bytes");
-  }
-  void expect_end() const {
-    if (offset_ != bytes_.size())
-      throw ParseError(sources_.path(kind_).string(),
-                       std::to_string(bytes_.size() - offset_) + " bytes after the last record");
-  }
-  [[noreturn]] void fail(const std::string& what) const { sources_.fail_record(kind_, record_, what); }
-
- private:
-  const ColmapSources& sources_;
-  ColmapRecordKind kind_;
-  std::vector<char> bytes_;
-  std::size_t offset_ = 0;
-  std::size_t record_ = 0;
-};
-
 void read_cameras(ColmapSources& sources, ColmapModel& model) {
-  RecordReader in(sources, ColmapRecordKind::kCamera);
+  ByteReader in(sources.path(ColmapRecordKind::kCamera));
   const std::uint64_t count = in.count();
   for (std::size_t record = 0; record < count; ++record) {
-    in.begin_record(record);
+    in.begin_record("record " + std::to_string(record));
     ColmapCamera camera;
     camera.id = in.take<std::uint32_t>();
     const auto model_id = in.take<std::int32_t>();
@@ -100,7 +33,7 @@ void read_cameras(ColmapSources& sources, ColmapModel& model) {
     if (width > kMaxSize || height > kMaxSize) in.fail("camera " + std::to_string(camera.id) + ": size out of range");
     camera.width = static_cast<int>(width);
     camera.height = static_cast<int>(height);
-    for (int i = 0; i < colmap_parameter_count(camera.model); ++i) camera.params.push_back(in.take_real("a parameter"));
+    for (int i = 0; i < colmap_parameter_count(camera.model); ++i) camera.params.push_back(in.take_finite("a parameter"));
     if (!model.cameras.emplace(camera.id, camera).second) in.fail("duplicate camera id " + std::to_string(camera.id));
     sources.add(ColmapRecordKind::kCamera, camera.id, record);
   }
@@ -108,17 +41,17 @@ void read_cameras(ColmapSources& sources, ColmapModel& model) {
 }
 
 void read_images(ColmapSources& sources, ColmapModel& model) {
-  RecordReader in(sources, ColmapRecordKind::kImage);
+  ByteReader in(sources.path(ColmapRecordKind::kImage));
   const std::uint64_t count = in.count();
   for (std::size_t record = 0; record < count; ++record) {
-    in.begin_record(record);
+    in.begin_record("record " + std::to_string(record));
     ColmapImage image;
     image.id = in.take<std::uint32_t>();
-    const double qw = in.take_real("qw"), qx = in.take_real("qx"), qy = in.take_real("qy"), qz = in.take_real("qz");
+    const double qw = in.take_finite("qw"), qx = in.take_finite("qx"), qy = in.take_finite("qy"), qz = in.take_finite("qz");
     const auto rotation = rotation_from_colmap_quaternion(qw, qx, qy, qz);
     if (!rotation) in.fail("image " + std::to_string(image.id) + ": the quaternion is zero");
     image.camera_from_world.linear() = *rotation;
-    const double tx = in.take_real("tx"), ty = in.take_real("ty"), tz = in.take_real("tz");
+    const double tx = in.take_finite("tx"), ty = in.take_finite("ty"), tz = in.take_finite("tz");
     image.camera_from_world.translation() = Eigen::Vector3d(tx, ty, tz);
     image.camera_id = in.take<std::uint32_t>();
     image.name = in.take_string();
@@ -126,7 +59,7 @@ void read_images(ColmapSources& sources, ColmapModel& model) {
     in.expect_items(points, 2 * sizeof(double) + sizeof(std::uint64_t), "2D points");
     image.points2d.resize(points);
     for (ColmapPoint2D& point : image.points2d) {
-      const double x = in.take_real("x"), y = in.take_real("y");
+      const double x = in.take_finite("x"), y = in.take_finite("y");
       point.xy = {x, y};
       const auto id = in.take<std::uint64_t>();
       if (id == std::numeric_limits<std::uint64_t>::max()) continue;  // not triangulated (-1)
@@ -143,15 +76,15 @@ void read_images(ColmapSources& sources, ColmapModel& model) {
 }
 
 void read_points(ColmapSources& sources, ColmapModel& model) {
-  RecordReader in(sources, ColmapRecordKind::kPoint);
+  ByteReader in(sources.path(ColmapRecordKind::kPoint));
   const std::uint64_t count = in.count();
   for (std::size_t record = 0; record < count; ++record) {
-    in.begin_record(record);
+    in.begin_record("record " + std::to_string(record));
     ColmapPoint3D point;
     point.id = in.take<std::uint64_t>();
     if (point.id > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
       in.fail("point3D id out of range");
-    const double x = in.take_real("x"), y = in.take_real("y"), z = in.take_real("z");
+    const double x = in.take_finite("x"), y = in.take_finite("y"), z = in.take_finite("z");
     point.xyz = {x, y, z};
     const auto r = in.take<std::uint8_t>(), g = in.take<std::uint8_t>(), b = in.take<std::uint8_t>();
     point.color = {r, g, b};

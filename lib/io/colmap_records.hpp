@@ -34,7 +34,6 @@ class ColmapSources {
   void add(ColmapRecordKind kind, std::uint64_t id, std::size_t position) { positions_[index(kind)][id] = position; }
   // Throws ParseError "file:line: what" (text) or "file: record N: what" (binary).
   [[noreturn]] void fail(const ColmapProblem& problem) const;
-  [[noreturn]] void fail_record(ColmapRecordKind kind, std::size_t record, const std::string& what) const;
 
  private:
   static std::size_t index(ColmapRecordKind kind) { return static_cast<std::size_t>(kind); }

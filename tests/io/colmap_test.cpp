@@ -492,7 +492,7 @@ TEST(ColmapModel, MalformedBinaryFilesNameTheFileAndRecord) {
   std::memcpy(huge.data() + 8 + count_at, &many, 8);
   expect_binary_failure("images.bin", huge, "record 0: truncated: 1152921504606846976 2D points do not fit");
   const std::string name_start = images.substr(0, 8 + 4 + 7 * 8 + 4 + 3);
-  expect_binary_failure("images.bin", name_start, "record 0: truncated: unterminated image name");
+  expect_binary_failure("images.bin", name_start, "record 0: truncated: unterminated string");
 
   // A consistency failure names the record of the image at fault (file order 5, 2, 9).
   ColmapModel unknown_camera = ordered;
@@ -512,6 +512,79 @@ TEST(ColmapModel, MalformedBinaryFilesNameTheFileAndRecord) {
   const std::uint64_t four = 4;
   std::memcpy(short_count.data(), &four, 8);
   expect_binary_failure("points3D.bin", short_count, "record 3: truncated");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Dense points
+
+// fused.ply exactly as COLMAP's fusion writes it, and its .vis file.
+void write_fused(const fs::path& path, const std::vector<std::vector<std::uint32_t>>& visibility) {
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nproperty float nx\nproperty float ny\nproperty float nz\nproperty uchar red\n"
+      "property uchar green\nproperty uchar blue\nend_header\n";
+  BinaryWriter vertices;
+  for (int i = 0; i < 3; ++i) {
+    const float f = static_cast<float>(i);
+    vertices.put(f).put(f + 0.5f).put(-f).put(0.0f).put(0.0f).put(1.0f);
+    vertices.put<std::uint8_t>(static_cast<std::uint8_t>(10 * i)).put<std::uint8_t>(20).put<std::uint8_t>(255);
+  }
+  test::write_text(path, ply + vertices.data);
+  BinaryWriter vis;
+  vis.put<std::uint64_t>(visibility.size());
+  for (const auto& images : visibility) {
+    vis.put<std::uint32_t>(static_cast<std::uint32_t>(images.size()));
+    for (const std::uint32_t index : images) vis.put(index);
+  }
+  test::write_text(fs::path(path.string() + ".vis"), vis.data);
+}
+
+TEST(ColmapDense, ReadsFusedPointsAndVisibility) {
+  test::TempDir dir;
+  write_fused(dir / "fused.ply", {{0, 2}, {}, {1, 0, 2}});
+  const ColmapDensePoints points = read_colmap_fused(dir / "fused.ply");
+  ASSERT_EQ(points.positions.size(), 3u);
+  EXPECT_EQ(points.positions[2], Eigen::Vector3f(2.0f, 2.5f, -2.0f));
+  ASSERT_EQ(points.normals.size(), 3u);
+  EXPECT_EQ(points.normals[1], Eigen::Vector3f(0, 0, 1));
+  ASSERT_EQ(points.colors.size(), 3u);
+  EXPECT_EQ(points.colors[1], (Eigen::Matrix<std::uint8_t, 3, 1>(10, 20, 255)));
+  EXPECT_EQ(points.visibility, (std::vector<std::vector<std::uint32_t>>{{0, 2}, {}, {1, 0, 2}}));
+
+  // The indices count the workspace model's images in file order: 0 is image 5 here.
+  ColmapModel workspace = small_model();
+  workspace.image_file_order = {5, 2, 9};
+  write_binary(dir / "sparse", workspace);
+  const std::vector<std::uint32_t> ids = read_colmap_model(dir / "sparse").ordered_image_ids();
+  EXPECT_EQ(ids[points.visibility[2][0]], 2u);
+  EXPECT_EQ(ids[points.visibility[0][0]], 5u);
+
+  fs::remove(dir / "fused.ply.vis");
+  EXPECT_TRUE(read_colmap_fused(dir / "fused.ply").visibility.empty());
+}
+
+TEST(ColmapDense, MalformedVisibilityFilesNameTheFileAndPoint) {
+  test::TempDir dir;
+  const fs::path ply = dir / "fused.ply";
+  const fs::path vis = dir / "fused.ply.vis";
+  write_fused(ply, {{0}, {1}});
+  expect_error<ParseError>([&] { read_colmap_fused(ply); }, "fused.ply.vis: lists 2 points, fused.ply has 3");
+  write_fused(ply, {{0}, {1}, {2}});
+  std::ifstream in(vis, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  in.close();
+  test::write_text(vis, bytes.substr(0, bytes.size() - 2));
+  expect_error<ParseError>([&] { read_colmap_fused(ply); }, "fused.ply.vis: point 2: truncated");
+  test::write_text(vis, bytes + "xy");
+  expect_error<ParseError>([&] { read_colmap_fused(ply); }, "fused.ply.vis: 2 bytes after the last record");
+  std::string huge = bytes;
+  const std::uint32_t many = 0xffffffffu;
+  std::memcpy(huge.data() + 8, &many, 4);  // point 0's image count
+  test::write_text(vis, huge);
+  expect_error<ParseError>([&] { read_colmap_fused(ply); }, "fused.ply.vis: point 0: truncated: 4294967295 image indices");
+  test::write_text(vis, "");
+  expect_error<ParseError>([&] { read_colmap_fused(ply); }, "fused.ply.vis: truncated: no record count");
+  expect_error<Error>([&] { read_colmap_fused(dir / "none.ply"); }, "none.ply");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -121,8 +121,8 @@ void write_colmap_text(const std::filesystem::path& folder, const ColmapModel& m
 // many uint32 image indices, little-endian).
 struct ColmapDensePoints {
   std::vector<Eigen::Vector3f> positions;
-  std::vector<Eigen::Vector3f> normals;
-  std::vector<Eigen::Matrix<std::uint8_t, 3, 1>> colors;
+  std::vector<Eigen::Vector3f> normals;                    // empty when the PLY has none
+  std::vector<Eigen::Matrix<std::uint8_t, 3, 1>> colors;  // empty when the PLY has none
   // visibility[i]: the images whose depth maps were fused into point i. The values are not
   // image ids but 0-based indices into the registered images of the dense workspace's sparse
   // model (dense/N/sparse, the undistorted one) in the order COLMAP loaded it, which is the
@@ -131,8 +131,9 @@ struct ColmapDensePoints {
   // Empty when there is no .vis file.
   std::vector<std::vector<std::uint32_t>> visibility;
 };
-// IoError / ParseError naming the file for a missing or malformed fused.ply or .vis file, or a
-// .vis file whose point count differs from the PLY's.
+// Reads fused.ply with read_ply. IoError / ParseError naming the file for a missing or
+// malformed fused.ply or .vis file (errors in the .vis name the point), or a .vis file whose
+// point count differs from the PLY's.
 ColmapDensePoints read_colmap_fused(const std::filesystem::path& fused_ply);
 
 }  // namespace intrinsic::io
