@@ -5,7 +5,7 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/version.hpp.in
 add_subdirectory(core)
 add_subdirectory(io)
 #add_subdirectory(synth)
-#add_subdirectory(eval)
+add_subdirectory(eval)
 
 # The umbrella target users link.
 add_library(intrinsic INTERFACE)

@@ -1,0 +1,6 @@
+intrinsic_add_test(eval mse_test)
+intrinsic_add_test(eval lmse_test)
+intrinsic_add_test(eval whdr_test)
+intrinsic_add_test(eval error_statistics_test)
+intrinsic_add_test(eval temporal_stability_test)
+intrinsic_add_test(eval cross_view_coherence_test)
