@@ -1,6 +1,7 @@
 intrinsic_add_module(NAME eval
   SOURCES
     cross_view_coherence.cpp
+    decomposition_errors.cpp
     error_statistics.cpp
     image_pair.cpp
     lmse.cpp
