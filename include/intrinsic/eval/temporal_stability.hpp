@@ -61,8 +61,8 @@ struct TemporalStability {
   std::string brief() const;
 };
 
-// All frames share `camera` and must have its size. Holds the log albedo of max_frame_gap + 1
-// frames and 4·C bytes per correspondence at a time.
+// All frames share `camera` and must have its size. Memory: the log albedo of max_frame_gap + 1
+// frames at a time, and 4·C bytes for every correspondence found (pixel_stride thins them).
 TemporalStability temporal_stability(std::span<const SequenceFrame> frames,
                                      const PinholeCamera& camera,
                                      const TemporalStabilityOptions& options = {});
