@@ -1,5 +1,5 @@
 # What every tool shares: error reporting, --threads, progress output.
-add_library(intrinsic_tool_common STATIC common/tool_main.cpp common/progress.cpp)
+add_library(intrinsic_tool_common STATIC common/tool_main.cpp common/progress.cpp common/output_folder.cpp)
 target_include_directories(intrinsic_tool_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(intrinsic_tool_common PUBLIC intrinsic_core CLI11::CLI11)
 intrinsic_set_warnings(intrinsic_tool_common)
@@ -14,3 +14,4 @@ function(intrinsic_add_tool name)
 endfunction()
 
 intrinsic_add_tool(intrinsic-eval LIBS intrinsic_eval nlohmann_json::nlohmann_json)
+intrinsic_add_tool(intrinsic-synth LIBS intrinsic_synth)

@@ -99,8 +99,10 @@ WriteSummary write_rgbd_sequence(const fs::path& folder, const Scene& scene, con
   std::vector<TumPose> trajectory;
   json timestamps = json::array(), poses = json::object();
   for (int k = 0; k < frames; ++k) {
-    const double timestamp = options.first_timestamp + k / options.frame_rate;
-    const std::string stem = timestamp_name(timestamp);
+    // The trajectory carries the time as the file names spell it, so that readers matching poses
+    // to frames by time find them exactly.
+    const std::string stem = timestamp_name(options.first_timestamp + k / options.frame_rate);
+    const double timestamp = std::stod(stem);
     const Rigid3d& pose = world_from_camera[static_cast<std::size_t>(k)];
     const RenderedFrame frame = render(scene, lighting, camera, pose);
     io::write_png(folder / "rgb" / (stem + ".png"), frame.image);
