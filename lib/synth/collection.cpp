@@ -25,17 +25,10 @@ struct Sample {
   Eigen::Vector3f radiance_sum = Eigen::Vector3f::Zero();
 };
 
-}  // namespace
-
-void TrackOptions::validate() const {
-  check(points_per_view >= 1, "points_per_view", "must be >= 1");
-  check(min_track_length >= 1, "min_track_length", "must be >= 1");
-  check(min_view_cosine >= 0.0 && min_view_cosine < 1.0, "min_view_cosine", "must lie in [0, 1)");
-  check(visibility_tolerance > 0.0, "visibility_tolerance", "must be > 0");
-}
-
-std::optional<Eigen::Vector2d> observe(const Scene& scene, const PinholeCamera& camera, const Rigid3d& world_from_camera,
-                                       const Eigen::Vector3d& point, int object, const TrackOptions& options) {
+// The pixel where a camera sees `point` and the hit of its ray there, when it sees it.
+std::optional<std::pair<Eigen::Vector2d, Hit>> observation(const Scene& scene, const PinholeCamera& camera,
+                                                           const Rigid3d& world_from_camera, const Eigen::Vector3d& point,
+                                                           int object, const TrackOptions& options) {
   const Eigen::Vector3d in_camera = world_from_camera.inverse() * point;
   if (in_camera.z() <= 1e-6) return std::nullopt;
   const Eigen::Vector2d pixel(camera.fx * in_camera.x() / in_camera.z() + camera.cx,
@@ -48,7 +41,23 @@ std::optional<Eigen::Vector2d> observe(const Scene& scene, const PinholeCamera& 
   if (!hit || hit->object != object) return std::nullopt;
   if (std::abs(static_cast<double>(hit->t) - distance) > options.visibility_tolerance) return std::nullopt;
   if (std::abs(hit->normal.dot(ray.direction)) < options.min_view_cosine) return std::nullopt;
-  return pixel;
+  return std::pair{pixel, *hit};
+}
+
+}  // namespace
+
+void TrackOptions::validate() const {
+  check(points_per_view >= 1, "points_per_view", "must be >= 1");
+  check(min_track_length >= 1, "min_track_length", "must be >= 1");
+  check(min_view_cosine >= 0.0 && min_view_cosine < 1.0, "min_view_cosine", "must lie in [0, 1)");
+  check(visibility_tolerance > 0.0, "visibility_tolerance", "must be > 0");
+}
+
+std::optional<Eigen::Vector2d> observe(const Scene& scene, const PinholeCamera& camera, const Rigid3d& world_from_camera,
+                                       const Eigen::Vector3d& point, int object, const TrackOptions& options) {
+  const auto seen = observation(scene, camera, world_from_camera, point, object, options);
+  if (!seen) return std::nullopt;
+  return seen->first;
 }
 
 io::ColmapModel make_colmap_model(const Scene& scene, const PinholeCamera& camera,
@@ -81,16 +90,14 @@ io::ColmapModel make_colmap_model(const Scene& scene, const PinholeCamera& camer
       sample.point = hit->point.cast<double>();
       sample.object = hit->object;
       for (int other = 0; other < n; ++other) {
-        const auto seen = observe(scene, camera, views[static_cast<std::size_t>(other)].world_from_camera, sample.point,
-                                  sample.object, options);
+        const auto seen = observation(scene, camera, views[static_cast<std::size_t>(other)].world_from_camera,
+                                      sample.point, sample.object, options);
         if (!seen) continue;
-        sample.observations.emplace_back(other, *seen);
-        const Shader& shader = shaders[static_cast<std::size_t>(other)];
-        // The radiance that view records there: the hit seen from that camera, lit by its light.
-        const Eigen::Vector3f normal = hit->normal.dot(views[static_cast<std::size_t>(other)].world_from_camera.translation().cast<float>() - hit->point) >= 0.0f
-                                           ? hit->normal
-                                           : Eigen::Vector3f(-hit->normal);
-        sample.radiance_sum += scene.albedo(*hit).cwiseProduct(shader.shading(hit->point, normal));
+        sample.observations.emplace_back(other, seen->first);
+        // The radiance that view records there, under its own light.
+        const Hit& there = seen->second;
+        sample.radiance_sum +=
+            scene.albedo(there).cwiseProduct(shaders[static_cast<std::size_t>(other)].shading(there.point, there.normal));
       }
     }
   });

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 #include <span>
+#include <utility>
 
 namespace intrinsic::synth {
 namespace {
@@ -40,19 +41,20 @@ float cell_centre(int i, int n) { return (2.0f * static_cast<float>(i) + 1.0f) /
 
 }  // namespace
 
-Shader::Shader(const Scene& scene, const Lighting& lighting) : scene_(scene), lighting_(lighting) {
-  lighting.validate();
+Shader::Shader(const Scene& scene, Lighting lighting) : scene_(scene), lighting_(std::move(lighting)) {
+  lighting_.validate();
+  const Lighting& lights = lighting_;
   auto add_group = [&](std::size_t first) {
     PositionGroup group{first, positions_.size() - first, Aabb{}};
     for (std::size_t k = first; k < positions_.size(); ++k) group.bounds.extend(positions_[k].position);
     groups_.push_back(group);
   };
-  for (const PointLight& light : lighting.point_lights) {
+  for (const PointLight& light : lights.point_lights) {
     const std::size_t first = positions_.size();
     positions_.push_back({light.position, Vector3f::Zero(), light.intensity * light.color});
     add_group(first);
   }
-  for (const AreaLight& light : lighting.area_lights) {
+  for (const AreaLight& light : lights.area_lights) {
     const std::size_t first = positions_.size();
     const int n = light.samples_per_side;
     const Vector3f weight = light.intensity * light.color / static_cast<float>(n * n);
@@ -63,7 +65,7 @@ Shader::Shader(const Scene& scene, const Lighting& lighting) : scene_(scene), li
                               normal, weight});
     add_group(first);
   }
-  for (const DirectionalLight& light : lighting.directional_lights) {
+  for (const DirectionalLight& light : lights.directional_lights) {
     const int n = light.angular_radius > 0.0f ? light.samples_per_side : 1;
     const Vector3f weight = light.irradiance * light.color / static_cast<float>(n * n);
     const auto [e1, e2] = frame_around(light.direction);
@@ -79,7 +81,7 @@ Shader::Shader(const Scene& scene, const Lighting& lighting) : scene_(scene), li
       }
     }
   }
-  const SkyLight& sky = lighting.sky;
+  const SkyLight& sky = lights.sky;
   if (sky.strength > 0.0f) {
     // Equal solid angle 2π/K per direction: (1/π) Σ L V cos · 2π/K = Σ L V cos · 2/K.
     const int count = sky.rings * sky.segments;

@@ -71,9 +71,10 @@ TEST(DepthNoise, OutOfRangeAndInvalidStayInvalid) {
   const DepthNoiseOptions options;
   ImageF depth(kCamera.width, kCamera.height, 1, 7.0f);  // beyond z_max
   depth(10, 10) = 0.2f;                                   // before z_min
-  for (const float n : add_depth_noise(depth, kCamera, options, 1, 0).values()) EXPECT_EQ(n, 0.0f);
-  ImageF none(kCamera.width, kCamera.height, 1, 0.0f);
-  for (const float n : add_depth_noise(none, kCamera, options, 1, 0).values()) EXPECT_EQ(n, 0.0f);
+  const ImageF out_of_range = add_depth_noise(depth, kCamera, options, 1, 0);
+  for (const float n : out_of_range.values()) EXPECT_EQ(n, 0.0f);
+  const ImageF none = add_depth_noise(ImageF(kCamera.width, kCamera.height, 1, 0.0f), kCamera, options, 1, 0);
+  for (const float n : none.values()) EXPECT_EQ(n, 0.0f);
 }
 
 TEST(DepthNoise, DepthEdgesLosePixels) {
@@ -104,7 +105,8 @@ TEST(DepthNoise, HolesAreEllipticalBlobs) {
   options.min_hole_radius = options.max_hole_radius = 10.0;  // circles of radius 10
   ImageF flat(kCamera.width, kCamera.height, 1, 2.0f);
   int dropped = 0;
-  for (const float n : add_depth_noise(flat, kCamera, options, 2, 5).values()) dropped += n == 0.0f;
+  const ImageF noisy = add_depth_noise(flat, kCamera, options, 2, 5);
+  for (const float n : noisy.values()) dropped += n == 0.0f;
   // Three discs of ~pi 10^2 = 314 pixels, fewer where they overlap or leave the image.
   EXPECT_LE(dropped, 3 * 340);
   EXPECT_GE(dropped, 150);

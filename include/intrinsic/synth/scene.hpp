@@ -50,7 +50,7 @@ class Scene {
   const std::vector<Material>& materials() const { return materials_; }
   std::optional<int> find_object(const std::string& name) const;
 
-  // The nearest hit with t in (t_min, t_max).
+  // The nearest hit with t in (t_min, t_max); coincident surfaces tie to the lower object index.
   std::optional<Hit> trace(const Ray& ray, float t_min = 0.0f, float t_max = kInfinity) const;
   // Whether any surface lies along the ray with t in (t_min, t_max).
   bool occluded(const Ray& ray, float t_min, float t_max) const;

@@ -10,11 +10,13 @@
 namespace intrinsic::synth {
 
 // A Lighting turned into its fixed shadow-ray samples (see lighting.hpp), ready to shade many
-// points of one scene. Holds references: the scene and the lighting must outlive it.
+// points of one scene. Keeps a copy of the lighting and a reference to the scene, which must
+// outlive it.
 class Shader {
  public:
   // Throws InvalidArgument (Lighting::validate) for an invalid lighting.
-  Shader(const Scene& scene, const Lighting& lighting);
+  Shader(const Scene& scene, Lighting lighting);
+  Shader(Scene&&, Lighting) = delete;  // would dangle
 
   // The shading (per-channel factor on albedo) at a surface point with unit normal `normal`
   // (facing the side that is lit and seen). Each light's colour multiplies a scalar, so white
@@ -48,7 +50,7 @@ class Shader {
   };
 
   const Scene& scene_;
-  const Lighting& lighting_;
+  Lighting lighting_;
   std::vector<PositionSample> positions_;
   std::vector<PositionGroup> groups_;
   std::vector<DirectionSample> directions_;
