@@ -1,0 +1,67 @@
+#pragma once
+
+#include <string>
+
+namespace intrinsic::solver {
+
+// How the stroke auxiliaries s_i, r_i of eq. 7 are updated.
+enum class AuxiliaryUpdate {
+  // Section 6.2's flip-flop: before each IRLS step the auxiliaries are set in closed form to
+  // the weighted means of their strokes' pixels, then held fixed while the pixels are solved.
+  kFlipFlop,
+  // As kFlipFlop, and in addition each stroke's pixels and auxiliary move together by the
+  // exact minimiser of the energy along that joint direction (a one-dimensional coarse
+  // correction per stroke), which the flip-flop alone approaches only slowly under w_u = 1000.
+  kFlipFlopWithStrokeCorrection,
+};
+
+// The energy of Meka et al. 2017, eq. 3–8, and the schedule of its solver (section 6.2).
+// Defaults are the paper's values where it gives them (w_r, w_u, w_s, 5 levels, 7 IRLS x 7 PCG,
+// chroma sharpness 15); the regulariser weights come from the tuning in bench/RESULTS.md.
+struct IntrinsicOptions {
+  // Energy weights (eq. 3 and 5).
+  float w_reg = 1.0f;           // w_r
+  float w_user = 1000.0f;       // w_u
+  float w_stab = 10.0f;         // w_s
+  float w_sparsity = 1.0f;      // w_p: reflectance sparsity, eq. 6
+  float w_global = 0.05f;       // w_g: long-range chroma prior
+  float w_shading = 1.0f;       // w_m: shading smoothness across chroma edges
+  float w_chroma = 1.0f;        // w_c: reflectance chroma close to the input's
+
+  // Sparsity norm: sum of omega_cs * (|r(x) - r(y)|^2 + delta^2)^(p/2) (eq. 6 smoothed).
+  float p = 0.8f;
+  float delta = 0.02f;
+  float chroma_sharpness = 15.0f;  // omega_cs = exp(-chroma_sharpness * |c(x) - c(y)|)
+  // Shading smoothness weight per edge: (1 - omega_cs) + shading_floor.
+  float shading_floor = 0.1f;
+  // Long-range prior: pixels are grouped by chromaticity in square bins of this side (in the
+  // (r, g) chromaticity plane); each pixel is tied to its bin's mean reflectance, which equals
+  // tying every pair of pixels of the bin.
+  float chroma_bin_size = 0.02f;
+
+  // Pixels the fit term trusts less: any channel at or above `saturation` (clipped), or
+  // luminance below `dark` (noise dominated). Their fit weight is `unreliable_fit_weight`.
+  float saturation = 0.99f;
+  float dark = 0.002f;
+  float unreliable_fit_weight = 0.05f;
+
+  // Solver schedule.
+  int levels = 5;
+  int irls_iterations = 7;
+  int pcg_iterations = 7;
+  int min_level_side = 8;       // no pyramid level smaller than this
+  int tile_size = 32;           // side of the Schwarz sub-domains (pixels)
+  AuxiliaryUpdate auxiliary_update = AuxiliaryUpdate::kFlipFlop;
+
+  // When neither recolour strokes nor a reflectance model fix the global scale, shift the
+  // solution (r + c, s - c) so that this percentile of the per-pixel maximum albedo channel
+  // over solved pixels is 1.
+  float normalize_percentile = 0.99f;
+
+  // Throws InvalidArgument naming the bad field.
+  void validate() const;
+  // "w_p=1 w_g=0.05 ..." for metadata and reports.
+  std::string to_string() const;
+};
+
+}  // namespace intrinsic::solver

@@ -1,0 +1,11 @@
+intrinsic_add_module(NAME solver
+  SOURCES
+    intrinsic_energy.cpp
+    intrinsic_options.cpp
+    intrinsic_problem.cpp
+    intrinsic_solver.cpp
+    log_layers.cpp
+    quadratic_system.cpp
+  DEPENDS core strokes)
+# The solver's inner loops use `omp simd` reductions (vectorised, still deterministic).
+target_compile_options(intrinsic_solver PRIVATE -fopenmp-simd)

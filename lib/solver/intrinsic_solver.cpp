@@ -1,0 +1,156 @@
+#include "intrinsic/solver/intrinsic_solver.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/pyramid.hpp"
+#include "quadratic_system.hpp"
+
+namespace intrinsic::solver {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// r = i (or the model where it is trusted), s = mean over channels of i - r.
+LogLayers initial_layers(const IntrinsicEnergy& energy) {
+  LogLayers layers(energy.width(), energy.height());
+  const auto& li = energy.log_image();
+  for (std::size_t k = 0; k < layers.size(); ++k) {
+    const bool use_model = energy.has_model() && energy.model_confidence()[k] > 0.0f;
+    float residual = 0.0f;
+    for (int c = 0; c < 3; ++c) {
+      layers.r[c][k] = use_model ? energy.model()[c][k] : li[c][k];
+      residual += li[c][k] - layers.r[c][k];
+    }
+    layers.s[k] = residual / 3.0f;
+  }
+  return layers;
+}
+
+// The shift c that puts the given percentile of the solved pixels' max albedo channel at 1.
+double normalising_shift(const IntrinsicEnergy& energy, const LogLayers& layers, float percentile) {
+  std::vector<float> max_log;
+  max_log.reserve(layers.size());
+  for (std::size_t k = 0; k < layers.size(); ++k)
+    if (energy.fit_weight()[k] > 0.0f)
+      max_log.push_back(std::max({layers.r[0][k], layers.r[1][k], layers.r[2][k]}));
+  if (max_log.empty()) return 0.0;
+  const auto nth = static_cast<std::size_t>(percentile * static_cast<float>(max_log.size() - 1));
+  std::nth_element(max_log.begin(), max_log.begin() + static_cast<std::ptrdiff_t>(nth), max_log.end());
+  return -static_cast<double>(max_log[nth]);
+}
+
+}  // namespace
+
+std::string IntrinsicSummary::brief() const {
+  int irls = 0, pcg = 0;
+  if (!levels.empty()) irls = levels.back().irls_iterations;
+  if (!levels.empty() && irls > 0) pcg = levels.back().pcg_iterations / irls;
+  char text[160];
+  std::snprintf(text, sizeof text, "%zu levels, %dx%d IRLS/PCG, E %.4g -> %.4g, %.1f ms", levels.size(), irls,
+                pcg, initial_energy.total, final_energy.total, total_ms);
+  return text;
+}
+
+struct IntrinsicSolver::Workspace {
+  detail::QuadraticSystem system;
+};
+
+IntrinsicSolver::IntrinsicSolver(IntrinsicOptions options)
+    : options_(std::move(options)), workspace_(std::make_unique<Workspace>()) {
+  options_.validate();
+}
+IntrinsicSolver::~IntrinsicSolver() = default;
+IntrinsicSolver::IntrinsicSolver(IntrinsicSolver&&) noexcept = default;
+IntrinsicSolver& IntrinsicSolver::operator=(IntrinsicSolver&&) noexcept = default;
+
+IntrinsicProblem downsample(const IntrinsicProblem& problem) {
+  IntrinsicProblem out;
+  out.image = intrinsic::downsample(problem.image, PyramidFilter::kBox);
+  if (!problem.mask.empty()) {
+    out.mask = intrinsic::downsample(problem.mask, PyramidFilter::kBox);
+    for (float& v : out.mask.values()) v = v > 0.5f ? 1.0f : 0.0f;
+  }
+  if (!problem.strokes.empty()) out.strokes = strokes::downsample(problem.strokes);
+  if (!problem.model_confidence.empty()) {
+    out.reflectance_model = intrinsic::downsample(problem.reflectance_model, PyramidFilter::kBox);
+    out.model_confidence = intrinsic::downsample(problem.model_confidence, PyramidFilter::kBox);
+  }
+  return out;
+}
+
+IntrinsicResult IntrinsicSolver::solve(const IntrinsicProblem& problem) {
+  const Clock::time_point start = Clock::now();
+  problem.validate();
+  const IntrinsicOptions& o = options_;
+
+  std::vector<IntrinsicProblem> pyramid{problem};
+  while (static_cast<int>(pyramid.size()) < o.levels) {
+    const IntrinsicProblem& last = pyramid.back();
+    if (last.width() / 2 < o.min_level_side || last.height() / 2 < o.min_level_side) break;
+    pyramid.push_back(downsample(last));
+  }
+
+  IntrinsicResult result;
+  LogLayers layers;
+  for (int level = static_cast<int>(pyramid.size()) - 1; level >= 0; --level) {
+    const Clock::time_point level_start = Clock::now();
+    const IntrinsicEnergy energy(pyramid[level], o);
+    layers = layers.size() == 0 ? initial_layers(energy) : layers.resized(energy.width(), energy.height());
+    if (level == 0) result.summary.initial_energy = energy.evaluate(initial_layers(energy));
+
+    LevelSummary summary;
+    summary.width = energy.width();
+    summary.height = energy.height();
+    summary.energy_before = energy.evaluate(layers);
+    for (int it = 0; it < o.irls_iterations; ++it) {
+      // Flip-flop (section 6.2): auxiliaries in closed form, then the sparse IRLS step.
+      const IntrinsicEnergy::Auxiliaries aux = energy.optimal_auxiliaries(layers);
+      detail::assemble(energy, layers, aux, workspace_->system);
+      detail::schwarz_sweep(workspace_->system, layers, o.tile_size, o.pcg_iterations, (it % 2) * o.tile_size / 2);
+      if (o.auxiliary_update == AuxiliaryUpdate::kFlipFlopWithStrokeCorrection)
+        detail::correct_stroke_levels(workspace_->system, energy, aux, layers);
+      ++summary.irls_iterations;
+      summary.pcg_iterations += o.pcg_iterations;
+    }
+    summary.energy_after = energy.evaluate(layers);
+    summary.ms = ms_since(level_start);
+    result.summary.levels.push_back(summary);
+
+    if (level == 0) {
+      if (energy.scale_is_free()) {
+        const double shift = normalising_shift(energy, layers, o.normalize_percentile);
+        for (std::size_t k = 0; k < layers.size(); ++k) {
+          for (int c = 0; c < 3; ++c) layers.r[c][k] += static_cast<float>(shift);
+          layers.s[k] -= static_cast<float>(shift);
+        }
+        result.summary.scale_shift = shift;
+      }
+      result.summary.final_energy = energy.evaluate(layers);
+      result.albedo = layers.albedo();
+      result.shading = layers.shading();
+      // Unsolved pixels keep the input as albedo under unit shading.
+      for (std::size_t k = 0; k < layers.size(); ++k)
+        if (!energy.solved()[k]) {
+          for (int c = 0; c < 3; ++c) result.albedo.data()[3 * k + c] = std::max(0.0f, problem.image.data()[3 * k + c]);
+          result.shading.data()[k] = 1.0f;
+        }
+    }
+  }
+  result.log = std::move(layers);
+  result.summary.total_ms = ms_since(start);
+  return result;
+}
+
+IntrinsicResult decompose(const IntrinsicProblem& problem, const IntrinsicOptions& options) {
+  return IntrinsicSolver(options).solve(problem);
+}
+
+}  // namespace intrinsic::solver

@@ -1,0 +1,55 @@
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "intrinsic/solver/intrinsic_energy.hpp"
+#include "intrinsic/solver/log_layers.hpp"
+
+namespace intrinsic::solver::detail {
+
+// The IRLS surrogate of the energy at one level with the auxiliaries held fixed: a sparse
+// symmetric system A x = b over x = (r0, r1, r2, s) per pixel. Per pixel the diagonal block is
+//   [ alpha I + beta P    m 1 ]
+//   [ m 1^T               gamma ]      with P = I - 1 1^T / 3 (the chroma projector),
+// and each 4-neighbour edge couples r channels by -ar and s by -as. Stored as planes.
+struct QuadraticSystem {
+  int width = 0;
+  int height = 0;
+  std::vector<float> alpha, beta, m, gamma;
+  std::vector<float> ar_right, ar_down, as_right, as_down;
+  std::array<std::vector<float>, 4> rhs;
+
+  void resize(int w, int h);
+  std::size_t size() const { return m.size(); }
+};
+
+// Fills `system` from the energy: IRLS weights of eq. 6 at `current`, auxiliaries `aux`.
+void assemble(const IntrinsicEnergy& energy, const LogLayers& current,
+              const IntrinsicEnergy::Auxiliaries& aux, QuadraticSystem& system);
+
+// One multiplicative Schwarz sweep over square tiles of side `tile_size`, coloured like a
+// checkerboard: all tiles of one colour are solved in parallel, each by `pcg_iterations` steps
+// of block-Jacobi preconditioned CG on its own unknowns with the neighbouring tiles' values
+// fixed, then the other colour. Every step lowers the quadratic, so the sweep does too. The tile
+// grid is shifted by `offset` pixels (callers alternate it so that tile seams move).
+void schwarz_sweep(const QuadraticSystem& system, LogLayers& x, int tile_size, int pcg_iterations,
+                   int offset = 0);
+
+// 0.5 x^T A x - b^T x, for tests of the sweep.
+double quadratic_value(const QuadraticSystem& system, const LogLayers& x);
+
+}  // namespace intrinsic::solver::detail
+
+namespace intrinsic::solver::detail {
+
+// A coarse correction for the flip-flop (section 6.2), whose auxiliaries, held fixed while
+// w_u = 1000 pins a stroke's pixels to them, let a stroke's overall level move only slowly. For
+// each constant-shading (constant-reflectance) stroke, its pixels' shading rises (falls) and
+// their reflectance falls (rises) by one common t, with the auxiliary following, so that the
+// fit and the stroke's own term are unchanged; t is the exact minimiser of the surrogate
+// `system` along that direction. Recolour strokes are fixed and not moved.
+void correct_stroke_levels(const QuadraticSystem& system, const IntrinsicEnergy& energy,
+                           const IntrinsicEnergy::Auxiliaries& aux, LogLayers& x);
+
+}  // namespace intrinsic::solver::detail

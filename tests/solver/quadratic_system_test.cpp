@@ -1,0 +1,111 @@
+#include "quadratic_system.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+#include <random>
+
+#include "intrinsic/core/parallel.hpp"
+
+#include "intrinsic/solver/intrinsic_energy.hpp"
+
+namespace intrinsic::solver {
+namespace {
+
+// A small random problem: two-colour blocks under a smooth ramp, with a shading stroke.
+IntrinsicProblem random_problem(int w, int h, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.05f, 0.95f);
+  IntrinsicProblem problem;
+  problem.image = ImageF(w, h, 3);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) problem.image(x, y, c) = u(rng);
+  problem.strokes = strokes::StrokeMap(w, h);
+  problem.strokes.constraints.push_back({io::StrokeType::kConstantShading, Eigen::Vector3f::Zero()});
+  for (int y = 2; y < 6; ++y)
+    for (int x = 2; x < 6; ++x) problem.strokes.id(x, y) = 1, problem.strokes.weight(x, y) = 0.5f;
+  return problem;
+}
+
+// The system as an explicit sparse matrix, unknown order (pixel, channel).
+Eigen::SparseMatrix<double> to_sparse(const detail::QuadraticSystem& s, Eigen::VectorXd& b) {
+  const int w = s.width, h = s.height;
+  const int n = w * h;
+  std::vector<Eigen::Triplet<double>> t;
+  b.resize(4 * n);
+  for (int k = 0; k < n; ++k) {
+    for (int c = 0; c < 3; ++c) {
+      for (int d = 0; d < 3; ++d) t.emplace_back(4 * k + c, 4 * k + d, s.beta[k] * ((c == d ? 1.0 : 0.0) - 1.0 / 3.0));
+      t.emplace_back(4 * k + c, 4 * k + c, s.alpha[k]);
+      t.emplace_back(4 * k + c, 4 * k + 3, s.m[k]);
+      t.emplace_back(4 * k + 3, 4 * k + c, s.m[k]);
+    }
+    t.emplace_back(4 * k + 3, 4 * k + 3, s.gamma[k]);
+    for (int c = 0; c < 4; ++c) b[4 * k + c] = s.rhs[c][k];
+    const int x = k % w, y = k / w;
+    auto edge = [&](int j, double ar, double as) {
+      for (int c = 0; c < 3; ++c) t.emplace_back(4 * k + c, 4 * j + c, -ar), t.emplace_back(4 * j + c, 4 * k + c, -ar);
+      t.emplace_back(4 * k + 3, 4 * j + 3, -as);
+      t.emplace_back(4 * j + 3, 4 * k + 3, -as);
+    };
+    if (x + 1 < w) edge(k + 1, s.ar_right[k], s.as_right[k]);
+    if (y + 1 < h) edge(k + w, s.ar_down[k], s.as_down[k]);
+  }
+  Eigen::SparseMatrix<double> a(4 * n, 4 * n);
+  a.setFromTriplets(t.begin(), t.end());
+  return a;
+}
+
+TEST(SchwarzSweep, LowersTheQuadraticAndConvergesToTheDirectSolution) {
+  IntrinsicOptions options;
+  const IntrinsicProblem problem = random_problem(23, 17, 3);
+  const IntrinsicEnergy energy(problem, options);
+  LogLayers x(23, 17);
+  for (int c = 0; c < 3; ++c) x.r[c] = energy.log_image()[c];
+  detail::QuadraticSystem system;
+  detail::assemble(energy, x, energy.optimal_auxiliaries(x), system);
+
+  Eigen::VectorXd b;
+  const Eigen::SparseMatrix<double> a = to_sparse(system, b);
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> direct(a);
+  ASSERT_EQ(direct.info(), Eigen::Success);
+  const Eigen::VectorXd exact = direct.solve(b);
+  const double minimum = 0.5 * exact.dot(a * exact) - b.dot(exact);
+
+  double previous = detail::quadratic_value(system, x);
+  for (int sweep = 0; sweep < 200; ++sweep) {
+    detail::schwarz_sweep(system, x, 8, 7, sweep % 3);
+    const double value = detail::quadratic_value(system, x);
+    EXPECT_LE(value, previous + 1e-6 * std::abs(previous)) << "sweep " << sweep;
+    previous = value;
+  }
+  EXPECT_NEAR(previous, minimum, 1e-5 * std::abs(minimum));
+  double worst = 0.0;
+  for (int k = 0; k < 23 * 17; ++k) {
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(x.r[c][k] - exact[4 * k + c]));
+    worst = std::max(worst, std::abs(x.s[k] - exact[4 * k + 3]));
+  }
+  EXPECT_LT(worst, 1e-3);
+}
+
+TEST(SchwarzSweep, IsIndependentOfTheThreadCount) {
+  IntrinsicOptions options;
+  const IntrinsicProblem problem = random_problem(40, 30, 5);
+  const IntrinsicEnergy energy(problem, options);
+  auto run = [&](int threads) {
+    ScopedThreadCount scope(threads);
+    LogLayers x(40, 30);
+    detail::QuadraticSystem system;
+    detail::assemble(energy, x, energy.optimal_auxiliaries(x), system);
+    detail::schwarz_sweep(system, x, 8, 5);
+    return x;
+  };
+  const LogLayers one = run(1), two = run(2);
+  EXPECT_EQ(one.s, two.s);
+  EXPECT_EQ(one.r[1], two.r[1]);
+}
+
+}  // namespace
+}  // namespace intrinsic::solver
