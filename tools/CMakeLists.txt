@@ -12,3 +12,5 @@ function(intrinsic_add_tool name)
   intrinsic_set_warnings(${name})
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()
+
+intrinsic_add_tool(intrinsic-image LIBS intrinsic_solver intrinsic_io)

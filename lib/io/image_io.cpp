@@ -79,6 +79,30 @@ ImageF read_image(const fs::path& path, std::optional<ColorEncoding> encoding) {
   return image;
 }
 
+ImageF read_rgb(const fs::path& path, std::optional<ColorEncoding> encoding) {
+  const ImageF image = read_image(path, encoding);
+  const int n = image.channels();
+  if (n == 3) return image;
+  if (n < 1 || n > 4) throw IoError(path.string() + ": expected 1 to 4 channels, found " + std::to_string(n));
+  ImageF rgb(image.width(), image.height(), 3);
+  for (std::size_t k = 0; k < image.pixel_count(); ++k)
+    for (int c = 0; c < 3; ++c) rgb.data()[3 * k + c] = image.data()[k * n + (n <= 2 ? 0 : c)];
+  return rgb;
+}
+
+ImageF read_mask(const fs::path& path) {
+  const ImageF image = read_image(path, ColorEncoding::kLinear);
+  const int n = image.channels();
+  const int color_channels = n == 2 ? 1 : std::min(n, 3);
+  ImageF mask(image.width(), image.height(), 1);
+  for (std::size_t k = 0; k < image.pixel_count(); ++k) {
+    bool inside = false;
+    for (int c = 0; c < color_channels; ++c) inside = inside || image.data()[k * n + c] != 0.0f;
+    mask.data()[k] = inside ? 1.0f : 0.0f;
+  }
+  return mask;
+}
+
 ImageU16 read_image_u16(const fs::path& path) {
   const ImageInfo info = read_image_info(path);
   if (info.is_float || info.bits_per_channel > 16)

@@ -1,5 +1,6 @@
 intrinsic_add_module(NAME solver
   SOURCES
+    baselines.cpp
     intrinsic_energy.cpp
     intrinsic_options.cpp
     intrinsic_problem.cpp

@@ -30,6 +30,14 @@ ImageInfo read_image_info(const std::filesystem::path& path);
 ImageF read_image(const std::filesystem::path& path,
                   std::optional<ColorEncoding> encoding = std::nullopt);
 
+// read_image as exactly three colour channels: grey (and grey + alpha) files are replicated
+// to RGB, a 4th (alpha) channel is dropped; other channel counts raise IoError naming the file.
+ImageF read_rgb(const std::filesystem::path& path, std::optional<ColorEncoding> encoding = std::nullopt);
+
+// A mask image as one channel of 0 and 1: a pixel is inside (1) when any of its colour
+// channels (all but a 4th, alpha) is non-zero.
+ImageF read_mask(const std::filesystem::path& path);
+
 // The raw integer values of an 8- or 16-bit file, unscaled (depth maps; 16-bit containers
 // holding 8-bit values). Throws IoError for float files.
 ImageU16 read_image_u16(const std::filesystem::path& path);

@@ -1,0 +1,191 @@
+// intrinsic-image: decomposes one image, or every image of a folder, into albedo and shading
+// layers (EXR, with sRGB PNG previews beside it).
+#include <algorithm>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/progress.hpp"
+#include "common/tool_main.hpp"
+#include "intrinsic/core/color.hpp"
+#include "intrinsic/core/error.hpp"
+#include "intrinsic/io/image_io.hpp"
+#include "intrinsic/io/layers.hpp"
+#include "intrinsic/io/stroke_file.hpp"
+#include "intrinsic/solver/baselines.hpp"
+#include "intrinsic/solver/intrinsic_solver.hpp"
+#include "intrinsic/strokes/rasterize.hpp"
+
+namespace fs = std::filesystem;
+using namespace intrinsic;
+
+namespace {
+
+struct Settings {
+  fs::path input, output, strokes, scribbles, mask, preview;
+  std::string method = "meka";
+  std::string encoding = "auto";
+  bool previews = true;
+  solver::IntrinsicOptions options;
+  solver::RetinexOptions retinex;
+};
+
+std::optional<ColorEncoding> parse_encoding(const std::string& name) {
+  if (name == "auto") return std::nullopt;
+  if (name == "srgb") return ColorEncoding::kSrgb;
+  if (name == "linear") return ColorEncoding::kLinear;
+  return ColorEncoding::kGamma22;  // "gamma2.2"; CLI11 checks the set
+}
+
+// Input | albedo | shading side by side, shading scaled as the previews scale it.
+void write_strip(const fs::path& path, const io::IntrinsicLayers& layers) {
+  const int w = layers.input.width(), h = layers.input.height();
+  float top = 0.0f;
+  std::vector<float> values(layers.shading.values().begin(), layers.shading.values().end());
+  if (!values.empty()) {
+    const auto nth = values.begin() + static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(values.size() - 1));
+    std::nth_element(values.begin(), nth, values.end());
+    top = *nth;
+  }
+  ImageF strip(3 * w, h, 3);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) {
+        strip(x, y, c) = layers.input(x, y, c);
+        strip(x + w, y, c) = layers.albedo(x, y, c);
+        const float s = layers.shading(x, y, layers.shading.channels() == 3 ? c : 0);
+        strip(x + 2 * w, y, c) = top > 0.0f ? s / top : s;
+      }
+  io::write_png(path, strip);
+}
+
+// Decomposes one image and writes its EXR (and previews); returns a one-line summary.
+std::string decompose_file(const fs::path& input, const fs::path& output, const Settings& settings) {
+  solver::IntrinsicProblem problem;
+  problem.image = io::read_rgb(input, parse_encoding(settings.encoding));
+  if (!settings.mask.empty()) {
+    problem.mask = io::read_mask(settings.mask);
+    if (!problem.mask.same_size(problem.image))
+      throw InvalidArgument(settings.mask.string() + ": mask size differs from " + input.string());
+  }
+  if (!settings.strokes.empty() || !settings.scribbles.empty()) {
+    const std::vector<io::Stroke> strokes = settings.strokes.empty() ? io::read_scribbles(settings.scribbles)
+                                                                     : io::read_strokes(settings.strokes);
+    problem.strokes = strokes::rasterize(strokes, problem.width(), problem.height());
+  }
+
+  solver::IntrinsicResult result;
+  if (settings.method == "meka") {
+    result = solver::decompose(problem, settings.options);
+  } else if (settings.method == "retinex") {
+    result = solver::color_retinex(problem, settings.retinex);
+  } else {
+    result = solver::constant_shading(problem);
+  }
+
+  io::IntrinsicLayers layers;
+  layers.input = problem.image;
+  layers.albedo = result.albedo;
+  layers.shading = result.shading;
+  layers.mask = problem.mask;
+  if (!problem.strokes.empty()) layers.stroke_id = problem.strokes.id;
+  layers.metadata["method"] = settings.method;
+  layers.metadata["source"] = input.filename().string();
+  layers.metadata["options"] = settings.method == "meka" ? settings.options.to_string()
+                               : settings.method == "retinex"
+                                   ? "threshold_gray=" + std::to_string(settings.retinex.threshold_gray) +
+                                         " threshold_color=" + std::to_string(settings.retinex.threshold_color)
+                                   : "";
+  layers.metadata["normalisation"] = "albedo scaled so that its 99th percentile of max(R,G,B) is 1";
+  io::write_layers(output, layers);
+  if (settings.previews) io::write_previews(fs::path(output).replace_extension(), layers);
+  if (!settings.preview.empty()) write_strip(settings.preview, layers);
+  return settings.method == "meka" ? result.summary.brief()
+                                   : settings.method + ", " + std::to_string(result.summary.total_ms) + " ms";
+}
+
+int run(const Settings& settings) {
+  if (!fs::exists(settings.input)) throw IoError(settings.input.string() + ": no such file or folder");
+  if (!fs::is_directory(settings.input)) {
+    if (fs::is_directory(settings.output))
+      throw InvalidArgument(settings.output.string() + ": is a folder; give the output EXR's path");
+    std::cout << settings.input.filename().string() << ": " << decompose_file(settings.input, settings.output, settings)
+              << "\n";
+    return 0;
+  }
+
+  if (!settings.strokes.empty() || !settings.scribbles.empty() || !settings.mask.empty() || !settings.preview.empty())
+    throw InvalidArgument("--strokes, --scribbles, --mask and --preview apply to a single input image, not a folder");
+  std::vector<fs::path> inputs;
+  for (const auto& entry : fs::directory_iterator(settings.input))
+    if (entry.is_regular_file() && io::is_image_file(entry.path())) inputs.push_back(entry.path());
+  std::sort(inputs.begin(), inputs.end());
+  if (inputs.empty()) throw IoError(settings.input.string() + ": no images (PNG, JPEG, EXR, TIFF) in this folder");
+  fs::create_directories(settings.output);
+
+  std::vector<std::string> failures;
+  tools::Progress progress("decomposing", inputs.size());
+  for (const fs::path& input : inputs) {
+    try {
+      decompose_file(input, settings.output / (input.stem().string() + ".exr"), settings);
+    } catch (const std::exception& e) {
+      failures.push_back(e.what());
+    }
+    progress.advance();
+  }
+  progress.finish();
+  for (const std::string& failure : failures) std::cerr << "error: " << failure << "\n";
+  std::cout << inputs.size() - failures.size() << " of " << inputs.size() << " images decomposed into "
+            << settings.output.string() << "\n";
+  return failures.empty() ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Settings s;
+  CLI::App app{
+      "Decompose an image into albedo (reflectance) and grey shading, image = albedo x shading.\n"
+      "Writes an EXR with layers R,G,B (input, linear), albedo.*, shading.* (and stroke.id, mask.Y\n"
+      "when given) plus sRGB previews <out>.albedo.png, <out>.shading.png, <out>.input.png.\n"
+      "With a folder as INPUT, every image in it is decomposed into OUT/<stem>.exr.",
+      "intrinsic-image"};
+  app.add_option("input", s.input, "Input image (PNG 8/16-bit, JPEG, TIFF: sRGB; EXR: linear) or a folder")
+      ->required();
+  app.add_option("-o,--output", s.output, "Output EXR (or folder, when INPUT is a folder)")->required();
+  auto* strokes = app.add_option("--strokes", s.strokes, "User strokes, JSON (docs/strokes.md)")->check(CLI::ExistingFile);
+  app.add_option("--scribbles", s.scribbles, "User strokes as a scribble mask PNG (docs/strokes.md)")
+      ->check(CLI::ExistingFile)
+      ->excludes(strokes);
+  app.add_option("--mask", s.mask, "Solve only where this image is non-zero")->check(CLI::ExistingFile);
+  app.add_option("--preview", s.preview, "Also write input | albedo | shading side by side to this PNG");
+  app.add_flag("!--no-previews", s.previews, "Do not write the PNG previews beside the EXR");
+  app.add_option("--method", s.method, "meka (the solver), retinex (Color Retinex baseline), constant (albedo = image)")
+      ->check(CLI::IsMember({"meka", "retinex", "constant"}))
+      ->capture_default_str();
+  app.add_option("--input-encoding", s.encoding, "How integer inputs map to linear: auto (sRGB), srgb, linear, gamma2.2")
+      ->check(CLI::IsMember({"auto", "srgb", "linear", "gamma2.2"}))
+      ->capture_default_str();
+  auto& o = s.options;
+  app.add_option("--levels", o.levels, "Coarse-to-fine pyramid levels")->capture_default_str();
+  app.add_option("--irls", o.irls_iterations, "IRLS iterations per level")->capture_default_str();
+  app.add_option("--pcg", o.pcg_iterations, "PCG iterations per IRLS iteration")->capture_default_str();
+  app.add_option("--tile", o.tile_size, "Side of the solver's sub-domains (pixels)")->capture_default_str();
+  app.add_option("--p", o.p, "Reflectance sparsity norm p (eq. 6)")->capture_default_str();
+  app.add_option("--w-sparsity", o.w_sparsity, "Weight of reflectance sparsity")->capture_default_str();
+  app.add_option("--w-global", o.w_global, "Weight of the long-range chroma prior")->capture_default_str();
+  app.add_option("--w-shading", o.w_shading, "Weight of shading smoothness")->capture_default_str();
+  app.add_option("--w-chroma", o.w_chroma, "Weight of reflectance chroma")->capture_default_str();
+  app.add_option("--w-user", o.w_user, "Weight of user strokes (eq. 7)")->capture_default_str();
+  app.add_option("--retinex-gray", s.retinex.threshold_gray, "Color Retinex grey-gradient threshold")->capture_default_str();
+  app.add_option("--retinex-color", s.retinex.threshold_color, "Color Retinex chroma-gradient threshold")
+      ->capture_default_str();
+  tools::add_threads_option(app);
+  return tools::run_tool(app, argc, argv, [&] {
+    s.options.validate();
+    s.retinex.validate();
+    return run(s);
+  });
+}
