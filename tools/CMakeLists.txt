@@ -13,4 +13,5 @@ function(intrinsic_add_tool name)
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()
 
+intrinsic_add_tool(intrinsic-eval LIBS intrinsic_eval nlohmann_json::nlohmann_json)
 intrinsic_add_tool(intrinsic-image LIBS intrinsic_solver intrinsic_io)
