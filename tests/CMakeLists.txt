@@ -24,11 +24,9 @@ target_compile_definitions(intrinsic_test_support PUBLIC
 
 add_subdirectory(core)
 add_subdirectory(io)
-<<<<<<< HEAD
+add_subdirectory(strokes)
 add_subdirectory(solver)
-=======
 add_subdirectory(eval)
->>>>>>> main
 
 add_test(NAME layering
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DLAYERS_FILE=${PROJECT_BINARY_DIR}/layers.txt

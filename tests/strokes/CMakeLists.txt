@@ -1,0 +1,1 @@
+intrinsic_add_test(strokes rasterize_test)
