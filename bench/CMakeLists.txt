@@ -3,3 +3,15 @@ find_package(benchmark REQUIRED)
 add_executable(bench_eval eval_bench.cpp)
 target_link_libraries(bench_eval PRIVATE intrinsic_eval benchmark::benchmark_main)
 intrinsic_set_warnings(bench_eval)
+
+add_executable(bench_intrinsic_image intrinsic_image_bench.cpp)
+target_link_libraries(bench_intrinsic_image PRIVATE intrinsic_solver intrinsic_eval intrinsic_io)
+intrinsic_set_warnings(bench_intrinsic_image)
+
+add_executable(bench_intrinsic_speed intrinsic_speed_bench.cpp)
+target_link_libraries(bench_intrinsic_speed PRIVATE intrinsic_solver intrinsic_io)
+intrinsic_set_warnings(bench_intrinsic_speed)
+
+add_executable(bench_intrinsic_strokes intrinsic_strokes_bench.cpp)
+target_link_libraries(bench_intrinsic_strokes PRIVATE intrinsic_solver intrinsic_eval intrinsic_io)
+intrinsic_set_warnings(bench_intrinsic_strokes)

@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <sstream>
 
 #include "intrinsic/core/color.hpp"
+#include "fast_math.hpp"
 #include "intrinsic/core/parallel.hpp"
 
 namespace intrinsic::solver {
@@ -71,18 +71,19 @@ IntrinsicEnergy::IntrinsicEnergy(const IntrinsicProblem& problem, const Intrinsi
       if (y + 1 < height_) set_edge(k, k + width_, chroma_down_[k], shading_down_[k]);
     }
 
-  // Chroma bins of the long-range prior, numbered in order of first appearance.
+  // Chroma bins of the long-range prior over the (r, g) chromaticity square, numbered in order
+  // of first appearance.
   chroma_bin_.assign(n, -1);
-  std::map<std::int64_t, std::int32_t> bins;
-  const auto side = static_cast<std::int64_t>(std::ceil(1.0f / options.chroma_bin_size)) + 1;
+  const auto side = static_cast<std::size_t>(std::ceil(1.0f / options.chroma_bin_size)) + 1;
+  std::vector<std::int32_t> bin_of_cell(side * side, -1);
   for (std::size_t k = 0; k < n; ++k) {
     if (fit_weight_[k] <= 0.0f) continue;
-    const auto bx = static_cast<std::int64_t>(chroma[k].x() / options.chroma_bin_size);
-    const auto by = static_cast<std::int64_t>(chroma[k].y() / options.chroma_bin_size);
-    const auto [it, inserted] = bins.try_emplace(bx * side + by, static_cast<std::int32_t>(bins.size()));
-    chroma_bin_[k] = it->second;
+    const auto bx = std::min(side - 1, static_cast<std::size_t>(chroma[k].x() / options.chroma_bin_size));
+    const auto by = std::min(side - 1, static_cast<std::size_t>(chroma[k].y() / options.chroma_bin_size));
+    std::int32_t& bin = bin_of_cell[bx * side + by];
+    if (bin < 0) bin = static_cast<std::int32_t>(bin_count_++);
+    chroma_bin_[k] = bin;
   }
-  bin_count_ = bins.size();
 
   // Strokes.
   stroke_id_.assign(n, 0);
@@ -129,8 +130,7 @@ float IntrinsicEnergy::sparsity_cost(float t) const {
 }
 
 float IntrinsicEnergy::sparsity_weight(float t) const {
-  const float d2 = options_.delta * options_.delta;
-  return 0.5f * options_.p * std::pow(t + d2, 0.5f * options_.p - 1.0f);
+  return detail::irls_weight(t, options_.p, options_.delta * options_.delta);
 }
 
 IntrinsicEnergy::Auxiliaries IntrinsicEnergy::optimal_auxiliaries(const LogLayers& layers) const {

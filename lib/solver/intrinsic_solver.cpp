@@ -109,18 +109,18 @@ IntrinsicResult IntrinsicSolver::solve(const IntrinsicProblem& problem) {
     LevelSummary summary;
     summary.width = energy.width();
     summary.height = energy.height();
-    summary.energy_before = energy.evaluate(layers);
+    if (o.trace_energy) summary.energy_before = energy.evaluate(layers);
     for (int it = 0; it < o.irls_iterations; ++it) {
       // Flip-flop (section 6.2): auxiliaries in closed form, then the sparse IRLS step.
       const IntrinsicEnergy::Auxiliaries aux = energy.optimal_auxiliaries(layers);
       detail::assemble(energy, layers, aux, workspace_->system);
       detail::schwarz_sweep(workspace_->system, layers, o.tile_size, o.pcg_iterations, (it % 2) * o.tile_size / 2);
       if (o.auxiliary_update == AuxiliaryUpdate::kFlipFlopWithStrokeCorrection)
-        detail::correct_stroke_levels(workspace_->system, energy, aux, layers);
+        detail::correct_strokes(workspace_->system, energy, aux, layers);
       ++summary.irls_iterations;
       summary.pcg_iterations += o.pcg_iterations;
     }
-    summary.energy_after = energy.evaluate(layers);
+    if (o.trace_energy) summary.energy_after = energy.evaluate(layers);
     summary.ms = ms_since(level_start);
     result.summary.levels.push_back(summary);
 

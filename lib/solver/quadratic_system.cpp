@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Dense>
+
+#include "fast_math.hpp"
 #include "intrinsic/core/parallel.hpp"
 
 namespace intrinsic::solver::detail {
@@ -24,19 +27,53 @@ void assemble(const IntrinsicEnergy& energy, const LogLayers& current,
   const float smooth = o.w_reg * o.w_shading;
   const float global = o.w_reg * o.w_global;
   const float chroma = o.w_reg * o.w_chroma;
+  const float delta2 = o.delta * o.delta;
   const auto& r = current.r;
   const auto& li = energy.log_image();
 
   // Edge couplings first: the diagonal needs all four edges of a pixel.
   parallel_for(h, [&](std::int64_t y0, std::int64_t y1) {
+    for (std::int64_t y = y0; y < y1; ++y) {
+      const std::size_t row = static_cast<std::size_t>(y) * w;
+      const float* __restrict r0 = r[0].data() + row;
+      const float* __restrict r1 = r[1].data() + row;
+      const float* __restrict r2 = r[2].data() + row;
+      const float* __restrict chroma_right = energy.chroma_weight_right().data() + row;
+      const float* __restrict chroma_down = energy.chroma_weight_down().data() + row;
+      const float* __restrict shading_right = energy.shading_weight_right().data() + row;
+      const float* __restrict shading_down = energy.shading_weight_down().data() + row;
+      float* __restrict ar_right = sys.ar_right.data() + row;
+      float* __restrict ar_down = sys.ar_down.data() + row;
+      float* __restrict as_right = sys.as_right.data() + row;
+      float* __restrict as_down = sys.as_down.data() + row;
+      // Edge weights are 0 where an edge leaves the grid; the last row's down edges and the
+      // last column's right edge read their own pixel instead, harmlessly.
+      const std::size_t down = y + 1 < h ? static_cast<std::size_t>(w) : 0;
+      const int last = w - 1;
+#pragma omp simd
+      for (int x = 0; x < last; ++x) {
+        const float a0 = r0[x] - r0[x + 1], a1 = r1[x] - r1[x + 1], a2 = r2[x] - r2[x + 1];
+        ar_right[x] = sparsity * chroma_right[x] * irls_weight(a0 * a0 + a1 * a1 + a2 * a2, o.p, delta2);
+      }
+      ar_right[last] = 0.0f;
+#pragma omp simd
+      for (int x = 0; x < w; ++x) {
+        const float b0 = r0[x] - r0[x + down], b1 = r1[x] - r1[x + down], b2 = r2[x] - r2[x + down];
+        ar_down[x] = sparsity * chroma_down[x] * irls_weight(b0 * b0 + b1 * b1 + b2 * b2, o.p, delta2);
+        as_right[x] = smooth * shading_right[x];
+        as_down[x] = smooth * shading_down[x];
+      }
+    }
+  });
+
+  parallel_for(h, [&](std::int64_t y0, std::int64_t y1) {
     for (std::int64_t y = y0; y < y1; ++y)
       for (int x = 0; x < w; ++x) {
         const std::size_t k = static_cast<std::size_t>(y) * w + x;
         auto irls = [&](std::size_t j, float omega) {
-          if (omega <= 0.0f) return 0.0f;
           float d2 = 0.0f;
           for (int c = 0; c < 3; ++c) d2 += (r[c][k] - r[c][j]) * (r[c][k] - r[c][j]);
-          return sparsity * omega * energy.sparsity_weight(d2);
+          return sparsity * omega * irls_weight(d2, o.p, delta2);
         };
         sys.ar_right[k] = x + 1 < w ? irls(k + 1, energy.chroma_weight_right()[k]) : 0.0f;
         sys.ar_down[k] = y + 1 < h ? irls(k + w, energy.chroma_weight_down()[k]) : 0.0f;
@@ -127,13 +164,15 @@ struct TileBuffers {
     (z2) = ((g2) - mean_) * pre_perp[k] + zbar_;                              \
   } while (false)
 
-void solve_tile(const QuadraticSystem& sys, LogLayers& x, int x0, int y0, int x1, int y1,
-                int iterations, TileBuffers& t) {
+// Compiled twice, for AVX2 and for the baseline, and picked at run time: the sub-domain solves
+// are where the solver spends its time.
+__attribute__((target_clones("avx2", "default"))) void solve_tile(const QuadraticSystem& sys, LogLayers& x, int x0,
+                                                                   int y0, int x1, int y1, int iterations,
+                                                                   TileBuffers& t) {
   const int tw = x1 - x0, th = y1 - y0;
   const int pw = tw + 2;  // padded row stride
   const std::size_t padded = static_cast<std::size_t>(pw) * (th + 2);
   t.resize(padded);
-  std::fill(t.storage.begin(), t.storage.begin() + static_cast<std::ptrdiff_t>(padded * TileBuffers::kPlaneCount), 0.0f);
 
   float* __restrict diag = t.plane(TileBuffers::kDiag);
   float* __restrict beta = t.plane(TileBuffers::kBeta);
@@ -154,6 +193,9 @@ void solve_tile(const QuadraticSystem& sys, LogLayers& x, int x0, int y0, int x1
     p[c] = t.plane(TileBuffers::kP0 + c);
     q[c] = t.plane(TileBuffers::kQ0 + c);
     delta[c] = t.plane(TileBuffers::kDelta0 + c);
+    // The search direction's zero border stands for the fixed neighbouring tiles.
+    std::fill(p[c], p[c] + padded, 0.0f);
+    std::fill(delta[c], delta[c] + padded, 0.0f);
   }
 
   const int w = sys.width, h = sys.height;
@@ -171,8 +213,11 @@ void solve_tile(const QuadraticSystem& sys, LogLayers& x, int x0, int y0, int x1
       beta[k] = b;
       mm[k] = m;
       gamma[k] = gm;
-      if (lx + 1 < tw) ar_right[k] = sys.ar_right[g], as_right[k] = sys.as_right[g];
-      if (ly + 1 < th) ar_down[k] = sys.ar_down[g], as_down[k] = sys.as_down[g];
+      // Couplings to pixels outside the tile are left out: those neighbours are fixed.
+      ar_right[k] = lx + 1 < tw ? sys.ar_right[g] : 0.0f;
+      as_right[k] = lx + 1 < tw ? sys.as_right[g] : 0.0f;
+      ar_down[k] = ly + 1 < th ? sys.ar_down[g] : 0.0f;
+      as_down[k] = ly + 1 < th ? sys.as_down[g] : 0.0f;
       // Regularised so that pixels constrained by the fit alone (singular block) stay finite.
       const float ra = alpha * 1.0001f + 1e-6f, rg = gm * 1.0001f + 1e-6f;
       const float det = ra * rg - 3.0f * m * m;
@@ -211,48 +256,61 @@ void solve_tile(const QuadraticSystem& sys, LogLayers& x, int x0, int y0, int x1
   for (int it = 0; it < iterations && rz > 1e-30 && rz > 1e-14 * rz0; ++it) {
     // q = A_tile p, and p.q.
     double pq = 0.0;
-    for (int ly = 1; ly <= th; ++ly) {
-      const std::size_t row = static_cast<std::size_t>(ly) * pw;
-      float row_sum = 0.0f;
+    {
+      const float* __restrict p0 = p[0], * __restrict p1 = p[1], * __restrict p2 = p[2], * __restrict p3 = p[3];
+      float* __restrict q0 = q[0], * __restrict q1 = q[1], * __restrict q2 = q[2], * __restrict q3 = q[3];
+      for (int ly = 1; ly <= th; ++ly) {
+        const std::size_t row = static_cast<std::size_t>(ly) * pw;
+        float row_sum = 0.0f;
 #pragma omp simd reduction(+ : row_sum)
-      for (std::size_t k = row + 1; k <= row + tw; ++k) {
-        const float p0 = p[0][k], p1 = p[1][k], p2 = p[2][k], ps = p[3][k];
-        const float mean = (p0 + p1 + p2) * (1.0f / 3.0f);
-        const float arr = ar_right[k], arl = ar_right[k - 1], ard = ar_down[k], aru = ar_down[k - pw];
-        const float d = diag[k], b = beta[k], m = mm[k];
-        const float q0 = d * p0 + b * (p0 - mean) + m * ps - arr * p[0][k + 1] - arl * p[0][k - 1] -
-                         ard * p[0][k + pw] - aru * p[0][k - pw];
-        const float q1 = d * p1 + b * (p1 - mean) + m * ps - arr * p[1][k + 1] - arl * p[1][k - 1] -
-                         ard * p[1][k + pw] - aru * p[1][k - pw];
-        const float q2 = d * p2 + b * (p2 - mean) + m * ps - arr * p[2][k + 1] - arl * p[2][k - 1] -
-                         ard * p[2][k + pw] - aru * p[2][k - pw];
-        const float q3 = 3.0f * m * mean + gamma[k] * ps - as_right[k] * p[3][k + 1] -
-                         as_right[k - 1] * p[3][k - 1] - as_down[k] * p[3][k + pw] - as_down[k - pw] * p[3][k - pw];
-        q[0][k] = q0;
-        q[1][k] = q1;
-        q[2][k] = q2;
-        q[3][k] = q3;
-        row_sum += p0 * q0 + p1 * q1 + p2 * q2 + ps * q3;
+        for (std::size_t k = row + 1; k <= row + tw; ++k) {
+          const float v0 = p0[k], v1 = p1[k], v2 = p2[k], v3 = p3[k];
+          const float mean = (v0 + v1 + v2) * (1.0f / 3.0f);
+          const float arr = ar_right[k], arl = ar_right[k - 1], ard = ar_down[k], aru = ar_down[k - pw];
+          const float d = diag[k], b = beta[k], m = mm[k];
+          const float u0 = d * v0 + b * (v0 - mean) + m * v3 - arr * p0[k + 1] - arl * p0[k - 1] - ard * p0[k + pw] - aru * p0[k - pw];
+          const float u1 = d * v1 + b * (v1 - mean) + m * v3 - arr * p1[k + 1] - arl * p1[k - 1] - ard * p1[k + pw] - aru * p1[k - pw];
+          const float u2 = d * v2 + b * (v2 - mean) + m * v3 - arr * p2[k + 1] - arl * p2[k - 1] - ard * p2[k + pw] - aru * p2[k - pw];
+          const float u3 = 3.0f * m * mean + gamma[k] * v3 - as_right[k] * p3[k + 1] - as_right[k - 1] * p3[k - 1] -
+                           as_down[k] * p3[k + pw] - as_down[k - pw] * p3[k - pw];
+          q0[k] = u0;
+          q1[k] = u1;
+          q2[k] = u2;
+          q3[k] = u3;
+          row_sum += v0 * u0 + v1 * u1 + v2 * u2 + v3 * u3;
+        }
+        pq += row_sum;
       }
-      pq += row_sum;
     }
     if (!(pq > 0.0)) break;
     const float a = static_cast<float>(rz / pq);
     double rz_next = 0.0;
+    float* __restrict d0 = delta[0], * __restrict d1 = delta[1], * __restrict d2 = delta[2], * __restrict d3 = delta[3];
+    float* __restrict g0 = res[0], * __restrict g1 = res[1], * __restrict g2 = res[2], * __restrict g3 = res[3];
+    float* __restrict z0 = z[0], * __restrict z1 = z[1], * __restrict z2 = z[2], * __restrict z3 = z[3];
+    const float* __restrict p0 = p[0], * __restrict p1 = p[1], * __restrict p2 = p[2], * __restrict p3 = p[3];
+    const float* __restrict q0 = q[0], * __restrict q1 = q[1], * __restrict q2 = q[2], * __restrict q3 = q[3];
     for (int ly = 1; ly <= th; ++ly) {
       const std::size_t row = static_cast<std::size_t>(ly) * pw;
       float row_sum = 0.0f;
 #pragma omp simd reduction(+ : row_sum)
       for (std::size_t k = row + 1; k <= row + tw; ++k) {
-        float rv[4], zv[4];
-        for (int c = 0; c < 4; ++c) {
-          delta[c][k] += a * p[c][k];
-          rv[c] = res[c][k] - a * q[c][k];
-          res[c][k] = rv[c];
-        }
-        INTRINSIC_PRECONDITION(k, rv[0], rv[1], rv[2], rv[3], zv[0], zv[1], zv[2], zv[3]);
-        for (int c = 0; c < 4; ++c) z[c][k] = zv[c];
-        row_sum += rv[0] * zv[0] + rv[1] * zv[1] + rv[2] * zv[2] + rv[3] * zv[3];
+        d0[k] += a * p0[k];
+        d1[k] += a * p1[k];
+        d2[k] += a * p2[k];
+        d3[k] += a * p3[k];
+        const float e0 = g0[k] - a * q0[k], e1 = g1[k] - a * q1[k], e2 = g2[k] - a * q2[k], e3 = g3[k] - a * q3[k];
+        g0[k] = e0;
+        g1[k] = e1;
+        g2[k] = e2;
+        g3[k] = e3;
+        float n0, n1, n2, n3;
+        INTRINSIC_PRECONDITION(k, e0, e1, e2, e3, n0, n1, n2, n3);
+        z0[k] = n0;
+        z1[k] = n1;
+        z2[k] = n2;
+        z3[k] = n3;
+        row_sum += e0 * n0 + e1 * n1 + e2 * n2 + e3 * n3;
       }
       rz_next += row_sum;
     }
@@ -330,70 +388,74 @@ double quadratic_value(const QuadraticSystem& sys, const LogLayers& x) {
 
 namespace intrinsic::solver::detail {
 
-void correct_stroke_levels(const QuadraticSystem& sys, const IntrinsicEnergy& energy,
-                           const IntrinsicEnergy::Auxiliaries& aux, LogLayers& x) {
+void correct_strokes(const QuadraticSystem& sys, const IntrinsicEnergy& energy,
+                     const IntrinsicEnergy::Auxiliaries& aux, LogLayers& x) {
   const std::size_t strokes = energy.strokes().size();
   if (strokes == 0) return;
   const int w = sys.width, h = sys.height;
   const float u = energy.options().w_user;
-  // Direction per stroke on (each r channel, s).
-  std::vector<float> dr(strokes, 0.0f), ds(strokes, 0.0f);
-  for (std::size_t i = 0; i < strokes; ++i) {
-    switch (energy.strokes()[i].type) {
-      case io::StrokeType::kConstantShading: ds[i] = 1.0f, dr[i] = -1.0f; break;
-      case io::StrokeType::kConstantReflectance: ds[i] = -1.0f, dr[i] = 1.0f; break;
-      case io::StrokeType::kRecolor: break;
-    }
-  }
-  // Directional derivative g and curvature h of the surrogate, without the stroke's own term.
-  std::vector<double> g(strokes, 0.0), curvature(strokes, 0.0);
+  // Per stroke: the Galerkin matrix G = D^T A D and gradient g = D^T (A x - b) of the surrogate
+  // restricted to D = the four directions (r0, r1, r2, s) constant over the stroke's pixels, with
+  // the stroke's own term left out for the components its auxiliary follows.
+  std::vector<Eigen::Matrix4d> gram(strokes, Eigen::Matrix4d::Zero());
+  std::vector<Eigen::Vector4d> gradient(strokes, Eigen::Vector4d::Zero());
   const auto& id = energy.stroke_id();
   for (int y = 0; y < h; ++y)
     for (int xx = 0; xx < w; ++xx) {
       const std::size_t k = static_cast<std::size_t>(y) * w + xx;
       if (id[k] == 0) continue;
       const std::size_t i = id[k] - 1;
-      if (ds[i] == 0.0f) continue;
+      const io::StrokeType type = energy.strokes()[i].type;
+      if (type == io::StrokeType::kRecolor) continue;
       const float xr[3] = {x.r[0][k], x.r[1][k], x.r[2][k]};
       const float mean = (xr[0] + xr[1] + xr[2]) * (1.0f / 3.0f);
       double ax[4];
       for (int c = 0; c < 3; ++c) ax[c] = sys.alpha[k] * xr[c] + sys.beta[k] * (xr[c] - mean) + sys.m[k] * x.s[k];
       ax[3] = sys.m[k] * (xr[0] + xr[1] + xr[2]) + sys.gamma[k] * x.s[k];
-      double ad_r = sys.alpha[k] * dr[i] + sys.m[k] * ds[i];
-      double ad_s = 3.0 * sys.m[k] * dr[i] + sys.gamma[k] * ds[i];
+      double inner_r = 0.0, inner_s = 0.0;  // couplings to neighbours in the same stroke
       auto neighbour = [&](std::size_t j, float ar, float as) {
         for (int c = 0; c < 3; ++c) ax[c] -= ar * x.r[c][j];
         ax[3] -= as * x.s[j];
-        if (id[j] == id[k]) ad_r -= ar * dr[i], ad_s -= as * ds[i];
+        if (id[j] == id[k]) inner_r += ar, inner_s += as;
       };
       if (xx + 1 < w) neighbour(k + 1, sys.ar_right[k], sys.as_right[k]);
       if (xx > 0) neighbour(k - 1, sys.ar_right[k - 1], sys.as_right[k - 1]);
       if (y + 1 < h) neighbour(k + w, sys.ar_down[k], sys.as_down[k]);
       if (y > 0) neighbour(k - w, sys.ar_down[k - w], sys.as_down[k - w]);
-      double gk = 0.0;
-      for (int c = 0; c < 3; ++c) gk += dr[i] * (ax[c] - sys.rhs[c][k]);
-      gk += ds[i] * (ax[3] - sys.rhs[3][k]);
-      double hk = 3.0 * dr[i] * ad_r + ds[i] * ad_s;
+
+      Eigen::Matrix4d& g = gram[i];
+      for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) g(a, b) += sys.beta[k] * ((a == b ? 1.0 : 0.0) - 1.0 / 3.0);
+        g(a, a) += sys.alpha[k] - inner_r;
+        g(a, 3) += sys.m[k];
+        g(3, a) += sys.m[k];
+      }
+      g(3, 3) += sys.gamma[k] - inner_s;
+      for (int c = 0; c < 4; ++c) gradient[i][c] += ax[c] - sys.rhs[c][k];
       // The stroke's own term moves with its auxiliary, so it is left out.
       const double uw = u * energy.stroke_weight()[k];
-      if (energy.strokes()[i].type == io::StrokeType::kConstantShading) {
-        gk -= uw * (x.s[k] - aux.stroke[i][3]) * ds[i];
-        hk -= uw * ds[i] * ds[i];
+      if (type == io::StrokeType::kConstantShading) {
+        g(3, 3) -= uw;
+        gradient[i][3] -= uw * (x.s[k] - aux.stroke[i][3]);
       } else {
-        for (int c = 0; c < 3; ++c) gk -= uw * (xr[c] - aux.stroke[i][c]) * dr[i];
-        hk -= 3.0 * uw * dr[i] * dr[i];
+        for (int c = 0; c < 3; ++c) {
+          g(c, c) -= uw;
+          gradient[i][c] -= uw * (xr[c] - aux.stroke[i][c]);
+        }
       }
-      g[i] += gk;
-      curvature[i] += hk;
     }
-  std::vector<float> step(strokes, 0.0f);
-  for (std::size_t i = 0; i < strokes; ++i)
-    if (curvature[i] > 0.0) step[i] = static_cast<float>(-g[i] / curvature[i]);
+  std::vector<Eigen::Vector4f> step(strokes, Eigen::Vector4f::Zero());
+  for (std::size_t i = 0; i < strokes; ++i) {
+    // Regularised: a direction the surrogate does not constrain is not moved.
+    const Eigen::Matrix4d g = gram[i] + 1e-9 * (1.0 + gram[i].diagonal().cwiseAbs().maxCoeff()) * Eigen::Matrix4d::Identity();
+    const Eigen::LDLT<Eigen::Matrix4d> ldlt(g);
+    if (ldlt.info() == Eigen::Success && ldlt.isPositive()) step[i] = (-ldlt.solve(gradient[i])).cast<float>();
+  }
   for (std::size_t k = 0; k < x.size(); ++k) {
     if (id[k] == 0) continue;
-    const float t = step[id[k] - 1];
-    for (int c = 0; c < 3; ++c) x.r[c][k] += t * dr[id[k] - 1];
-    x.s[k] += t * ds[id[k] - 1];
+    const Eigen::Vector4f& t = step[id[k] - 1];
+    for (int c = 0; c < 3; ++c) x.r[c][k] += t[c];
+    x.s[k] += t[3];
   }
 }
 

@@ -44,12 +44,12 @@ double quadratic_value(const QuadraticSystem& system, const LogLayers& x);
 namespace intrinsic::solver::detail {
 
 // A coarse correction for the flip-flop (section 6.2), whose auxiliaries, held fixed while
-// w_u = 1000 pins a stroke's pixels to them, let a stroke's overall level move only slowly. For
-// each constant-shading (constant-reflectance) stroke, its pixels' shading rises (falls) and
-// their reflectance falls (rises) by one common t, with the auxiliary following, so that the
-// fit and the stroke's own term are unchanged; t is the exact minimiser of the surrogate
-// `system` along that direction. Recolour strokes are fixed and not moved.
-void correct_stroke_levels(const QuadraticSystem& system, const IntrinsicEnergy& energy,
-                           const IntrinsicEnergy::Auxiliaries& aux, LogLayers& x);
+// w_u = 1000 pins a stroke's pixels to them, let a stroke as a whole move only slowly. For each
+// constant-shading or constant-reflectance stroke, the exact minimiser of the surrogate `system`
+// over the four directions that shift r0, r1, r2 or s uniformly on the stroke's pixels, with the
+// stroke's auxiliary following the components it constrains (so the stroke's own term is
+// unchanged). Recolour strokes have fixed targets and are not moved.
+void correct_strokes(const QuadraticSystem& system, const IntrinsicEnergy& energy,
+                     const IntrinsicEnergy::Auxiliaries& aux, LogLayers& x);
 
 }  // namespace intrinsic::solver::detail

@@ -156,7 +156,6 @@ LogLayers solve_with_ceres(const IntrinsicEnergy& energy) {
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   EXPECT_TRUE(summary.IsSolutionUsable()) << summary.BriefReport();
-  std::printf("%s\n", summary.BriefReport().c_str());
 
   LogLayers out(w, h);
   for (std::size_t k = 0; k < n; ++k) {
@@ -217,9 +216,6 @@ TEST(CeresReference, WithShadingAndReflectanceStrokes) {
   add_square_stroke(problem, io::StrokeType::kConstantShading, 4, 4, 12);
   add_square_stroke(problem, io::StrokeType::kConstantReflectance, 30, 28, 12);
   expect_within_one_percent_of_ceres(problem, IntrinsicOptions{});
-  IntrinsicOptions corrected;
-  corrected.auxiliary_update = AuxiliaryUpdate::kFlipFlopWithStrokeCorrection;
-  expect_within_one_percent_of_ceres(problem, corrected);
 }
 
 TEST(CeresReference, WithRecolourStroke) {

@@ -84,7 +84,8 @@ class IntrinsicEnergy {
 
   // The smoothed p-norm of eq. 6 for a squared difference t, minus its value at t = 0.
   float sparsity_cost(float t) const;
-  // d sparsity_cost / dt: the IRLS weight of an edge whose squared difference is t.
+  // d sparsity_cost / dt: the IRLS weight of an edge whose squared difference is t (computed
+  // with a polynomial power function, relative error below 1e-5).
   float sparsity_weight(float t) const;
 
  private:

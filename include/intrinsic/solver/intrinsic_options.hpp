@@ -9,9 +9,11 @@ enum class AuxiliaryUpdate {
   // Section 6.2's flip-flop: before each IRLS step the auxiliaries are set in closed form to
   // the weighted means of their strokes' pixels, then held fixed while the pixels are solved.
   kFlipFlop,
-  // As kFlipFlop, and in addition each stroke's pixels and auxiliary move together by the
-  // exact minimiser of the energy along that joint direction (a one-dimensional coarse
-  // correction per stroke), which the flip-flop alone approaches only slowly under w_u = 1000.
+  // As kFlipFlop, and after each IRLS step every stroke's pixels move by the exact minimiser of
+  // the surrogate over uniform shifts of r0, r1, r2 and s on the stroke, the auxiliary
+  // following (a coarse correction per stroke). The flip-flop alone lets a stroke as a whole
+  // move only slowly under w_u = 1000: on a 48x48 test with two strokes it ends 22% above
+  // Ceres' minimum after 5 levels of 7x7 iterations, with the correction 0.9%.
   kFlipFlopWithStrokeCorrection,
 };
 
@@ -30,10 +32,10 @@ struct IntrinsicOptions {
 
   // Sparsity norm: sum of omega_cs * (|r(x) - r(y)|^2 + delta^2)^(p/2) (eq. 6 smoothed).
   float p = 0.8f;
-  float delta = 0.02f;
+  float delta = 0.2f;
   float chroma_sharpness = 15.0f;  // omega_cs = exp(-chroma_sharpness * |c(x) - c(y)|)
   // Shading smoothness weight per edge: (1 - omega_cs) + shading_floor.
-  float shading_floor = 0.1f;
+  float shading_floor = 3.0f;
   // Long-range prior: pixels are grouped by chromaticity in square bins of this side (in the
   // (r, g) chromaticity plane); each pixel is tied to its bin's mean reflectance, which equals
   // tying every pair of pixels of the bin.
@@ -49,9 +51,12 @@ struct IntrinsicOptions {
   int levels = 5;
   int irls_iterations = 7;
   int pcg_iterations = 7;
-  int min_level_side = 8;       // no pyramid level smaller than this
+  int min_level_side = 3;       // no pyramid level smaller than this
   int tile_size = 32;           // side of the Schwarz sub-domains (pixels)
-  AuxiliaryUpdate auxiliary_update = AuxiliaryUpdate::kFlipFlop;
+  AuxiliaryUpdate auxiliary_update = AuxiliaryUpdate::kFlipFlopWithStrokeCorrection;
+  // Also evaluate the energy before and after every level (two evaluations per level) for the
+  // summary; otherwise only the finest level's initial and final energies are evaluated.
+  bool trace_energy = false;
 
   // When neither recolour strokes nor a reflectance model fix the global scale, shift the
   // solution (r + c, s - c) so that this percentile of the per-pixel maximum albedo channel

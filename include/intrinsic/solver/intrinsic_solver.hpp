@@ -18,7 +18,9 @@ struct LevelSummary {
   int irls_iterations = 0;
   int pcg_iterations = 0;  // local PCG steps per sub-domain, summed over IRLS iterations
   double ms = 0.0;
-  EnergyTerms energy_before;  // at this level's grid, after initialisation
+  // At this level's grid, after its initialisation and at its end; evaluated only with
+  // IntrinsicOptions::trace_energy (zero otherwise).
+  EnergyTerms energy_before;
   EnergyTerms energy_after;
 };
 
