@@ -20,9 +20,11 @@ IntrinsicResult constant_shading(const IntrinsicProblem& problem);
 // `threshold_gray` in magnitude. Log reflectance is the least-squares reintegration (Poisson) of
 // the reflectance gradients of the log grey image (mean of RGB), over the solved pixels; shading
 // is grey image / reflectance.
+// The default thresholds are the best of Grosse et al.'s grid (logspace(-1.5, 0, 5) for each) on
+// the training split of bench/RESULTS.md.
 struct RetinexOptions {
-  float threshold_gray = 0.075f;
-  float threshold_color = 0.178f;
+  float threshold_gray = 1.0f;
+  float threshold_color = 0.075f;
   // Values are clipped from below at this fraction of the image's maximum before the log
   // (Grosse et al. clip at 3 of 255).
   float floor = 3.0f / 255.0f;
