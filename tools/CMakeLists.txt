@@ -14,4 +14,5 @@ function(intrinsic_add_tool name)
 endfunction()
 
 intrinsic_add_tool(intrinsic-eval LIBS intrinsic_eval nlohmann_json::nlohmann_json)
+intrinsic_add_tool(intrinsic-image LIBS intrinsic_solver intrinsic_io)
 intrinsic_add_tool(intrinsic-synth LIBS intrinsic_synth)
