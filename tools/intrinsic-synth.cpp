@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
   rgbd->add_flag("--depth-noise", depth_noise, "Also write depth_noisy/ with a Kinect-like noise model");
   rgbd->add_flag("--colored-lights", colored_lights, "Warm and orange lights (RGB shading) instead of white (grey shading)");
   rgbd->footer(
-      "Writes the TUM RGB-D layout of ../shared/data/synth-room: rgb/ (8-bit sRGB PNG), depth/ (16-bit PNG,\n"
+      "Writes the TUM RGB-D layout: rgb/ (8-bit sRGB PNG), depth/ (16-bit PNG,\n"
       "z x 5000, 0 = none), depth_noisy/ (with --depth-noise), albedo/ and shading/ (linear RGB EXR),\n"
       "rgb.txt, depth.txt, associations.txt, groundtruth.txt (camera-to-world), camera.json and\n"
       "scene_info.json (objects, lights, colour-chart patches in world coordinates).");
