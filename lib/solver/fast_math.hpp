@@ -7,7 +7,7 @@ namespace intrinsic::solver::detail {
 
 // log2 and exp2 by polynomials on the float's mantissa, branch-free so that loops over pixels
 // vectorise: |fast_log2(x) - log2(x)| < 5e-6 for normal positive x, and fast_exp2 has relative
-// error below 2e-7 on [-126, 127]. Least-squares fits of degree 6 and 5 on [1, 2) and [0, 1).
+// error below 2e-7 on (-126, 127). Least-squares fits of degree 6 and 5 on [1, 2) and [0, 1).
 inline float fast_log2(float x) {
   const std::uint32_t bits = std::bit_cast<std::uint32_t>(x);
   const float exponent = static_cast<float>(static_cast<std::int32_t>(bits >> 23) - 127);
@@ -18,21 +18,23 @@ inline float fast_log2(float x) {
   return exponent + poly;
 }
 
+// For y in (-126, 127); no clamping, so that loops over it vectorise (comparisons and selects
+// defeat GCC's vectoriser at -O2).
 inline float fast_exp2(float y) {
-  y = y < -126.0f ? -126.0f : (y > 127.0f ? 127.0f : y);
-  const auto truncated = static_cast<std::int32_t>(y);
-  const std::int32_t whole = truncated - (static_cast<float>(truncated) > y ? 1 : 0);  // floor
+  // floor(y) by truncating a positive number.
+  const std::int32_t whole = static_cast<std::int32_t>(y + 128.0f) - 128;
   const float f = y - static_cast<float>(whole);
   const float poly =
       1.0f + f * (0.693152745f + f * (0.240153192f + f * (0.0558281836f + f * (0.00898895461f + f * 0.00187664344f))));
   return std::bit_cast<float>(static_cast<std::uint32_t>(whole + 127) << 23) * poly;
 }
 
-// x^k for x > 0.
+// x^k for x > 0 with k log2(x) in (-126, 127).
 inline float fast_pow(float x, float k) { return fast_exp2(k * fast_log2(x)); }
 
 // The IRLS weight of eq. 6's smoothed p-norm, d/dt (t + delta^2)^(p/2), at a squared
-// difference t.
+// difference t (for the options' ranges, (p/2 - 1) log2(t + delta^2) stays far inside the
+// domain of fast_exp2).
 inline float irls_weight(float t, float p, float delta2) { return 0.5f * p * fast_pow(t + delta2, 0.5f * p - 1.0f); }
 
 }  // namespace intrinsic::solver::detail

@@ -28,10 +28,16 @@ std::string EnergyTerms::to_string() const {
   return out.str();
 }
 
-IntrinsicEnergy::IntrinsicEnergy(const IntrinsicProblem& problem, const IntrinsicOptions& options)
-    : width_(problem.width()), height_(problem.height()), options_(options) {
+IntrinsicEnergy::IntrinsicEnergy(const IntrinsicProblem& problem, const IntrinsicOptions& options) {
+  reset(problem, options);
+}
+
+void IntrinsicEnergy::reset(const IntrinsicProblem& problem, const IntrinsicOptions& options) {
   problem.validate();
   options.validate();
+  width_ = problem.width();
+  height_ = problem.height();
+  options_ = options;
   const std::size_t n = static_cast<std::size_t>(width_) * height_;
   const ImageF& image = problem.image;
 
@@ -41,7 +47,8 @@ IntrinsicEnergy::IntrinsicEnergy(const IntrinsicProblem& problem, const Intrinsi
 
   for (auto& plane : log_image_) plane.resize(n);
   fit_weight_.resize(n);
-  std::vector<Eigen::Vector3f> chroma(n);
+  std::vector<Eigen::Vector3f>& chroma = chroma_;
+  chroma.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     const Eigen::Vector3f rgb(image.data()[3 * k], image.data()[3 * k + 1], image.data()[3 * k + 2]);
     for (int c = 0; c < 3; ++c) log_image_[c][k] = safe_log(rgb[c]);
@@ -75,7 +82,9 @@ IntrinsicEnergy::IntrinsicEnergy(const IntrinsicProblem& problem, const Intrinsi
   // of first appearance.
   chroma_bin_.assign(n, -1);
   const auto side = static_cast<std::size_t>(std::ceil(1.0f / options.chroma_bin_size)) + 1;
-  std::vector<std::int32_t> bin_of_cell(side * side, -1);
+  std::vector<std::int32_t>& bin_of_cell = bin_of_cell_;
+  bin_of_cell.assign(side * side, -1);
+  bin_count_ = 0;
   for (std::size_t k = 0; k < n; ++k) {
     if (fit_weight_[k] <= 0.0f) continue;
     const auto bx = std::min(side - 1, static_cast<std::size_t>(chroma[k].x() / options.chroma_bin_size));
@@ -86,6 +95,7 @@ IntrinsicEnergy::IntrinsicEnergy(const IntrinsicProblem& problem, const Intrinsi
   }
 
   // Strokes.
+  strokes_.clear();
   stroke_id_.assign(n, 0);
   stroke_weight_.assign(n, 0.0f);
   if (!problem.strokes.empty()) {
@@ -103,6 +113,7 @@ IntrinsicEnergy::IntrinsicEnergy(const IntrinsicProblem& problem, const Intrinsi
   }
 
   // Stabilisation model (eq. 8).
+  confidence_.clear();
   if (!problem.model_confidence.empty()) {
     confidence_.resize(n);
     for (auto& plane : model_) plane.resize(n);
@@ -134,11 +145,21 @@ float IntrinsicEnergy::sparsity_weight(float t) const {
 }
 
 IntrinsicEnergy::Auxiliaries IntrinsicEnergy::optimal_auxiliaries(const LogLayers& layers) const {
+  Auxiliaries aux;
+  optimal_auxiliaries(layers, aux);
+  return aux;
+}
+
+void IntrinsicEnergy::optimal_auxiliaries(const LogLayers& layers, Auxiliaries& aux) const {
   const std::size_t n = size();
-  // Weighted sums in double: (sum w r0, sum w r1, sum w r2, sum w s) and sum w.
-  std::vector<Vec4d> stroke_sum(strokes_.size(), Vec4d::Zero());
-  std::vector<double> stroke_weight(strokes_.size(), 0.0);
-  std::vector<Vec4d> bin_sum(bin_count_, Vec4d::Zero());
+  // Weighted sums in double, (sum w r0, sum w r1, sum w r2, sum w s) and sum w per stroke;
+  // (sum m r0, sum m r1, sum m r2, sum m) per bin. Kept per thread so that repeated calls do
+  // not allocate.
+  thread_local std::vector<Vec4d> stroke_sum, bin_sum;
+  thread_local std::vector<double> stroke_weight;
+  stroke_sum.assign(strokes_.size(), Vec4d::Zero());
+  stroke_weight.assign(strokes_.size(), 0.0);
+  bin_sum.assign(bin_count_, Vec4d::Zero());
   for (std::size_t k = 0; k < n; ++k) {
     const Vec4d value(layers.r[0][k], layers.r[1][k], layers.r[2][k], layers.s[k]);
     if (stroke_id_[k] > 0) {
@@ -150,7 +171,6 @@ IntrinsicEnergy::Auxiliaries IntrinsicEnergy::optimal_auxiliaries(const LogLayer
       bin_sum[chroma_bin_[k]][3] += fit_weight_[k];
     }
   }
-  Auxiliaries aux;
   aux.stroke.assign(strokes_.size(), Eigen::Vector4f::Zero());
   for (std::size_t i = 0; i < strokes_.size(); ++i) {
     if (strokes_[i].type == io::StrokeType::kRecolor) {
@@ -162,7 +182,6 @@ IntrinsicEnergy::Auxiliaries IntrinsicEnergy::optimal_auxiliaries(const LogLayer
   aux.bin.assign(bin_count_, Eigen::Vector3f::Zero());
   for (std::size_t b = 0; b < bin_count_; ++b)
     if (bin_sum[b][3] > 0.0) aux.bin[b] = (bin_sum[b].head<3>() / bin_sum[b][3]).cast<float>();
-  return aux;
 }
 
 EnergyTerms IntrinsicEnergy::evaluate(const LogLayers& layers) const {

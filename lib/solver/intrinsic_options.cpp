@@ -31,7 +31,7 @@ void IntrinsicOptions::validate() const {
   check_non_negative(w_shading, "w_shading");
   check_non_negative(w_chroma, "w_chroma");
   check(p > 0.0f && p <= 2.0f, "p", p, "in (0, 2]");
-  check(delta > 0.0f && std::isfinite(delta), "delta", delta, "> 0");
+  check(delta >= 1e-6f && std::isfinite(delta), "delta", delta, ">= 1e-6 and finite");
   check_non_negative(chroma_sharpness, "chroma_sharpness");
   check_non_negative(shading_floor, "shading_floor");
   check(chroma_bin_size > 0.0f && chroma_bin_size <= 1.0f, "chroma_bin_size", chroma_bin_size, "in (0, 1]");

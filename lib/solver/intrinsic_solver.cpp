@@ -19,8 +19,8 @@ double ms_since(Clock::time_point start) {
 }
 
 // r = i (or the model where it is trusted), s = mean over channels of i - r.
-LogLayers initial_layers(const IntrinsicEnergy& energy) {
-  LogLayers layers(energy.width(), energy.height());
+void initialise(const IntrinsicEnergy& energy, LogLayers& layers) {
+  if (layers.width != energy.width() || layers.height != energy.height()) layers = LogLayers(energy.width(), energy.height());
   const auto& li = energy.log_image();
   for (std::size_t k = 0; k < layers.size(); ++k) {
     const bool use_model = energy.has_model() && energy.model_confidence()[k] > 0.0f;
@@ -31,7 +31,6 @@ LogLayers initial_layers(const IntrinsicEnergy& energy) {
     }
     layers.s[k] = residual / 3.0f;
   }
-  return layers;
 }
 
 // The shift c that puts the given percentile of the solved pixels' max albedo channel at 1.
@@ -59,8 +58,18 @@ std::string IntrinsicSummary::brief() const {
   return text;
 }
 
+// Everything one pyramid level needs, kept between calls so that a stream of same-sized frames
+// reuses the storage.
 struct IntrinsicSolver::Workspace {
-  detail::QuadraticSystem system;
+  struct Level {
+    IntrinsicProblem problem;  // the downsampled problem (unused at level 0: the caller's)
+    IntrinsicEnergy energy;
+    IntrinsicEnergy::Auxiliaries aux;
+    LogLayers layers;
+    detail::QuadraticSystem system;
+    detail::PaddedLayers unknowns;
+  };
+  std::vector<Level> levels;
 };
 
 IntrinsicSolver::IntrinsicSolver(IntrinsicOptions options)
@@ -91,60 +100,79 @@ IntrinsicResult IntrinsicSolver::solve(const IntrinsicProblem& problem) {
   problem.validate();
   const IntrinsicOptions& o = options_;
 
-  std::vector<IntrinsicProblem> pyramid{problem};
-  while (static_cast<int>(pyramid.size()) < o.levels) {
-    const IntrinsicProblem& last = pyramid.back();
-    if (last.width() / 2 < o.min_level_side || last.height() / 2 < o.min_level_side) break;
-    pyramid.push_back(downsample(last));
+  // The pyramid: level 0 is the caller's problem, each further one half the previous.
+  int level_count = 1;
+  for (int w = problem.width(), h = problem.height(); level_count < o.levels; ++level_count) {
+    w /= 2, h /= 2;
+    if (w < o.min_level_side || h < o.min_level_side) break;
+  }
+  auto& levels = workspace_->levels;
+  if (static_cast<int>(levels.size()) < level_count) levels.resize(static_cast<std::size_t>(level_count));
+  std::vector<const IntrinsicProblem*> pyramid{&problem};
+  for (int level = 1; level < level_count; ++level) {
+    levels[static_cast<std::size_t>(level)].problem = downsample(*pyramid.back());
+    pyramid.push_back(&levels[static_cast<std::size_t>(level)].problem);
   }
 
   IntrinsicResult result;
-  LogLayers layers;
   for (int level = static_cast<int>(pyramid.size()) - 1; level >= 0; --level) {
     const Clock::time_point level_start = Clock::now();
-    const IntrinsicEnergy energy(pyramid[level], o);
-    layers = layers.size() == 0 ? initial_layers(energy) : layers.resized(energy.width(), energy.height());
-    if (level == 0) result.summary.initial_energy = energy.evaluate(initial_layers(energy));
+    Workspace::Level& ws = levels[static_cast<std::size_t>(level)];
+    IntrinsicEnergy& energy = ws.energy;
+    energy.reset(*pyramid[static_cast<std::size_t>(level)], o);
+    LogLayers& layers = ws.layers;
+    if (level == static_cast<int>(pyramid.size()) - 1) {
+      initialise(energy, layers);
+    } else {
+      levels[static_cast<std::size_t>(level) + 1].layers.resize_into(energy.width(), energy.height(), layers);
+    }
+    if (level == 0) {
+      LogLayers initial;
+      initialise(energy, initial);
+      result.summary.initial_energy = energy.evaluate(initial);
+    }
 
     LevelSummary summary;
     summary.width = energy.width();
     summary.height = energy.height();
     if (o.trace_energy) summary.energy_before = energy.evaluate(layers);
+    ws.unknowns.load(layers);
     for (int it = 0; it < o.irls_iterations; ++it) {
       // Flip-flop (section 6.2): auxiliaries in closed form, then the sparse IRLS step.
-      const IntrinsicEnergy::Auxiliaries aux = energy.optimal_auxiliaries(layers);
-      detail::assemble(energy, layers, aux, workspace_->system);
-      detail::schwarz_sweep(workspace_->system, layers, o.tile_size, o.pcg_iterations, (it % 2) * o.tile_size / 2);
+      energy.optimal_auxiliaries(layers, ws.aux);
+      detail::assemble(energy, layers, ws.aux, ws.system);
+      detail::schwarz_sweep(ws.system, ws.unknowns, o.tile_size, o.pcg_iterations, (it % 2) * o.tile_size / 2);
       if (o.auxiliary_update == AuxiliaryUpdate::kFlipFlopWithStrokeCorrection)
-        detail::correct_strokes(workspace_->system, energy, aux, layers);
+        detail::correct_strokes(ws.system, energy, ws.aux, ws.unknowns);
+      ws.unknowns.store(layers);
       ++summary.irls_iterations;
       summary.pcg_iterations += o.pcg_iterations;
     }
     if (o.trace_energy) summary.energy_after = energy.evaluate(layers);
     summary.ms = ms_since(level_start);
     result.summary.levels.push_back(summary);
-
-    if (level == 0) {
-      if (energy.scale_is_free()) {
-        const double shift = normalising_shift(energy, layers, o.normalize_percentile);
-        for (std::size_t k = 0; k < layers.size(); ++k) {
-          for (int c = 0; c < 3; ++c) layers.r[c][k] += static_cast<float>(shift);
-          layers.s[k] -= static_cast<float>(shift);
-        }
-        result.summary.scale_shift = shift;
-      }
-      result.summary.final_energy = energy.evaluate(layers);
-      result.albedo = layers.albedo();
-      result.shading = layers.shading();
-      // Unsolved pixels keep the input as albedo under unit shading.
-      for (std::size_t k = 0; k < layers.size(); ++k)
-        if (!energy.solved()[k]) {
-          for (int c = 0; c < 3; ++c) result.albedo.data()[3 * k + c] = std::max(0.0f, problem.image.data()[3 * k + c]);
-          result.shading.data()[k] = 1.0f;
-        }
-    }
   }
-  result.log = std::move(layers);
+
+  const IntrinsicEnergy& energy = levels.front().energy;
+  LogLayers& layers = levels.front().layers;
+  if (energy.scale_is_free()) {
+    const double shift = normalising_shift(energy, layers, o.normalize_percentile);
+    for (std::size_t k = 0; k < layers.size(); ++k) {
+      for (int c = 0; c < 3; ++c) layers.r[c][k] += static_cast<float>(shift);
+      layers.s[k] -= static_cast<float>(shift);
+    }
+    result.summary.scale_shift = shift;
+  }
+  result.summary.final_energy = energy.evaluate(layers);
+  result.albedo = layers.albedo();
+  result.shading = layers.shading();
+  // Unsolved pixels keep the input as albedo under unit shading.
+  for (std::size_t k = 0; k < layers.size(); ++k)
+    if (!energy.solved()[k]) {
+      for (int c = 0; c < 3; ++c) result.albedo.data()[3 * k + c] = std::max(0.0f, problem.image.data()[3 * k + c]);
+      result.shading.data()[k] = 1.0f;
+    }
+  result.log = layers;
   result.summary.total_ms = ms_since(start);
   return result;
 }

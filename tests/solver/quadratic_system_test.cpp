@@ -30,28 +30,34 @@ IntrinsicProblem random_problem(int w, int h, unsigned seed) {
 }
 
 // The system as an explicit sparse matrix, unknown order (pixel, channel).
-Eigen::SparseMatrix<double> to_sparse(const detail::QuadraticSystem& s, Eigen::VectorXd& b) {
-  const int w = s.width, h = s.height;
+Eigen::SparseMatrix<double> to_sparse(const detail::QuadraticSystem& sys, Eigen::VectorXd& b) {
+  const int w = sys.grid.width, h = sys.grid.height;
   const int n = w * h;
+  // Coefficients at pixel k = x + y w, unpadded.
+  struct Unpadded {
+    const detail::QuadraticSystem& sys;
+    int w;
+    float operator()(const std::vector<float>& plane, int k) const { return plane[sys.grid.index(k % w, k / w)]; }
+  } at{sys, w};
   std::vector<Eigen::Triplet<double>> t;
   b.resize(4 * n);
   for (int k = 0; k < n; ++k) {
     for (int c = 0; c < 3; ++c) {
-      for (int d = 0; d < 3; ++d) t.emplace_back(4 * k + c, 4 * k + d, s.beta[k] * ((c == d ? 1.0 : 0.0) - 1.0 / 3.0));
-      t.emplace_back(4 * k + c, 4 * k + c, s.alpha[k]);
-      t.emplace_back(4 * k + c, 4 * k + 3, s.m[k]);
-      t.emplace_back(4 * k + 3, 4 * k + c, s.m[k]);
+      for (int d = 0; d < 3; ++d) t.emplace_back(4 * k + c, 4 * k + d, at(sys.beta, k) * ((c == d ? 1.0 : 0.0) - 1.0 / 3.0));
+      t.emplace_back(4 * k + c, 4 * k + c, at(sys.alpha, k));
+      t.emplace_back(4 * k + c, 4 * k + 3, at(sys.m, k));
+      t.emplace_back(4 * k + 3, 4 * k + c, at(sys.m, k));
     }
-    t.emplace_back(4 * k + 3, 4 * k + 3, s.gamma[k]);
-    for (int c = 0; c < 4; ++c) b[4 * k + c] = s.rhs[c][k];
+    t.emplace_back(4 * k + 3, 4 * k + 3, at(sys.gamma, k));
+    for (int c = 0; c < 4; ++c) b[4 * k + c] = at(sys.rhs[c], k);
     const int x = k % w, y = k / w;
     auto edge = [&](int j, double ar, double as) {
       for (int c = 0; c < 3; ++c) t.emplace_back(4 * k + c, 4 * j + c, -ar), t.emplace_back(4 * j + c, 4 * k + c, -ar);
       t.emplace_back(4 * k + 3, 4 * j + 3, -as);
       t.emplace_back(4 * j + 3, 4 * k + 3, -as);
     };
-    if (x + 1 < w) edge(k + 1, s.ar_right[k], s.as_right[k]);
-    if (y + 1 < h) edge(k + w, s.ar_down[k], s.as_down[k]);
+    if (x + 1 < w) edge(k + 1, at(sys.ar_right, k), at(sys.as_right, k));
+    if (y + 1 < h) edge(k + w, at(sys.ar_down, k), at(sys.as_down, k));
   }
   Eigen::SparseMatrix<double> a(4 * n, 4 * n);
   a.setFromTriplets(t.begin(), t.end());
@@ -74,14 +80,17 @@ TEST(SchwarzSweep, LowersTheQuadraticAndConvergesToTheDirectSolution) {
   const Eigen::VectorXd exact = direct.solve(b);
   const double minimum = 0.5 * exact.dot(a * exact) - b.dot(exact);
 
-  double previous = detail::quadratic_value(system, x);
+  detail::PaddedLayers unknowns;
+  unknowns.load(x);
+  double previous = detail::quadratic_value(system, unknowns);
   for (int sweep = 0; sweep < 200; ++sweep) {
-    detail::schwarz_sweep(system, x, 8, 7, sweep % 3);
-    const double value = detail::quadratic_value(system, x);
+    detail::schwarz_sweep(system, unknowns, 8, 7, sweep % 3);
+    const double value = detail::quadratic_value(system, unknowns);
     EXPECT_LE(value, previous + 1e-6 * std::abs(previous)) << "sweep " << sweep;
     previous = value;
   }
   EXPECT_NEAR(previous, minimum, 1e-5 * std::abs(minimum));
+  unknowns.store(x);
   double worst = 0.0;
   for (int k = 0; k < 23 * 17; ++k) {
     for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(x.r[c][k] - exact[4 * k + c]));
@@ -99,7 +108,10 @@ TEST(SchwarzSweep, IsIndependentOfTheThreadCount) {
     LogLayers x(40, 30);
     detail::QuadraticSystem system;
     detail::assemble(energy, x, energy.optimal_auxiliaries(x), system);
-    detail::schwarz_sweep(system, x, 8, 5);
+    detail::PaddedLayers unknowns;
+    unknowns.load(x);
+    detail::schwarz_sweep(system, unknowns, 8, 5);
+    unknowns.store(x);
     return x;
   };
   const LogLayers one = run(1), two = run(2);

@@ -41,7 +41,10 @@ struct StrokeTerm {
 // or touching an unsolved pixel have weight 0.
 class IntrinsicEnergy {
  public:
+  IntrinsicEnergy() = default;
   IntrinsicEnergy(const IntrinsicProblem& problem, const IntrinsicOptions& options);
+  // Rebuilds the coefficients for another problem, reusing this object's storage.
+  void reset(const IntrinsicProblem& problem, const IntrinsicOptions& options);
 
   int width() const { return width_; }
   int height() const { return height_; }
@@ -60,6 +63,8 @@ class IntrinsicEnergy {
     std::vector<Eigen::Vector3f> bin;
   };
   Auxiliaries optimal_auxiliaries(const LogLayers& layers) const;
+  // The same into `out`, reusing its storage.
+  void optimal_auxiliaries(const LogLayers& layers, Auxiliaries& out) const;
   // The energy with the given auxiliaries held fixed (what each flip-flop step minimises).
   EnergyTerms evaluate(const LogLayers& layers, const Auxiliaries& auxiliaries) const;
 
@@ -93,6 +98,8 @@ class IntrinsicEnergy {
   int height_ = 0;
   IntrinsicOptions options_;
   std::array<std::vector<float>, 3> log_image_;
+  std::vector<Eigen::Vector3f> chroma_;
+  std::vector<std::int32_t> bin_of_cell_;
   std::vector<float> fit_weight_;
   std::vector<std::uint8_t> solved_;
   std::vector<float> chroma_right_, chroma_down_;
