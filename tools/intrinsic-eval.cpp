@@ -66,13 +66,17 @@ ImageF read_mask(const fs::path& path, const ImageF& prediction, const fs::path&
 json optional_number(const std::optional<double>& value) { return value ? json(*value) : json(nullptr); }
 
 int run_image(const fs::path& pred, const fs::path& albedo_path, const fs::path& shading_path,
-              const std::optional<fs::path>& mask_path, std::optional<ColorEncoding> encoding) {
+              const std::optional<fs::path>& mask_path, std::optional<ColorEncoding> encoding, bool brief) {
   const io::IntrinsicLayers layers = io::read_layers(pred);
   const ImageF truth_albedo = read_truth("--albedo", albedo_path, encoding, layers.albedo, pred);
   const ImageF truth_shading = read_truth("--shading", shading_path, encoding, layers.albedo, pred);
   const ImageF mask = mask_path ? read_mask(*mask_path, layers.albedo, pred) : ImageF();
   const eval::DecompositionErrors e =
       eval::evaluate_decomposition(truth_albedo, truth_shading, layers.albedo, layers.shading, mask);
+  if (brief) {
+    std::cout << e.brief() << "\n";
+    return 0;
+  }
   const json out = {
       {"prediction", pred.string()},
       {"width", layers.albedo.width()},
@@ -128,6 +132,7 @@ int main(int argc, char** argv) {
   fs::path pred, albedo, shading, judgements;
   std::optional<fs::path> mask;
   std::string gt_encoding = "auto";
+  bool brief = false;
   double delta = 0.10;
 
   app.footer(
@@ -155,6 +160,7 @@ int main(int argc, char** argv) {
                     "srgb. The MIT intrinsic images PNGs are linear.")
       ->check(CLI::IsMember({"auto", "linear", "srgb"}))
       ->capture_default_str();
+  image->add_flag("--brief", brief, "Print one line of text instead of JSON");
 
   CLI::App* whdr = app.add_subcommand("whdr", "Score the albedo against an Intrinsic Images in the Wild judgement file");
   whdr->footer(
@@ -171,7 +177,7 @@ int main(int argc, char** argv) {
     if (image->parsed()) {
       const std::map<std::string, std::optional<ColorEncoding>> encodings = {
           {"auto", std::nullopt}, {"linear", ColorEncoding::kLinear}, {"srgb", ColorEncoding::kSrgb}};
-      return run_image(pred, albedo, shading, mask, encodings.at(gt_encoding));
+      return run_image(pred, albedo, shading, mask, encodings.at(gt_encoding), brief);
     }
     return run_whdr(pred, judgements, delta);
   });

@@ -1,6 +1,7 @@
 // intrinsic-image: decomposes one image, or every image of a folder, into albedo and shading
 // layers (EXR, with sRGB PNG previews beside it).
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -102,8 +103,10 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
   io::write_layers(output, layers);
   if (settings.previews) io::write_previews(fs::path(output).replace_extension(), layers);
   if (!settings.preview.empty()) write_strip(settings.preview, layers);
-  return settings.method == "meka" ? result.summary.brief()
-                                   : settings.method + ", " + std::to_string(result.summary.total_ms) + " ms";
+  if (settings.method == "meka") return result.summary.brief();
+  char text[64];
+  std::snprintf(text, sizeof text, "%s, %.1f ms", settings.method.c_str(), result.summary.total_ms);
+  return text;
 }
 
 int run(const Settings& settings) {
