@@ -47,11 +47,12 @@ Run run(const std::vector<ImageF>& frames, const solver::IntrinsicOptions& optio
   solver::IntrinsicSolver solver(options);
   std::vector<double> ms, energy;
   solver::IntrinsicProblem problem;
+  solver::IntrinsicResult result;
   problem.image = frames.front();
-  solver.solve(problem);  // warm-up: thread pool, page faults of the first allocations
+  solver.solve(problem, result);  // warm-up: thread pool, page faults of the first allocations
   for (const ImageF& frame : frames) {
     problem.image = frame;
-    const solver::IntrinsicResult result = solver.solve(problem);
+    solver.solve(problem, result);
     ms.push_back(result.summary.total_ms);
     energy.push_back(result.summary.final_energy.total);
   }

@@ -6,15 +6,14 @@
 namespace intrinsic {
 namespace {
 
-ImageF box_downsample(const ImageF& in) {
+void box_downsample(const ImageF& in, ImageF& out) {
   const int w = in.width() / 2, h = in.height() / 2, n = in.channels();
-  ImageF out(w, h, n);
+  out.reshape(w, h, n);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x)
       for (int c = 0; c < n; ++c)
         out(x, y, c) = 0.25f * (in(2 * x, 2 * y, c) + in(2 * x + 1, 2 * y, c) +
                                 in(2 * x, 2 * y + 1, c) + in(2 * x + 1, 2 * y + 1, c));
-  return out;
 }
 
 // Binomial blur along one axis with mirrored borders.
@@ -41,10 +40,10 @@ ImageF blur_axis(const ImageF& in, bool horizontal) {
   return out;
 }
 
-ImageF gaussian_downsample(const ImageF& in) {
+void gaussian_downsample(const ImageF& in, ImageF& out) {
   const ImageF blurred = blur_axis(blur_axis(in, true), false);
   const int w = in.width() / 2, h = in.height() / 2, n = in.channels();
-  ImageF out(w, h, n);
+  out.reshape(w, h, n);
   // Sample between the two fine pixels a coarse pixel covers, so the grid stays aligned
   // with the box filter and the pixel-edge convention of PinholeCamera::resized.
   for (int y = 0; y < h; ++y)
@@ -52,14 +51,24 @@ ImageF gaussian_downsample(const ImageF& in) {
       for (int c = 0; c < n; ++c)
         out(x, y, c) = 0.25f * (blurred(2 * x, 2 * y, c) + blurred(2 * x + 1, 2 * y, c) +
                                 blurred(2 * x, 2 * y + 1, c) + blurred(2 * x + 1, 2 * y + 1, c));
-  return out;
 }
 
 }  // namespace
 
 ImageF downsample(const ImageF& image, PyramidFilter filter) {
+  ImageF out;
+  downsample(image, filter, out);
+  return out;
+}
+
+void downsample(const ImageF& image, PyramidFilter filter, ImageF& out) {
   require(image.width() >= 2 && image.height() >= 2, "downsample: image smaller than 2x2");
-  return filter == PyramidFilter::kBox ? box_downsample(image) : gaussian_downsample(image);
+  require(&image != &out, "downsample: the output must not be the input");
+  if (filter == PyramidFilter::kBox) {
+    box_downsample(image, out);
+  } else {
+    gaussian_downsample(image, out);
+  }
 }
 
 std::vector<ImageF> build_pyramid(const ImageF& image, int levels, PyramidFilter filter, int min_side) {

@@ -70,6 +70,7 @@ struct IntrinsicSolver::Workspace {
     detail::PaddedLayers unknowns;
   };
   std::vector<Level> levels;
+  LogLayers initial;  // the finest level's initialisation, for the summary's initial energy
 };
 
 IntrinsicSolver::IntrinsicSolver(IntrinsicOptions options)
@@ -82,20 +83,33 @@ IntrinsicSolver& IntrinsicSolver::operator=(IntrinsicSolver&&) noexcept = defaul
 
 IntrinsicProblem downsample(const IntrinsicProblem& problem) {
   IntrinsicProblem out;
-  out.image = intrinsic::downsample(problem.image, PyramidFilter::kBox);
+  downsample(problem, out);
+  return out;
+}
+
+void downsample(const IntrinsicProblem& problem, IntrinsicProblem& out) {
+  intrinsic::downsample(problem.image, PyramidFilter::kBox, out.image);
+  out.mask = ImageF();
   if (!problem.mask.empty()) {
     out.mask = intrinsic::downsample(problem.mask, PyramidFilter::kBox);
     for (float& v : out.mask.values()) v = v > 0.5f ? 1.0f : 0.0f;
   }
-  if (!problem.strokes.empty()) out.strokes = strokes::downsample(problem.strokes);
+  out.strokes = problem.strokes.empty() ? strokes::StrokeMap() : strokes::downsample(problem.strokes);
+  out.reflectance_model = ImageF();
+  out.model_confidence = ImageF();
   if (!problem.model_confidence.empty()) {
     out.reflectance_model = intrinsic::downsample(problem.reflectance_model, PyramidFilter::kBox);
     out.model_confidence = intrinsic::downsample(problem.model_confidence, PyramidFilter::kBox);
   }
-  return out;
 }
 
 IntrinsicResult IntrinsicSolver::solve(const IntrinsicProblem& problem) {
+  IntrinsicResult result;
+  solve(problem, result);
+  return result;
+}
+
+void IntrinsicSolver::solve(const IntrinsicProblem& problem, IntrinsicResult& result) {
   const Clock::time_point start = Clock::now();
   problem.validate();
   const IntrinsicOptions& o = options_;
@@ -110,11 +124,11 @@ IntrinsicResult IntrinsicSolver::solve(const IntrinsicProblem& problem) {
   if (static_cast<int>(levels.size()) < level_count) levels.resize(static_cast<std::size_t>(level_count));
   std::vector<const IntrinsicProblem*> pyramid{&problem};
   for (int level = 1; level < level_count; ++level) {
-    levels[static_cast<std::size_t>(level)].problem = downsample(*pyramid.back());
+    downsample(*pyramid.back(), levels[static_cast<std::size_t>(level)].problem);
     pyramid.push_back(&levels[static_cast<std::size_t>(level)].problem);
   }
 
-  IntrinsicResult result;
+  result.summary = IntrinsicSummary();
   for (int level = static_cast<int>(pyramid.size()) - 1; level >= 0; --level) {
     const Clock::time_point level_start = Clock::now();
     Workspace::Level& ws = levels[static_cast<std::size_t>(level)];
@@ -127,9 +141,8 @@ IntrinsicResult IntrinsicSolver::solve(const IntrinsicProblem& problem) {
       levels[static_cast<std::size_t>(level) + 1].layers.resize_into(energy.width(), energy.height(), layers);
     }
     if (level == 0) {
-      LogLayers initial;
-      initialise(energy, initial);
-      result.summary.initial_energy = energy.evaluate(initial);
+      initialise(energy, workspace_->initial);
+      result.summary.initial_energy = energy.evaluate(workspace_->initial);
     }
 
     LevelSummary summary;
@@ -164,17 +177,20 @@ IntrinsicResult IntrinsicSolver::solve(const IntrinsicProblem& problem) {
     result.summary.scale_shift = shift;
   }
   result.summary.final_energy = energy.evaluate(layers);
-  result.albedo = layers.albedo();
-  result.shading = layers.shading();
-  // Unsolved pixels keep the input as albedo under unit shading.
-  for (std::size_t k = 0; k < layers.size(); ++k)
-    if (!energy.solved()[k]) {
+  result.albedo.reshape(layers.width, layers.height, 3);
+  result.shading.reshape(layers.width, layers.height, 1);
+  for (std::size_t k = 0; k < layers.size(); ++k) {
+    if (energy.solved()[k]) {
+      for (int c = 0; c < 3; ++c) result.albedo.data()[3 * k + c] = std::exp(layers.r[c][k]);
+      result.shading.data()[k] = std::exp(layers.s[k]);
+    } else {
+      // Unsolved pixels keep the input as albedo under unit shading.
       for (int c = 0; c < 3; ++c) result.albedo.data()[3 * k + c] = std::max(0.0f, problem.image.data()[3 * k + c]);
       result.shading.data()[k] = 1.0f;
     }
+  }
   result.log = layers;
   result.summary.total_ms = ms_since(start);
-  return result;
 }
 
 IntrinsicResult decompose(const IntrinsicProblem& problem, const IntrinsicOptions& options) {

@@ -58,6 +58,17 @@ class Image {
 
   void fill(T value) { std::fill(data_.begin(), data_.end(), value); }
 
+  // Gives the image a new shape, keeping its storage when it is large enough; the values are
+  // unspecified afterwards (for callers that overwrite every pixel).
+  void reshape(int width, int height, int channels) {
+    require(width >= 0 && height >= 0 && channels >= 1,
+            "Image: width, height must be >= 0 and channels >= 1");
+    width_ = width;
+    height_ = height;
+    channels_ = channels;
+    data_.resize(static_cast<std::size_t>(width) * height * channels);
+  }
+
  private:
   int width_ = 0;
   int height_ = 0;

@@ -14,6 +14,8 @@ enum class PyramidFilter {
 // Half-size image (dimensions rounded down). Pixel (x, y) of the result covers pixels
 // (2x..2x+1, 2y..2y+1) of the input.
 ImageF downsample(const ImageF& image, PyramidFilter filter);
+// The same into `out`, reusing its storage (for per-frame pyramids).
+void downsample(const ImageF& image, PyramidFilter filter, ImageF& out);
 
 // Levels 0 (the input) to levels-1, each half the previous. Stops early when a side would
 // drop below `min_side` pixels.

@@ -55,6 +55,8 @@ class IntrinsicSolver {
   const IntrinsicOptions& options() const { return options_; }
 
   IntrinsicResult solve(const IntrinsicProblem& problem);
+  // The same into `result`, reusing its images' storage (for streams of frames).
+  void solve(const IntrinsicProblem& problem, IntrinsicResult& result);
 
  private:
   struct Workspace;
@@ -62,8 +64,10 @@ class IntrinsicSolver {
   std::unique_ptr<Workspace> workspace_;
 };
 
-// The problem at half resolution: image, mask (box filter, then > 0.5), strokes, model.
+// The problem at half resolution: image, mask (box filter, then > 0.5), strokes, model; into
+// `out`, reusing its storage.
 IntrinsicProblem downsample(const IntrinsicProblem& problem);
+void downsample(const IntrinsicProblem& problem, IntrinsicProblem& out);
 
 // One-call convenience: IntrinsicSolver(options).solve(problem).
 IntrinsicResult decompose(const IntrinsicProblem& problem, const IntrinsicOptions& options = {});
