@@ -38,6 +38,7 @@ void IntrinsicEnergy::reset(const IntrinsicProblem& problem, const IntrinsicOpti
   width_ = problem.width();
   height_ = problem.height();
   options_ = options;
+  sparsity_offset_ = std::pow(options.delta * options.delta, 0.5f * options.p);
   const std::size_t n = static_cast<std::size_t>(width_) * height_;
   const ImageF& image = problem.image;
 
@@ -49,16 +50,18 @@ void IntrinsicEnergy::reset(const IntrinsicProblem& problem, const IntrinsicOpti
   fit_weight_.resize(n);
   std::vector<Eigen::Vector3f>& chroma = chroma_;
   chroma.resize(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const Eigen::Vector3f rgb(image.data()[3 * k], image.data()[3 * k + 1], image.data()[3 * k + 2]);
-    for (int c = 0; c < 3; ++c) log_image_[c][k] = safe_log(rgb[c]);
-    chroma[k] = chromaticity(rgb);
-    const bool unreliable = rgb.maxCoeff() >= options.saturation || luminance(rgb) < options.dark ||
-                            !rgb.allFinite();
-    fit_weight_[k] = solved_[k] ? (unreliable ? options.unreliable_fit_weight : 1.0f) : 0.0f;
-    if (!rgb.allFinite())
-      for (int c = 0; c < 3; ++c) log_image_[c][k] = std::log(kLogEpsilon);
-  }
+  parallel_for(static_cast<std::int64_t>(n), [&](std::int64_t k0, std::int64_t k1) {
+    for (auto k = static_cast<std::size_t>(k0); k < static_cast<std::size_t>(k1); ++k) {
+      const Eigen::Vector3f rgb(image.data()[3 * k], image.data()[3 * k + 1], image.data()[3 * k + 2]);
+      for (int c = 0; c < 3; ++c) log_image_[c][k] = safe_log(rgb[c]);
+      chroma[k] = chromaticity(rgb);
+      const bool unreliable = rgb.maxCoeff() >= options.saturation || luminance(rgb) < options.dark ||
+                              !rgb.allFinite();
+      fit_weight_[k] = solved_[k] ? (unreliable ? options.unreliable_fit_weight : 1.0f) : 0.0f;
+      if (!rgb.allFinite())
+        for (int c = 0; c < 3; ++c) log_image_[c][k] = std::log(kLogEpsilon);
+    }
+  });
 
   // Edge weights: omega_cs of eq. 6 and the shading smoothness weight.
   chroma_right_.assign(n, 0.0f);
@@ -71,12 +74,14 @@ void IntrinsicEnergy::reset(const IntrinsicProblem& problem, const IntrinsicOpti
     chroma_w = omega;
     shading_w = (1.0f - omega) + options.shading_floor;
   };
-  for (int y = 0; y < height_; ++y)
-    for (int x = 0; x < width_; ++x) {
-      const std::size_t k = static_cast<std::size_t>(y) * width_ + x;
-      if (x + 1 < width_) set_edge(k, k + 1, chroma_right_[k], shading_right_[k]);
-      if (y + 1 < height_) set_edge(k, k + width_, chroma_down_[k], shading_down_[k]);
-    }
+  parallel_for(height_, [&](std::int64_t y0, std::int64_t y1) {
+    for (auto y = static_cast<int>(y0); y < static_cast<int>(y1); ++y)
+      for (int x = 0; x < width_; ++x) {
+        const std::size_t k = static_cast<std::size_t>(y) * width_ + x;
+        if (x + 1 < width_) set_edge(k, k + 1, chroma_right_[k], shading_right_[k]);
+        if (y + 1 < height_) set_edge(k, k + width_, chroma_down_[k], shading_down_[k]);
+      }
+  });
 
   // Chroma bins of the long-range prior over the (r, g) chromaticity square, numbered in order
   // of first appearance.
@@ -136,8 +141,7 @@ bool IntrinsicEnergy::scale_is_free() const {
 }
 
 float IntrinsicEnergy::sparsity_cost(float t) const {
-  const float d2 = options_.delta * options_.delta;
-  return std::pow(t + d2, 0.5f * options_.p) - std::pow(d2, 0.5f * options_.p);
+  return std::pow(t + options_.delta * options_.delta, 0.5f * options_.p) - sparsity_offset_;
 }
 
 float IntrinsicEnergy::sparsity_weight(float t) const {
@@ -152,31 +156,48 @@ IntrinsicEnergy::Auxiliaries IntrinsicEnergy::optimal_auxiliaries(const LogLayer
 
 void IntrinsicEnergy::optimal_auxiliaries(const LogLayers& layers, Auxiliaries& aux) const {
   const std::size_t n = size();
-  // Weighted sums in double, (sum w r0, sum w r1, sum w r2, sum w s) and sum w per stroke;
-  // (sum m r0, sum m r1, sum m r2, sum m) per bin. Kept per thread so that repeated calls do
-  // not allocate.
-  thread_local std::vector<Vec4d> stroke_sum, bin_sum;
-  thread_local std::vector<double> stroke_weight;
-  stroke_sum.assign(strokes_.size(), Vec4d::Zero());
-  stroke_weight.assign(strokes_.size(), 0.0);
-  bin_sum.assign(bin_count_, Vec4d::Zero());
-  for (std::size_t k = 0; k < n; ++k) {
-    const Vec4d value(layers.r[0][k], layers.r[1][k], layers.r[2][k], layers.s[k]);
-    if (stroke_id_[k] > 0) {
-      stroke_sum[stroke_id_[k] - 1] += stroke_weight_[k] * value;
-      stroke_weight[stroke_id_[k] - 1] += stroke_weight_[k];
-    }
-    if (chroma_bin_[k] >= 0) {
-      bin_sum[chroma_bin_[k]].head<3>() += fit_weight_[k] * value.head<3>();
-      bin_sum[chroma_bin_[k]][3] += fit_weight_[k];
-    }
-  }
+  // Weighted sums in double, (sum w r0, sum w r1, sum w r2, sum w s) and sum w per stroke in
+  // slot 3 of an extra entry; (sum m r0, sum m r1, sum m r2, sum m) per bin. Summed per chunk
+  // of pixels (a fixed count, so the result does not depend on the thread count), then in
+  // chunk order; kept per calling thread so that repeated calls do not allocate.
+  constexpr std::int64_t kChunks = 8;
+  const std::size_t strokes = strokes_.size(), entries = 2 * strokes + bin_count_;
+  thread_local std::vector<Vec4d> caller_partial;
+  std::vector<Vec4d>& partial = caller_partial;  // the caller's, also inside the workers
+  partial.assign(static_cast<std::size_t>(kChunks) * entries, Vec4d::Zero());
+  const std::int64_t chunk = (static_cast<std::int64_t>(n) + kChunks - 1) / kChunks;
+  parallel_for(
+      kChunks,
+      [&](std::int64_t c0, std::int64_t c1) {
+        for (std::int64_t c = c0; c < c1; ++c) {
+          Vec4d* sums = partial.data() + static_cast<std::size_t>(c) * entries;
+          const auto end = static_cast<std::size_t>(std::min<std::int64_t>(static_cast<std::int64_t>(n), (c + 1) * chunk));
+          for (auto k = static_cast<std::size_t>(c * chunk); k < end; ++k) {
+            const Vec4d value(layers.r[0][k], layers.r[1][k], layers.r[2][k], layers.s[k]);
+            if (stroke_id_[k] > 0) {
+              sums[stroke_id_[k] - 1] += stroke_weight_[k] * value;
+              sums[strokes + stroke_id_[k] - 1][3] += stroke_weight_[k];
+            }
+            if (chroma_bin_[k] >= 0) {
+              Vec4d& bin = sums[2 * strokes + static_cast<std::size_t>(chroma_bin_[k])];
+              bin.head<3>() += fit_weight_[k] * value.head<3>();
+              bin[3] += fit_weight_[k];
+            }
+          }
+        }
+      },
+      1);
+  for (std::int64_t c = 1; c < kChunks; ++c)
+    for (std::size_t e = 0; e < entries; ++e) partial[e] += partial[static_cast<std::size_t>(c) * entries + e];
+  const Vec4d* stroke_sum = partial.data();
+  const Vec4d* stroke_weight = partial.data() + strokes;
+  const Vec4d* bin_sum = partial.data() + 2 * strokes;
   aux.stroke.assign(strokes_.size(), Eigen::Vector4f::Zero());
   for (std::size_t i = 0; i < strokes_.size(); ++i) {
     if (strokes_[i].type == io::StrokeType::kRecolor) {
       aux.stroke[i].head<3>() = strokes_[i].log_color;
-    } else if (stroke_weight[i] > 0.0) {
-      aux.stroke[i] = (stroke_sum[i] / stroke_weight[i]).cast<float>();
+    } else if (stroke_weight[i][3] > 0.0) {
+      aux.stroke[i] = (stroke_sum[i] / stroke_weight[i][3]).cast<float>();
     }
   }
   aux.bin.assign(bin_count_, Eigen::Vector3f::Zero());

@@ -179,16 +179,18 @@ void IntrinsicSolver::solve(const IntrinsicProblem& problem, IntrinsicResult& re
   result.summary.final_energy = energy.evaluate(layers);
   result.albedo.reshape(layers.width, layers.height, 3);
   result.shading.reshape(layers.width, layers.height, 1);
-  for (std::size_t k = 0; k < layers.size(); ++k) {
-    if (energy.solved()[k]) {
-      for (int c = 0; c < 3; ++c) result.albedo.data()[3 * k + c] = std::exp(layers.r[c][k]);
-      result.shading.data()[k] = std::exp(layers.s[k]);
-    } else {
-      // Unsolved pixels keep the input as albedo under unit shading.
-      for (int c = 0; c < 3; ++c) result.albedo.data()[3 * k + c] = std::max(0.0f, problem.image.data()[3 * k + c]);
-      result.shading.data()[k] = 1.0f;
+  parallel_for(static_cast<std::int64_t>(layers.size()), [&](std::int64_t k0, std::int64_t k1) {
+    for (auto k = static_cast<std::size_t>(k0); k < static_cast<std::size_t>(k1); ++k) {
+      if (energy.solved()[k]) {
+        for (int c = 0; c < 3; ++c) result.albedo.data()[3 * k + c] = std::exp(layers.r[c][k]);
+        result.shading.data()[k] = std::exp(layers.s[k]);
+      } else {
+        // Unsolved pixels keep the input as albedo under unit shading.
+        for (int c = 0; c < 3; ++c) result.albedo.data()[3 * k + c] = std::max(0.0f, problem.image.data()[3 * k + c]);
+        result.shading.data()[k] = 1.0f;
+      }
     }
-  }
+  });
   result.log = layers;
   result.summary.total_ms = ms_since(start);
 }

@@ -106,6 +106,7 @@ class IntrinsicEnergy {
   std::vector<float> shading_right_, shading_down_;
   std::vector<std::int32_t> chroma_bin_;
   std::size_t bin_count_ = 0;
+  float sparsity_offset_ = 0.0f;  // (delta^2)^(p/2), so that a zero difference costs nothing
   std::vector<std::uint8_t> stroke_id_;
   std::vector<float> stroke_weight_;
   std::vector<StrokeTerm> strokes_;
