@@ -3,7 +3,7 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenImageIO 2.2 REQUIRED CONFIG)
 find_package(nlohmann_json 3.9 REQUIRED)
-find_package(OpenMP REQUIRED)
+find_package(TBB REQUIRED CONFIG)
 find_package(Threads REQUIRED)
 
 if(INTRINSIC_BUILD_TOOLS)

@@ -1,4 +1,4 @@
 intrinsic_add_module(NAME core
   SOURCES camera.cpp color.cpp error.cpp parallel.cpp pose.cpp pyramid.cpp
   PUBLIC_LIBS Eigen3::Eigen
-  PRIVATE_LIBS OpenMP::OpenMP_CXX)
+  PRIVATE_LIBS TBB::tbb)
