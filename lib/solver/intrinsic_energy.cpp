@@ -38,7 +38,7 @@ void IntrinsicEnergy::reset(const IntrinsicProblem& problem, const IntrinsicOpti
   width_ = problem.width();
   height_ = problem.height();
   options_ = options;
-  sparsity_offset_ = std::pow(options.delta * options.delta, 0.5f * options.p);
+  sparsity_offset_ = detail::fast_pow(options.delta * options.delta, 0.5f * options.p);
   const std::size_t n = static_cast<std::size_t>(width_) * height_;
   const ImageF& image = problem.image;
 
@@ -141,7 +141,9 @@ bool IntrinsicEnergy::scale_is_free() const {
 }
 
 float IntrinsicEnergy::sparsity_cost(float t) const {
-  return std::pow(t + options_.delta * options_.delta, 0.5f * options_.p) - sparsity_offset_;
+  // fast_pow is within 2e-6 relative of std::pow here and several times cheaper; this cost is
+  // summed over every edge for each reported energy.
+  return detail::fast_pow(t + options_.delta * options_.delta, 0.5f * options_.p) - sparsity_offset_;
 }
 
 float IntrinsicEnergy::sparsity_weight(float t) const {

@@ -191,7 +191,9 @@ void IntrinsicSolver::solve(const IntrinsicProblem& problem, IntrinsicResult& re
       }
     }
   });
-  result.log = layers;
+  // Hand the finest layers over rather than copying them; the workspace gets the caller's old
+  // storage back, which the next frame overwrites.
+  std::swap(result.log, layers);
   result.summary.total_ms = ms_since(start);
 }
 
