@@ -63,7 +63,8 @@ void write_strip(const fs::path& path, const io::IntrinsicLayers& layers) {
 }
 
 // Decomposes one image and writes its EXR (and previews); returns a one-line summary.
-std::string decompose_file(const fs::path& input, const fs::path& output, const Settings& settings) {
+std::string decompose_file(const fs::path& input, const fs::path& output, const Settings& settings,
+                           solver::IntrinsicSolver& meka_solver) {
   solver::IntrinsicProblem problem;
   problem.image = io::read_rgb(input, parse_encoding(settings.encoding));
   if (!settings.mask.empty()) {
@@ -79,7 +80,7 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
 
   solver::IntrinsicResult result;
   if (settings.method == "meka") {
-    result = solver::decompose(problem, settings.options);
+    result = meka_solver.solve(problem);
   } else if (settings.method == "retinex") {
     result = solver::color_retinex(problem, settings.retinex);
   } else {
@@ -110,11 +111,13 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
 }
 
 int run(const Settings& settings) {
+  // One solver for every image: same-sized images reuse its workspace.
+  solver::IntrinsicSolver meka_solver(settings.options);
   if (!fs::exists(settings.input)) throw IoError(settings.input.string() + ": no such file or folder");
   if (!fs::is_directory(settings.input)) {
     if (fs::is_directory(settings.output))
       throw InvalidArgument(settings.output.string() + ": is a folder; give the output EXR's path");
-    std::cout << settings.input.filename().string() << ": " << decompose_file(settings.input, settings.output, settings)
+    std::cout << settings.input.filename().string() << ": " << decompose_file(settings.input, settings.output, settings, meka_solver)
               << "\n";
     return 0;
   }
@@ -132,7 +135,7 @@ int run(const Settings& settings) {
   tools::Progress progress("decomposing", inputs.size());
   for (const fs::path& input : inputs) {
     try {
-      decompose_file(input, settings.output / (input.stem().string() + ".exr"), settings);
+      decompose_file(input, settings.output / (input.stem().string() + ".exr"), settings, meka_solver);
     } catch (const std::exception& e) {
       failures.push_back(e.what());
     }

@@ -1,9 +1,6 @@
 // End-to-end runs of the intrinsic-eval tool on files the test writes.
 #include <gtest/gtest.h>
 
-#include <cstdlib>
-#include <fstream>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -17,28 +14,10 @@ namespace {
 
 using nlohmann::json;
 using test::image_from;
-
-struct ToolRun {
-  int status = 0;
-  std::string out;
-  std::string err;
-};
-
-std::string read_file(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using intrinsic::test::ToolRun;
 
 ToolRun run_tool(const intrinsic::test::TempDir& dir, const std::string& arguments) {
-  const std::string command = std::string(INTRINSIC_EVAL_TOOL) + " " + arguments + " > " +
-                              (dir / "stdout").string() + " 2> " + (dir / "stderr").string();
-  ToolRun run;
-  run.status = std::system(command.c_str());
-  run.out = read_file(dir / "stdout");
-  run.err = read_file(dir / "stderr");
-  return run;
+  return intrinsic::test::run_tool(INTRINSIC_EVAL_TOOL, arguments, dir);
 }
 
 // Values exactly representable in half floats. Albedo truth: red 1 | 2 (left | right half),

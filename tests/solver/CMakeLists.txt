@@ -6,3 +6,11 @@ intrinsic_add_test(solver ceres_reference_test LIBS Ceres::ceres)
 intrinsic_add_test(solver intrinsic_energy_test)
 intrinsic_add_test(solver intrinsic_solver_test)
 intrinsic_add_test(solver baselines_test)
+
+# Runs the built tool on images the test writes.
+if(INTRINSIC_BUILD_TOOLS)
+  intrinsic_add_test(solver intrinsic_image_tool_test LIBS intrinsic_io)
+  target_compile_definitions(test_solver_intrinsic_image_tool_test PRIVATE
+    INTRINSIC_IMAGE_TOOL="$<TARGET_FILE:intrinsic-image>")
+  add_dependencies(test_solver_intrinsic_image_tool_test intrinsic-image)
+endif()

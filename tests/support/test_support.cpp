@@ -3,6 +3,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <random>
+#include <sstream>
 
 namespace intrinsic::test {
 
@@ -38,6 +39,23 @@ void write_text(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;
   if (!out) throw std::runtime_error("write_text: cannot write " + path.string());
+}
+
+std::string read_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+ToolRun run_tool(const std::string& tool, const std::string& arguments, const TempDir& dir) {
+  const std::string command =
+      tool + " " + arguments + " > " + (dir / "stdout").string() + " 2> " + (dir / "stderr").string();
+  ToolRun run;
+  run.status = std::system(command.c_str());
+  run.out = read_text(dir / "stdout");
+  run.err = read_text(dir / "stderr");
+  return run;
 }
 
 double max_abs_difference(const ImageF& a, const ImageF& b) {

@@ -31,6 +31,19 @@ std::optional<std::filesystem::path> shared_data(const std::string& name);
 // Writes `text` to `path` (creating parent folders).
 void write_text(const std::filesystem::path& path, const std::string& text);
 
+// The whole content of a file ("" when it cannot be read).
+std::string read_text(const std::filesystem::path& path);
+
+// A finished run of a command-line tool: exit status (as std::system returns it), stdout, stderr.
+struct ToolRun {
+  int status = 0;
+  std::string out;
+  std::string err;
+};
+
+// Runs `tool arguments` through the shell, capturing its output in files under `dir`.
+ToolRun run_tool(const std::string& tool, const std::string& arguments, const TempDir& dir);
+
 // Largest absolute element-wise difference of two same-shaped images.
 double max_abs_difference(const ImageF& a, const ImageF& b);
 

@@ -1,8 +1,5 @@
 // End-to-end runs of the intrinsic-synth tool.
-#include <cstdlib>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -15,28 +12,10 @@ namespace intrinsic {
 namespace {
 
 namespace fs = std::filesystem;
+using test::ToolRun;
 
-struct ToolRun {
-  int status = 0;
-  std::string out;
-  std::string err;
-};
-
-std::string read_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-ToolRun run_tool(const test::TempDir& dir, const std::string& arguments) {
-  const std::string command = std::string(INTRINSIC_SYNTH_TOOL) + " " + arguments + " > " + (dir / "stdout").string() +
-                              " 2> " + (dir / "stderr").string();
-  ToolRun run;
-  run.status = std::system(command.c_str());
-  run.out = read_file(dir / "stdout");
-  run.err = read_file(dir / "stderr");
-  return run;
+test::ToolRun run_tool(const test::TempDir& dir, const std::string& arguments) {
+  return test::run_tool(INTRINSIC_SYNTH_TOOL, arguments, dir);
 }
 
 bool same_pixels(const fs::path& a, const fs::path& b) {
@@ -71,7 +50,7 @@ TEST(IntrinsicSynthTool, RgbdSequenceIsReadableAndThreadIndependent) {
       EXPECT_TRUE(same_pixels(dir / "one" / png, dir / "two" / png)) << png;
     }
   for (const std::string file : {"groundtruth.txt", "associations.txt", "camera.json"})
-    EXPECT_EQ(read_file(dir / "one" / file), read_file(dir / "two" / file)) << file;
+    EXPECT_EQ(test::read_text(dir / "one" / file), test::read_text(dir / "two" / file)) << file;
   // Nothing else is left beside the outputs (no staging folders).
   int entries = 0;
   for ([[maybe_unused]] const auto& entry : fs::directory_iterator(dir.path())) ++entries;
@@ -85,7 +64,7 @@ TEST(IntrinsicSynthTool, RefusesANonEmptyFolderUnlessForced) {
   EXPECT_NE(refused.status, 0);
   EXPECT_NE(refused.err.find("error:"), std::string::npos);
   EXPECT_NE(refused.err.find("--force"), std::string::npos) << refused.err;
-  EXPECT_EQ(read_file(dir / "out" / "keep.txt"), "mine");
+  EXPECT_EQ(test::read_text(dir / "out" / "keep.txt"), "mine");
   const ToolRun forced = run_tool(dir, "rgbd -o " + (dir / "out").string() + " --frames 1 --size 32x24 --force");
   ASSERT_EQ(forced.status, 0) << forced.err;
   EXPECT_FALSE(fs::exists(dir / "out" / "keep.txt"));
