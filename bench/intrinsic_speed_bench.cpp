@@ -99,18 +99,22 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
     if (!schedules) continue;
-    std::printf("\nenergy against time at %s, %s threads:\n\n| levels | IRLS | PCG | median ms | median final energy |\n|---|---|---|---|---|\n",
+    std::printf("\nenergy against time at %s, %s threads (tile 256: few large sub-domains, close to one "
+                "global PCG as in the paper):\n\n| levels | IRLS | PCG | tile | median ms | median final energy |\n"
+                "|---|---|---|---|---|---|\n",
                 size.c_str(), threads.back().c_str());
-    struct Schedule { int levels, irls, pcg; };
-    for (const Schedule s : {Schedule{5, 1, 7}, Schedule{5, 2, 7}, Schedule{5, 3, 7}, Schedule{5, 5, 7},
-                             Schedule{5, 7, 7}, Schedule{5, 7, 3}, Schedule{5, 3, 3}, Schedule{3, 7, 7},
-                             Schedule{5, 14, 7}, Schedule{5, 7, 14}, Schedule{5, 30, 30}}) {
+    struct Schedule { int levels, irls, pcg, tile; };
+    for (const Schedule s : {Schedule{5, 1, 7, 32}, Schedule{5, 2, 7, 32}, Schedule{5, 3, 7, 32}, Schedule{5, 5, 7, 32},
+                             Schedule{5, 7, 7, 32}, Schedule{5, 7, 3, 32}, Schedule{5, 3, 3, 32}, Schedule{3, 7, 7, 32},
+                             Schedule{5, 14, 7, 32}, Schedule{5, 7, 14, 32}, Schedule{5, 30, 30, 32},
+                             Schedule{5, 7, 7, 256}, Schedule{5, 7, 14, 256}, Schedule{5, 30, 30, 256}}) {
       solver::IntrinsicOptions o = options;
       o.levels = s.levels;
       o.irls_iterations = s.irls;
       o.pcg_iterations = s.pcg;
+      o.tile_size = s.tile;
       const Run r = run(frames, o);
-      std::printf("| %d | %d | %d | %.1f | %.6g |\n", s.levels, s.irls, s.pcg, r.median_ms, r.median_energy);
+      std::printf("| %d | %d | %d | %d | %.1f | %.6g |\n", s.levels, s.irls, s.pcg, s.tile, r.median_ms, r.median_energy);
       std::fflush(stdout);
     }
   }
