@@ -5,6 +5,7 @@ find_package(OpenImageIO 2.2 REQUIRED CONFIG)
 find_package(nlohmann_json 3.9 REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(Threads REQUIRED)
+include(IntrinsicSparseDeps)
 
 if(INTRINSIC_BUILD_TOOLS)
   find_package(CLI11 2.0 REQUIRED CONFIG)

@@ -22,4 +22,5 @@ configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/IntrinsicConfig.cmake.
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/IntrinsicConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/IntrinsicConfig.cmake ${PROJECT_BINARY_DIR}/IntrinsicConfigVersion.cmake
+              ${PROJECT_SOURCE_DIR}/cmake/IntrinsicSparseDeps.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Intrinsic)

@@ -6,6 +6,7 @@ add_subdirectory(core)
 add_subdirectory(io)
 #add_subdirectory(synth)
 add_subdirectory(eval)
+add_subdirectory(collection)
 
 # The umbrella target users link.
 add_library(intrinsic INTERFACE)

@@ -1,0 +1,58 @@
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "intrinsic/collection/photo_collection.hpp"
+#include "intrinsic/core/color.hpp"
+#include "intrinsic/io/colmap.hpp"
+
+namespace intrinsic::collection {
+
+struct LoadOptions {
+  // Photos are resampled (area averaging) so that their long side is at most this many pixels.
+  int max_size = 640;
+  // How 8-bit pixel values map to linear radiance: a 2.2 power law, as the paper assumes for
+  // JPEG photos; kSrgb for the sRGB curve. Float files (EXR) are always taken as linear.
+  ColorEncoding encoding = ColorEncoding::kGamma22;
+  // Names (as in the model) of the photos to decompose; empty: every photo.
+  std::vector<std::string> decompose;
+  // Registered images whose file is missing are an error unless this is set; then they are
+  // left out (their observations dropped) and counted in LoadSummary::missing_images.
+  bool skip_missing_images = false;
+  // COLMAP's dense fused.ply (with fused.ply.vis beside it) to use instead of the sparse
+  // model's points. Its visibility indices refer to the model's images in file order, so the
+  // model must be the dense workspace's sparse model (dense/N/sparse).
+  std::optional<std::filesystem::path> dense_points;
+
+  void validate() const;  // throws InvalidArgument naming the bad field
+};
+
+struct LoadSummary {
+  std::vector<std::string> missing_images;  // with skip_missing_images
+  std::size_t points_in_model = 0;
+  std::size_t points_without_observations = 0;  // dropped: no photo sees them at the working size
+  bool undistorted = false;                      // some camera had distortion that was removed
+};
+
+// Photos at the working size, undistorted through their camera model (radial and OpenCV
+// distortion removed by resampling onto the same camera without distortion), and the model's
+// points (or the dense points) with their visibility. The photos are in the model's image order
+// (ordered_image_ids()). Errors: InvalidArgument when the model has no registered images, a
+// name in `decompose` is not a registered image, or no point is seen by any photo; IoError
+// listing the registered images missing from `images_dir` (unless skip_missing_images);
+// ParseError from the model reader for points that name images the model does not have.
+PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::filesystem::path& images_dir,
+                                      const LoadOptions& options = {}, LoadSummary* summary = nullptr);
+
+// Reads the model (text or binary) from `model_dir` first.
+PhotoCollection load_photo_collection(const std::filesystem::path& model_dir, const std::filesystem::path& images_dir,
+                                      const LoadOptions& options = {}, LoadSummary* summary = nullptr);
+
+// A photo resampled onto the camera without distortion (the same focal lengths and principal
+// point), bilinearly; pixels whose source lies outside the photo are black.
+ImageF undistort(const ImageF& image, const io::ColmapCamera& camera);
+
+}  // namespace intrinsic::collection

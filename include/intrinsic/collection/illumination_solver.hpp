@@ -1,0 +1,85 @@
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "intrinsic/collection/linear_solver.hpp"
+#include "intrinsic/collection/photo_collection.hpp"
+#include "intrinsic/collection/reflectance_ratios.hpp"
+#include "intrinsic/core/image.hpp"
+
+namespace intrinsic::collection {
+
+// The multi-image guided decomposition (Laffont et al. 2012, Sec. 5): RGB illumination S_j per
+// pixel of each decomposed photo j minimising
+//   E = w_pair Σ_j Σ_(p,q) [Q_j^½ S_j(q) − Q_j^-½ S_j(p)]²          (eq. 8-9, per channel)
+//     + w_smooth Σ_j Σ_c S_jcᵀ M_j S_jc                              (eq. 10-11, matting Laplacian)
+//     + w_gray Σ_j Σ_x Σ_c (S_jc(x) − mean_c I_j(x))²                (eq. 12)
+//     + w_coh Σ_p Σ_{m<n} Σ_c (I_m(p) S_n(p) − I_n(p) S_m(p))²        (eq. 14)
+// with Q_j(p,q) = I_j(p)/I_j(q) · R(q)/R(p) (eq. 7). Each photo is first solved with its
+// single-image terms only; then block Gauss–Seidel sweeps solve one photo at a time with the
+// others fixed, the coherence term reduced to one term per point and photo (eq. 15-16).
+struct IlluminationOptions {
+  double pairwise_weight = 1.0;
+  double smoothness_weight = 1.0;
+  double grayscale_weight = 1e-3;
+  double coherence_weight = 10.0;
+  double epsilon = 1e-6;  // matting-Laplacian regularisation
+  int sweeps = 4;
+  // Pairwise and coherence terms skip a photo's observation of a point where a channel of the
+  // radiance is below this.
+  float min_radiance = 1e-3f;
+  LinearSolverOptions linear_solver;
+
+  void validate() const;  // throws InvalidArgument naming the bad field
+};
+
+struct IlluminationSummary {
+  // The full energy E after the initialisation (index 0) and after each sweep.
+  std::vector<double> energy;
+  std::size_t pairwise_terms = 0;    // (pair, photo) terms over the decomposed photos
+  std::size_t coherence_points = 0;  // points with a coherence term (seen by >= 2 decomposed photos)
+  std::size_t coherence_terms = 0;   // (point, photo) terms of eq. 16
+  double setup_seconds = 0.0;        // building and factorising the systems
+  double init_seconds = 0.0;
+  std::vector<double> sweep_seconds;
+  bool direct = false;               // CHOLMOD (else preconditioned CG)
+  long cg_iterations = 0;            // total, when iterative
+
+  std::string brief() const;
+};
+
+struct IlluminationResult {
+  std::vector<ImageF> illumination;  // per decomposed photo, 3 channels, in collection.decomposed order
+  IlluminationSummary summary;
+};
+
+// Called with (stage, done, total) as the work advances: stage is "setup", "init" or "sweep N".
+using ProgressCallback = std::function<void(const std::string& stage, std::size_t done, std::size_t total)>;
+
+// `points`: the points that carry coherence terms (the resampled ones); `ratios`: the reliable
+// pairs. Throws InvalidArgument for invalid options or indices out of range.
+IlluminationResult solve_illumination(const PhotoCollection& collection, std::span<const int> points,
+                                      std::span<const PairRatio> ratios, const IlluminationOptions& options = {},
+                                      const ProgressCallback& progress = {});
+
+// The energy E above of given illuminations (in collection.decomposed order).
+double illumination_energy(const PhotoCollection& collection, std::span<const int> points,
+                           std::span<const PairRatio> ratios, std::span<const ImageF> illumination,
+                           const IlluminationOptions& options = {});
+
+// The minimiser of E over all decomposed photos at once: one sparse system with every
+// photo's pixels and the eq. 14 coherence terms between every pair of photos, solved by
+// CHOLMOD per channel. For small collections only (a reference for the sweeps).
+std::vector<ImageF> solve_illumination_jointly(const PhotoCollection& collection, std::span<const int> points,
+                                               std::span<const PairRatio> ratios,
+                                               const IlluminationOptions& options = {});
+
+// Reflectance = radiance / illumination per channel (illumination floored at 1e-4 so that a
+// non-positive value gives a finite, bright albedo rather than a division by zero).
+ImageF reflectance_from_illumination(const ImageF& radiance, const ImageF& illumination);
+
+}  // namespace intrinsic::collection

@@ -1,0 +1,203 @@
+#include "intrinsic/collection/collection_loader.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <string>
+
+#include "intrinsic/core/error.hpp"
+#include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/pyramid.hpp"
+#include "intrinsic/io/image_io.hpp"
+
+namespace intrinsic::collection {
+
+void LoadOptions::validate() const {
+  require(max_size >= 8, "LoadOptions.max_size must be >= 8");
+}
+
+namespace {
+
+// Grey is broadcast to RGB; alpha is dropped.
+ImageF to_rgb(const ImageF& image) {
+  if (image.channels() == 3) return image;
+  ImageF rgb(image.width(), image.height(), 3);
+  const int colour = image.channels() >= 3 ? 3 : 1;
+  for (std::size_t i = 0; i < image.pixel_count(); ++i)
+    for (int c = 0; c < 3; ++c) rgb.data()[i * 3 + c] = image.data()[i * image.channels() + (colour == 3 ? c : 0)];
+  return rgb;
+}
+
+float sample_bilinear(const ImageF& image, float x, float y, int c) {
+  const int x0 = static_cast<int>(std::floor(x));
+  const int y0 = static_cast<int>(std::floor(y));
+  const float fx = x - static_cast<float>(x0);
+  const float fy = y - static_cast<float>(y0);
+  const auto at = [&](int xi, int yi) {
+    xi = std::clamp(xi, 0, image.width() - 1);
+    yi = std::clamp(yi, 0, image.height() - 1);
+    return image(xi, yi, c);
+  };
+  return (1 - fy) * ((1 - fx) * at(x0, y0) + fx * at(x0 + 1, y0)) + fy * ((1 - fx) * at(x0, y0 + 1) + fx * at(x0 + 1, y0 + 1));
+}
+
+CollectionPhoto load_photo(const io::ColmapModel& model, const io::ColmapImage& image, const std::filesystem::path& file,
+                           const LoadOptions& options, bool& undistorted) {
+  const io::ColmapCamera& camera = model.cameras.at(image.camera_id);
+  const io::ImageInfo info = io::read_image_info(file);
+  ImageF pixels = to_rgb(io::read_image(file, info.is_float ? std::optional<ColorEncoding>() : options.encoding));
+  if (pixels.width() != camera.width || pixels.height() != camera.height)
+    throw InvalidArgument(file.string() + " is " + std::to_string(pixels.width()) + "x" + std::to_string(pixels.height()) +
+                          " but its camera " + std::to_string(camera.id) + " is " + std::to_string(camera.width) + "x" +
+                          std::to_string(camera.height));
+  if (camera.has_distortion()) {
+    pixels = undistort(pixels, camera);
+    undistorted = true;
+  }
+  PinholeCamera pinhole = camera.pinhole();
+  const double scale = std::min(1.0, static_cast<double>(options.max_size) / std::max(camera.width, camera.height));
+  if (scale < 1.0) {
+    const int width = std::max(1, static_cast<int>(std::lround(camera.width * scale)));
+    const int height = std::max(1, static_cast<int>(std::lround(camera.height * scale)));
+    pixels = resize_area(pixels, width, height);
+    pinhole = pinhole.resized(width, height);
+  }
+  CollectionPhoto photo;
+  photo.image_id = image.id;
+  photo.name = image.name;
+  photo.camera = pinhole;
+  photo.world_from_camera = image.world_from_camera();
+  photo.radiance = std::move(pixels);
+  return photo;
+}
+
+}  // namespace
+
+ImageF undistort(const ImageF& image, const io::ColmapCamera& camera) {
+  const PinholeCamera pinhole = camera.pinhole();
+  ImageF out(image.width(), image.height(), image.channels(), 0.0f);
+  parallel_for(out.height(), [&](std::int64_t first, std::int64_t last) {
+    for (int y = static_cast<int>(first); y < last; ++y)
+      for (int x = 0; x < out.width(); ++x) {
+        const Eigen::Vector3f ray = pinhole.ray(static_cast<float>(x), static_cast<float>(y));
+        const Eigen::Vector2d source = camera.project(ray.cast<double>()).array() - io::kColmapPixelOffset;
+        if (source.x() < -0.5 || source.y() < -0.5 || source.x() > image.width() - 0.5 || source.y() > image.height() - 0.5)
+          continue;
+        for (int c = 0; c < out.channels(); ++c)
+          out(x, y, c) = sample_bilinear(image, static_cast<float>(source.x()), static_cast<float>(source.y()), c);
+      }
+  });
+  return out;
+}
+
+PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::filesystem::path& images_dir,
+                                      const LoadOptions& options, LoadSummary* summary) {
+  options.validate();
+  model.check_consistency("model");
+  if (model.images.empty()) throw InvalidArgument("the COLMAP model has no registered images");
+  LoadSummary local;
+  LoadSummary& info = summary ? *summary : local;
+  info = {};
+
+  const std::vector<std::uint32_t> order = model.ordered_image_ids();
+  std::vector<std::uint32_t> present;
+  for (const std::uint32_t id : order) {
+    const std::filesystem::path file = images_dir / model.images.at(id).name;
+    if (std::filesystem::is_regular_file(file)) present.push_back(id);
+    else info.missing_images.push_back(model.images.at(id).name);
+  }
+  if (!info.missing_images.empty() && !options.skip_missing_images) {
+    std::string list;
+    for (std::size_t i = 0; i < info.missing_images.size(); ++i)
+      list += (i ? ", " : "") + info.missing_images[i];
+    throw IoError(std::to_string(info.missing_images.size()) + " of " + std::to_string(order.size()) +
+                  " registered images are missing from " + images_dir.string() + ": " + list +
+                  " (skip them with skip_missing_images / --skip-missing-images)");
+  }
+  if (present.empty()) throw IoError("none of the registered images is in " + images_dir.string());
+
+  const std::set<std::string> wanted(options.decompose.begin(), options.decompose.end());
+  for (const std::string& name : wanted) {
+    const io::ColmapImage* image = model.find_image(name);
+    if (!image) throw InvalidArgument("decompose: " + name + " is not a registered image of the model");
+    if (std::find(present.begin(), present.end(), image->id) == present.end())
+      throw IoError("decompose: " + name + " is missing from " + images_dir.string());
+  }
+
+  std::vector<CollectionPhoto> photos(present.size());
+  std::vector<char> undistorted(present.size(), 0);
+  parallel_for(
+      static_cast<std::int64_t>(present.size()),
+      [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t k = first; k < last; ++k) {
+          const io::ColmapImage& image = model.images.at(present[k]);
+          bool flag = false;
+          photos[k] = load_photo(model, image, images_dir / image.name, options, flag);
+          undistorted[k] = flag;
+        }
+      },
+      1);
+  info.undistorted = std::any_of(undistorted.begin(), undistorted.end(), [](char c) { return c != 0; });
+
+  std::map<std::uint32_t, int> photo_of_id;
+  for (std::size_t k = 0; k < present.size(); ++k) photo_of_id[present[k]] = static_cast<int>(k);
+  std::vector<int> decomposed;
+  for (std::size_t k = 0; k < present.size(); ++k)
+    if (wanted.empty() || wanted.contains(photos[k].name)) decomposed.push_back(static_cast<int>(k));
+
+  std::vector<Eigen::Vector3f> points;
+  std::vector<std::vector<int>> visibility;
+  if (options.dense_points) {
+    const io::ColmapDensePoints dense = io::read_colmap_fused(*options.dense_points);
+    if (dense.visibility.empty())
+      throw IoError(options.dense_points->string() + ": no .vis file beside it; point visibility is needed");
+    for (std::size_t i = 0; i < dense.positions.size(); ++i) {
+      std::vector<int> seen;
+      for (const std::uint32_t index : dense.visibility[i]) {
+        if (index >= order.size())
+          throw ParseError(options.dense_points->string() + ".vis",
+                           "point " + std::to_string(i) + " names image index " + std::to_string(index) + " but the model has " +
+                               std::to_string(order.size()) + " images");
+        const auto photo = photo_of_id.find(order[index]);
+        if (photo != photo_of_id.end()) seen.push_back(photo->second);
+      }
+      points.push_back(dense.positions[i]);
+      visibility.push_back(std::move(seen));
+    }
+  } else {
+    for (const auto& [id, point] : model.points) {
+      std::vector<int> seen;
+      for (const io::ColmapTrackElement& element : point.track) {
+        const auto photo = photo_of_id.find(element.image_id);
+        if (photo != photo_of_id.end()) seen.push_back(photo->second);
+      }
+      points.push_back(point.xyz.cast<float>());
+      visibility.push_back(std::move(seen));
+    }
+  }
+  info.points_in_model = points.size();
+  PhotoCollection collection =
+      make_photo_collection(std::move(photos), std::move(points), visibility, std::move(decomposed));
+
+  // Points no photo sees at the working size carry no information.
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < collection.points.size(); ++i) {
+    if (collection.observations[i].empty()) continue;
+    collection.points[kept] = collection.points[i];
+    collection.observations[kept] = std::move(collection.observations[i]);
+    ++kept;
+  }
+  info.points_without_observations = collection.points.size() - kept;
+  collection.points.resize(kept);
+  collection.observations.resize(kept);
+  if (kept == 0) throw InvalidArgument("no 3D point of the model is seen by any loaded photo");
+  return collection;
+}
+
+PhotoCollection load_photo_collection(const std::filesystem::path& model_dir, const std::filesystem::path& images_dir,
+                                      const LoadOptions& options, LoadSummary* summary) {
+  return load_photo_collection(io::read_colmap_model(model_dir), images_dir, options, summary);
+}
+
+}  // namespace intrinsic::collection

@@ -1,0 +1,101 @@
+#pragma once
+
+#include <array>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "intrinsic/collection/illumination_solver.hpp"
+#include "intrinsic/core/image.hpp"
+#include "spd_solve.hpp"
+
+namespace intrinsic::collection::detail {
+
+// Eq. 8 in one photo: S(p) = Q_c S(q) per channel, at two pixels of the photo.
+struct PairTerm {
+  int p_pixel = 0;
+  int q_pixel = 0;
+  Eigen::Vector3d ratio = Eigen::Vector3d::Ones();  // Q_j(p, q) per channel (eq. 7)
+};
+
+// One point as the decomposed photos see it, for the coherence term.
+struct CoherenceObservation {
+  int slot = 0;  // position in PhotoCollection::decomposed
+  int pixel = 0;
+  Eigen::Vector3d radiance = Eigen::Vector3d::Zero();
+};
+using CoherencePoint = std::vector<CoherenceObservation>;
+
+// The terms of every decomposed photo: eq. 8 pair terms per photo and the coherence points.
+struct CollectionTerms {
+  std::vector<std::vector<PairTerm>> pairs;  // per slot
+  std::vector<CoherencePoint> coherence;     // points seen (usably) by >= 2 decomposed photos
+  std::size_t coherence_terms = 0;
+};
+
+CollectionTerms build_terms(const PhotoCollection& collection, std::span<const int> points,
+                            std::span<const PairRatio> ratios, float min_radiance);
+
+// w_smooth M + w_gray Id (lower triangle), the channel-independent part of a photo's matrix.
+SparseLower base_matrix(const ImageF& radiance, const IlluminationOptions& options);
+// The eq. 12 target per pixel: the mean of the radiance channels.
+Eigen::VectorXd grey_target(const ImageF& radiance);
+// Adds w_pair · eq. 8 of channel c as lower-triangle triplets.
+void add_pair_triplets(std::span<const PairTerm> pairs, int channel, double weight,
+                       std::vector<Eigen::Triplet<double>>& triplets);
+
+// Eq. 14 of the given illuminations (per slot), summed over points, photo pairs and channels.
+double coherence_energy(const CollectionTerms& terms, std::span<const ImageF> illumination, double weight);
+
+// The linear system of one decomposed photo (Sec. 5.4). Its matrix per channel, with and
+// without the coherence diagonal, is fixed at construction; solves only change right-hand sides.
+class ImageSystem {
+ public:
+  ImageSystem(const ImageF& radiance, int slot, const CollectionTerms& terms, const IlluminationOptions& options);
+  ~ImageSystem();
+  ImageSystem(const ImageSystem&) = delete;
+  ImageSystem& operator=(const ImageSystem&) = delete;
+
+  // The single-image initialisation (pairs, smoothness, grey terms), all channels.
+  ImageF solve_initial();
+  // Eq. 16 Gauss–Seidel update of one channel of illumination[slot] with the other photos fixed.
+  void solve_sweep(int channel, std::vector<ImageF>& illumination);
+  // The single-image terms' energy of an illumination of this photo.
+  double single_image_energy(const ImageF& illumination) const;
+
+  bool direct() const { return direct_; }
+  long cg_iterations() const { return cg_iterations_; }
+
+ private:
+  Eigen::VectorXd coherence_rhs(int channel, const std::vector<ImageF>& illumination) const;
+  void multiply(int channel, bool with_coherence, const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  Eigen::VectorXd solve(int channel, bool with_coherence, const Eigen::VectorXd& rhs, const Eigen::VectorXd& guess);
+
+  struct Link {
+    int point = 0;        // index into CollectionTerms::coherence
+    int observation = 0;  // this photo's entry in it
+  };
+
+  const CollectionTerms& terms_;
+  IlluminationOptions options_;
+  int slot_;
+  int width_, height_;
+  bool direct_;
+  SparseLower base_;
+  Eigen::VectorXd grey_;
+  std::array<SparseLower, 3> pairs_;  // w_pair · eq. 8, lower
+  std::vector<Link> links_;
+  std::array<Eigen::VectorXd, 3> coherence_diagonal_;  // w_coh Σ_{n≠m} I_n², per link
+  std::array<std::unique_ptr<CholeskyFactor>, 3> factors_;  // direct: the sweep matrices
+  std::array<bool, 3> factor_has_coherence_{};
+  std::unique_ptr<IncompleteFactor> preconditioner_;        // iterative
+  long cg_iterations_ = 0;
+};
+
+// Channel c of an image as a vector, and back.
+Eigen::VectorXd channel_vector(const ImageF& image, int channel);
+void set_channel(ImageF& image, int channel, const Eigen::VectorXd& values);
+
+}  // namespace intrinsic::collection::detail

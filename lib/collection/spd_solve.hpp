@@ -1,0 +1,79 @@
+#pragma once
+
+#include <functional>
+#include <memory>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+
+#include "intrinsic/collection/linear_solver.hpp"
+
+namespace intrinsic::collection::detail {
+
+// Symmetric positive-definite sparse matrices are stored as their lower triangle.
+using SparseLower = Eigen::SparseMatrix<double>;
+
+// An exact sparse Cholesky factor (CHOLMOD supernodal). The symbolic analysis of the first
+// matrix is kept: later matrices with the same pattern are factorised numerically only.
+class CholeskyFactor {
+ public:
+  CholeskyFactor();
+  ~CholeskyFactor();
+  CholeskyFactor(const CholeskyFactor&) = delete;
+  CholeskyFactor& operator=(const CholeskyFactor&) = delete;
+
+  void factorize(const SparseLower& lower);
+  Eigen::VectorXd solve(const Eigen::VectorXd& rhs) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// An incomplete Cholesky factor (Eigen's, with AMD ordering and Lin–Moré diagonal shifts) used
+// as the preconditioner of conjugate gradients.
+class IncompleteFactor {
+ public:
+  IncompleteFactor();
+  ~IncompleteFactor();
+  IncompleteFactor(const IncompleteFactor&) = delete;
+  IncompleteFactor& operator=(const IncompleteFactor&) = delete;
+
+  void compute(const SparseLower& lower);
+  Eigen::VectorXd apply(const Eigen::VectorXd& residual) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// y = A x.
+using Multiply = std::function<void(const Eigen::VectorXd& x, Eigen::VectorXd& y)>;
+
+// Preconditioned conjugate gradients from the initial `x` until |b − Ax| <= tolerance·|b|.
+// Returns the iterations taken; throws Error when max_iterations pass without convergence.
+int conjugate_gradient(const Multiply& multiply, const IncompleteFactor& preconditioner, const Eigen::VectorXd& b,
+                       Eigen::VectorXd& x, double tolerance, int max_iterations);
+
+// One fixed matrix solved for several right-hand sides, with the solver the options pick for its
+// size: factorised once (CHOLMOD) or preconditioned once (incomplete Cholesky, then CG).
+class SpdSolver {
+ public:
+  SpdSolver(SparseLower lower, const LinearSolverOptions& options);
+  // `x`: the initial guess for CG; receives the solution.
+  void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x);
+  long cg_iterations() const { return cg_iterations_; }
+
+ private:
+  SparseLower lower_;
+  LinearSolverOptions options_;
+  CholeskyFactor direct_;
+  IncompleteFactor preconditioner_;
+  bool is_direct_;
+  long cg_iterations_ = 0;
+};
+
+// y = lower.selfadjointView<Lower>() * x.
+void multiply_lower(const SparseLower& lower, const Eigen::VectorXd& x, Eigen::VectorXd& y);
+
+}  // namespace intrinsic::collection::detail
