@@ -184,8 +184,10 @@ PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::f
   std::size_t kept = 0;
   for (std::size_t i = 0; i < collection.points.size(); ++i) {
     if (collection.observations[i].empty()) continue;
-    collection.points[kept] = collection.points[i];
-    collection.observations[kept] = std::move(collection.observations[i]);
+    if (kept != i) {
+      collection.points[kept] = collection.points[i];
+      collection.observations[kept] = std::move(collection.observations[i]);
+    }
     ++kept;
   }
   info.points_without_observations = collection.points.size() - kept;

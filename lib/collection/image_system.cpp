@@ -8,6 +8,11 @@
 
 namespace intrinsic::collection::detail {
 
+namespace {
+// Pixels between the coarse-grid nodes of the iterative solver's preconditioner.
+constexpr int kCoarseSpacing = 16;
+}  // namespace
+
 Eigen::VectorXd channel_vector(const ImageF& image, int channel) {
   Eigen::VectorXd v(static_cast<Eigen::Index>(image.pixel_count()));
   for (std::size_t i = 0; i < image.pixel_count(); ++i) v[static_cast<Eigen::Index>(i)] = image.data()[i * image.channels() + channel];
@@ -135,15 +140,22 @@ ImageSystem::ImageSystem(const ImageF& radiance, int slot, const CollectionTerms
     }
   }
   if (!direct_) {
-    // One preconditioner for all channels and both phases: the channel-averaged sweep matrix.
+    // One preconditioner for all channels and both phases: the channel-averaged sweep matrix,
+    // and for its coarse part the same without pair couplings (their diagonal kept).
     SparseLower mean = base_ + (pairs_[0] + pairs_[1] + pairs_[2]) / 3.0;
+    SparseLower local = base_;
+    for (int c = 0; c < 3; ++c)
+      for (int col = 0; col < pairs_[c].outerSize(); ++col)
+        for (SparseLower::InnerIterator it(pairs_[c], col); it; ++it)
+          if (it.row() == it.col()) local.coeffRef(col, col) += it.value() / 3.0;
     for (std::size_t l = 0; l < links_.size(); ++l) {
       const int pixel = terms.coherence[links_[l].point][links_[l].observation].pixel;
       const Eigen::Index i = static_cast<Eigen::Index>(l);
-      mean.coeffRef(pixel, pixel) += (coherence_diagonal_[0][i] + coherence_diagonal_[1][i] + coherence_diagonal_[2][i]) / 3.0;
+      const double diagonal = (coherence_diagonal_[0][i] + coherence_diagonal_[1][i] + coherence_diagonal_[2][i]) / 3.0;
+      mean.coeffRef(pixel, pixel) += diagonal;
+      local.coeffRef(pixel, pixel) += diagonal;
     }
-    preconditioner_ = std::make_unique<IncompleteFactor>();
-    preconditioner_->compute(mean);
+    preconditioner_ = std::make_unique<TwoLevelPreconditioner>(mean, local, radiance, kCoarseSpacing);
   }
 }
 
@@ -178,7 +190,7 @@ Eigen::VectorXd ImageSystem::solve(int channel, bool with_coherence, const Eigen
   Eigen::VectorXd x = guess;
   cg_iterations_ += conjugate_gradient(
       [&](const Eigen::VectorXd& in, Eigen::VectorXd& out) { multiply(channel, with_coherence, in, out); },
-      *preconditioner_, rhs, x, options_.linear_solver.cg_tolerance, options_.linear_solver.cg_max_iterations);
+      [&](const Eigen::VectorXd& r) { return preconditioner_->apply(r); }, rhs, x, options_.linear_solver.cg_tolerance, options_.linear_solver.cg_max_iterations);
   return x;
 }
 

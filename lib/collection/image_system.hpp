@@ -90,7 +90,7 @@ class ImageSystem {
   std::array<Eigen::VectorXd, 3> coherence_diagonal_;  // w_coh Σ_{n≠m} I_n², per link
   std::array<std::unique_ptr<CholeskyFactor>, 3> factors_;  // direct: the sweep matrices
   std::array<bool, 3> factor_has_coherence_{};
-  std::unique_ptr<IncompleteFactor> preconditioner_;        // iterative
+  std::unique_ptr<TwoLevelPreconditioner> preconditioner_;  // iterative
   long cg_iterations_ = 0;
 };
 

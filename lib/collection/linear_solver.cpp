@@ -27,6 +27,11 @@ CholeskyFactor::~CholeskyFactor() = default;
 
 void CholeskyFactor::factorize(const SparseLower& lower) {
   if (!impl_->analysed) {
+    // AMD alone: CHOLMOD's default also tries METIS, whose set-up dominates on the small and
+    // mid-sized systems solved directly here.
+    impl_->llt.cholmod().nmethods = 1;
+    impl_->llt.cholmod().method[0].ordering = CHOLMOD_AMD;
+    impl_->llt.cholmod().postorder = 1;
     impl_->llt.analyzePattern(lower);
     impl_->analysed = true;
   }
@@ -38,7 +43,7 @@ void CholeskyFactor::factorize(const SparseLower& lower) {
 Eigen::VectorXd CholeskyFactor::solve(const Eigen::VectorXd& rhs) const { return impl_->llt.solve(rhs); }
 
 struct IncompleteFactor::Impl {
-  Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::AMDOrdering<int>> ic;
+  Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>> ic;
 };
 
 IncompleteFactor::IncompleteFactor() : impl_(std::make_unique<Impl>()) {}
@@ -51,11 +56,55 @@ void IncompleteFactor::compute(const SparseLower& lower) {
 
 Eigen::VectorXd IncompleteFactor::apply(const Eigen::VectorXd& residual) const { return impl_->ic.solve(residual); }
 
+TwoLevelPreconditioner::TwoLevelPreconditioner(const SparseLower& lower, const SparseLower& coarse_source,
+                                               const ImageF& guide, int spacing) {
+  smoother_.compute(lower);
+  const int width = guide.width(), height = guide.height();
+  const int nodes_x = (width - 1 + spacing - 1) / spacing + 1;
+  const int nodes_y = (height - 1 + spacing - 1) / spacing + 1;
+  // Per node: the hat function, and the hat times each guide channel.
+  std::vector<Eigen::Triplet<double>> weights;
+  weights.reserve(static_cast<std::size_t>(width) * height * 16);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const int i = x / spacing, j = y / spacing;
+      const double fx = static_cast<double>(x - i * spacing) / spacing, fy = static_cast<double>(y - j * spacing) / spacing;
+      const int row = x + y * width;
+      const float* colour = guide.pixel(x, y);
+      const auto add = [&](int ni, int nj, double w) {
+        if (w <= 0.0) return;
+        const int node = std::min(ni, nodes_x - 1) + std::min(nj, nodes_y - 1) * nodes_x;
+        weights.emplace_back(row, 4 * node, w);
+        for (int c = 0; c < 3; ++c) weights.emplace_back(row, 4 * node + 1 + c, w * colour[c]);
+      };
+      add(i, j, (1 - fx) * (1 - fy));
+      add(i + 1, j, fx * (1 - fy));
+      add(i, j + 1, (1 - fx) * fy);
+      add(i + 1, j + 1, fx * fy);
+    }
+  interpolation_.resize(static_cast<Eigen::Index>(width) * height, 4 * static_cast<Eigen::Index>(nodes_x) * nodes_y);
+  interpolation_.setFromTriplets(weights.begin(), weights.end());
+  const Eigen::SparseMatrix<double> full = coarse_source.selfadjointView<Eigen::Lower>();
+  const Eigen::SparseMatrix<double> product = full * interpolation_;
+  Eigen::SparseMatrix<double> coarse = interpolation_.transpose() * product;
+  // A node whose pixels are all black has dependent columns; a tiny ridge keeps the coarse
+  // matrix definite without changing the correction elsewhere.
+  const double ridge = 1e-9 * coarse.diagonal().cwiseAbs().maxCoeff();
+  for (Eigen::Index i = 0; i < coarse.rows(); ++i) coarse.coeffRef(i, i) += ridge;
+  coarse_.factorize(coarse.triangularView<Eigen::Lower>());
+}
+
+Eigen::VectorXd TwoLevelPreconditioner::apply(const Eigen::VectorXd& residual) const {
+  Eigen::VectorXd z = smoother_.apply(residual);
+  z.noalias() += interpolation_ * coarse_.solve(interpolation_.transpose() * residual);
+  return z;
+}
+
 void multiply_lower(const SparseLower& lower, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
   y.noalias() = lower.selfadjointView<Eigen::Lower>() * x;
 }
 
-int conjugate_gradient(const Multiply& multiply, const IncompleteFactor& preconditioner, const Eigen::VectorXd& b,
+int conjugate_gradient(const Multiply& multiply, const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& preconditioner, const Eigen::VectorXd& b,
                        Eigen::VectorXd& x, double tolerance, int max_iterations) {
   const double b_norm = b.norm();
   if (b_norm == 0.0) {
@@ -67,7 +116,7 @@ int conjugate_gradient(const Multiply& multiply, const IncompleteFactor& precond
   r = b - ap;
   const double threshold = tolerance * b_norm;
   if (r.norm() <= threshold) return 0;
-  Eigen::VectorXd z = preconditioner.apply(r);
+  Eigen::VectorXd z = preconditioner(r);
   Eigen::VectorXd p = z;
   double rz = r.dot(z);
   for (int iteration = 1; iteration <= max_iterations; ++iteration) {
@@ -76,7 +125,7 @@ int conjugate_gradient(const Multiply& multiply, const IncompleteFactor& precond
     x += alpha * p;
     r -= alpha * ap;
     if (r.norm() <= threshold) return iteration;
-    z = preconditioner.apply(r);
+    z = preconditioner(r);
     const double rz_next = r.dot(z);
     p = z + (rz_next / rz) * p;
     rz = rz_next;
@@ -97,7 +146,8 @@ void SpdSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
     return;
   }
   cg_iterations_ += conjugate_gradient([&](const Eigen::VectorXd& in, Eigen::VectorXd& out) { multiply_lower(lower_, in, out); },
-                                       preconditioner_, b, x, options_.cg_tolerance, options_.cg_max_iterations);
+                                       [&](const Eigen::VectorXd& r) { return preconditioner_.apply(r); }, b, x,
+                                       options_.cg_tolerance, options_.cg_max_iterations);
 }
 
 }  // namespace detail

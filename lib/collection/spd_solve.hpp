@@ -7,6 +7,7 @@
 #include <Eigen/SparseCore>
 
 #include "intrinsic/collection/linear_solver.hpp"
+#include "intrinsic/core/image.hpp"
 
 namespace intrinsic::collection::detail {
 
@@ -30,8 +31,8 @@ class CholeskyFactor {
   std::unique_ptr<Impl> impl_;
 };
 
-// An incomplete Cholesky factor (Eigen's, with AMD ordering and Lin–Moré diagonal shifts) used
-// as the preconditioner of conjugate gradients.
+// An incomplete Cholesky factor (Eigen's, with Lin–Moré diagonal shifts) in the natural pixel
+// order, which on image grids preconditions far better than a fill-reducing order.
 class IncompleteFactor {
  public:
   IncompleteFactor();
@@ -47,12 +48,30 @@ class IncompleteFactor {
   std::unique_ptr<Impl> impl_;
 };
 
+// The preconditioner of the iterative solver for an image's system: incomplete Cholesky plus a
+// coarse-grid correction, M⁻¹r = IC⁻¹r + P (PᵀA'P)⁻¹ Pᵀr (additive two-level). The coarse space
+// is the matting prior's own local model: per node of a grid every `spacing` pixels, its
+// bilinear hat function times 1 and times each guide channel (S ≈ aᵀI + b locally), which holds
+// the error components incomplete Cholesky leaves (near-null-space of the matting Laplacian,
+// anchored only by the small grey term). A' (`coarse_source`) is A without its long-range pair
+// couplings, which would make the coarse matrix dense; conjugate gradients resolve those.
+class TwoLevelPreconditioner {
+ public:
+  TwoLevelPreconditioner(const SparseLower& lower, const SparseLower& coarse_source, const ImageF& guide, int spacing);
+  Eigen::VectorXd apply(const Eigen::VectorXd& residual) const;
+
+ private:
+  IncompleteFactor smoother_;
+  Eigen::SparseMatrix<double> interpolation_;  // fine x coarse
+  CholeskyFactor coarse_;
+};
+
 // y = A x.
 using Multiply = std::function<void(const Eigen::VectorXd& x, Eigen::VectorXd& y)>;
 
 // Preconditioned conjugate gradients from the initial `x` until |b − Ax| <= tolerance·|b|.
 // Returns the iterations taken; throws Error when max_iterations pass without convergence.
-int conjugate_gradient(const Multiply& multiply, const IncompleteFactor& preconditioner, const Eigen::VectorXd& b,
+int conjugate_gradient(const Multiply& multiply, const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& preconditioner, const Eigen::VectorXd& b,
                        Eigen::VectorXd& x, double tolerance, int max_iterations);
 
 // One fixed matrix solved for several right-hand sides, with the solver the options pick for its

@@ -9,18 +9,20 @@ namespace intrinsic::collection {
 // computed once and reused:
 //   kCholmod            exact sparse Cholesky (CHOLMOD supernodal through Eigen), one factor
 //                       per channel, kept for the sweeps;
-//   kConjugateGradient  conjugate gradients preconditioned by one incomplete Cholesky factor
-//                       per image (of the channel-averaged matrix), warm-started from the
-//                       previous sweep; far less memory and time at photo resolutions, where
-//                       an exact factor of the 5x5-stencil matting Laplacian fills in to
-//                       ~50M entries (400 MB) per channel;
+//   kConjugateGradient  conjugate gradients with one preconditioner per image, built once
+//                       from the channel-averaged matrix: incomplete Cholesky plus a coarse-grid
+//                       correction in the matting prior's local affine model (a direct factor
+//                       every 16 pixels); warm-started from the previous sweep. At photo
+//                       resolutions an exact factor of the 5x5-stencil matting Laplacian with the
+//                       long-range pair couplings fills in to ~70M entries (~550 MB, ~7·10^10
+//                       flops at 640x480) per channel, too much to keep three per photo;
 //   kAuto               kCholmod up to direct_max_pixels pixels, else kConjugateGradient.
 enum class LinearSolverKind { kAuto, kCholmod, kConjugateGradient };
 
 struct LinearSolverOptions {
   LinearSolverKind kind = LinearSolverKind::kAuto;
-  std::size_t direct_max_pixels = 100'000;
-  double cg_tolerance = 1e-6;  // on the relative residual |b − Ax| / |b|
+  std::size_t direct_max_pixels = 50'000;
+  double cg_tolerance = 1e-5;  // on the relative residual |b − Ax| / |b|
   int cg_max_iterations = 2000;
 
   void validate() const;  // throws InvalidArgument naming the bad field

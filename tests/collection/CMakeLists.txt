@@ -1,0 +1,3 @@
+intrinsic_add_test(collection matting_laplacian_test)
+intrinsic_add_test(collection reflectance_ratios_test)
+intrinsic_add_test(collection illumination_solver_test)

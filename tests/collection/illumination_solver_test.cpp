@@ -1,0 +1,176 @@
+#include "intrinsic/collection/illumination_solver.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "collection/scene_fixture.hpp"
+#include "intrinsic/collection/pair_sampling.hpp"
+#include "intrinsic/collection/point_normals.hpp"
+#include "intrinsic/collection/point_resampling.hpp"
+#include "support/test_support.hpp"
+
+namespace intrinsic::collection {
+namespace {
+
+using test::CollectionSpec;
+using test::render_collection;
+
+struct Problem {
+  PhotoCollection collection;
+  std::vector<int> points;
+  std::vector<PairRatio> ratios;
+};
+
+Problem make_problem(const CollectionSpec& spec, std::vector<int> decomposed) {
+  const auto rendered = render_collection(spec);
+  Problem problem{rendered.collection(std::move(decomposed)), {}, {}};
+  problem.points = resample_points(problem.collection).selected;
+  const auto normals = estimate_normals(problem.collection);
+  const auto pairs = sample_candidate_pairs(problem.collection.points, normals, problem.points);
+  problem.ratios = estimate_reflectance_ratios(problem.collection, pairs.pairs).reliable;
+  return problem;
+}
+
+CollectionSpec tiny_spec() {
+  CollectionSpec spec;
+  spec.photos = 6;
+  spec.width = 40;
+  spec.height = 30;
+  spec.focal = 34.0f;
+  spec.point_spacing = 0.5;
+  return spec;
+}
+
+TEST(IlluminationSolver, SweepsConvergeToTheDirectSolutionOfTheJointSystem) {
+  const Problem problem = make_problem(tiny_spec(), {0, 2, 3});
+  ASSERT_FALSE(problem.ratios.empty());
+  // Block Gauss–Seidel converges at a rate set by how strongly coherence couples the photos
+  // against what anchors each one alone; with the paper's weights (grey 1e-3 against coherence
+  // 10) that takes thousands of sweeps, so this tiny problem anchors the photos more firmly.
+  IlluminationOptions options;
+  options.grayscale_weight = 0.05;
+  options.coherence_weight = 1.0;
+  options.sweeps = 200;
+  const IlluminationResult swept = solve_illumination(problem.collection, problem.points, problem.ratios, options);
+  ASSERT_GT(swept.summary.coherence_points, 5u);
+  const std::vector<ImageF> joint =
+      solve_illumination_jointly(problem.collection, problem.points, problem.ratios, options);
+  ASSERT_EQ(joint.size(), swept.illumination.size());
+  for (std::size_t k = 0; k < joint.size(); ++k)
+    EXPECT_LT(intrinsic::test::max_abs_difference(joint[k], swept.illumination[k]), 1e-4) << "photo " << k;
+  // The joint solution is the minimum of the energy.
+  const double minimum = illumination_energy(problem.collection, problem.points, problem.ratios, joint, options);
+  EXPECT_LE(minimum, swept.summary.energy.back() * (1.0 + 1e-9));
+}
+
+TEST(IlluminationSolver, TheJointSolutionBoundsTheSweptEnergyWithThePapersWeights) {
+  const Problem problem = make_problem(tiny_spec(), {0, 2, 3});
+  const IlluminationOptions options;
+  const std::vector<ImageF> joint =
+      solve_illumination_jointly(problem.collection, problem.points, problem.ratios, options);
+  const double minimum = illumination_energy(problem.collection, problem.points, problem.ratios, joint, options);
+  // Four sweeps from the single-image initialisation approach it from above.
+  const IlluminationResult swept = solve_illumination(problem.collection, problem.points, problem.ratios, options);
+  EXPECT_LE(minimum, swept.summary.energy.back());
+  EXPECT_LT(swept.summary.energy.back(), swept.summary.energy.front());
+  // And it is a minimum: scaling one photo's illumination raises the energy.
+  std::vector<ImageF> perturbed = joint;
+  for (float& v : perturbed[1].values()) v *= 1.001f;
+  EXPECT_GT(illumination_energy(problem.collection, problem.points, problem.ratios, perturbed, options), minimum);
+}
+
+TEST(IlluminationSolver, EnergyDecreasesWithEverySweep) {
+  const Problem problem = make_problem(tiny_spec(), {0, 1, 2, 3});
+  IlluminationOptions options;
+  options.sweeps = 6;
+  const IlluminationResult result = solve_illumination(problem.collection, problem.points, problem.ratios, options);
+  ASSERT_EQ(result.summary.energy.size(), 7u);
+  for (std::size_t s = 1; s < result.summary.energy.size(); ++s)
+    EXPECT_LE(result.summary.energy[s], result.summary.energy[s - 1] * (1.0 + 1e-12)) << "sweep " << s;
+  EXPECT_LT(result.summary.energy.back(), result.summary.energy.front());
+  // The reported energies are the energy of the returned illumination.
+  EXPECT_NEAR(illumination_energy(problem.collection, problem.points, problem.ratios, result.illumination, options),
+              result.summary.energy.back(), 1e-9 * result.summary.energy.back());
+}
+
+TEST(IlluminationSolver, IterativeAndDirectSolversAgree) {
+  const Problem problem = make_problem(tiny_spec(), {1, 3});
+  IlluminationOptions direct, iterative;
+  direct.linear_solver.kind = LinearSolverKind::kCholmod;
+  iterative.linear_solver.kind = LinearSolverKind::kConjugateGradient;
+  iterative.linear_solver.cg_tolerance = 1e-10;
+  const IlluminationResult a = solve_illumination(problem.collection, problem.points, problem.ratios, direct);
+  const IlluminationResult b = solve_illumination(problem.collection, problem.points, problem.ratios, iterative);
+  EXPECT_TRUE(a.summary.direct);
+  EXPECT_FALSE(b.summary.direct);
+  EXPECT_GT(b.summary.cg_iterations, 0);
+  for (std::size_t k = 0; k < a.illumination.size(); ++k)
+    EXPECT_LT(intrinsic::test::max_abs_difference(a.illumination[k], b.illumination[k]), 1e-5);
+}
+
+// Mean over points seen by >= 2 decomposed photos of the per-channel standard deviation of log
+// reflectance across those photos.
+double reflectance_spread(const Problem& problem, const std::vector<ImageF>& illumination) {
+  const std::vector<int> slot = decomposed_slots(problem.collection);
+  double total = 0.0;
+  int count = 0;
+  for (const int point : problem.points) {
+    std::vector<Eigen::Vector3d> logs;
+    for (const PointObservation& o : problem.collection.observations[point]) {
+      if (slot[o.photo] < 0) continue;
+      const Eigen::Vector3f radiance = problem.collection.photos[o.photo].radiance_at(o.pixel);
+      Eigen::Vector3d l;
+      for (int c = 0; c < 3; ++c)
+        l[c] = std::log(radiance[c] / std::max(illumination[slot[o.photo]].data()[3 * o.pixel + c], 1e-4f));
+      logs.push_back(l);
+    }
+    if (logs.size() < 2) continue;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero(), square = Eigen::Vector3d::Zero();
+    for (const auto& l : logs) {
+      mean += l;
+      square += l.cwiseProduct(l);
+    }
+    mean /= static_cast<double>(logs.size());
+    square /= static_cast<double>(logs.size());
+    total += (square - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt().mean();
+    ++count;
+  }
+  return total / count;
+}
+
+TEST(IlluminationSolver, CoherenceLowersTheSpreadOfAPointsReflectanceAcrossViews) {
+  CollectionSpec spec;
+  spec.width = 56;
+  spec.height = 42;
+  spec.focal = 47.0f;
+  const Problem problem = make_problem(spec, {0, 1, 2, 3, 4});
+  IlluminationOptions without;
+  without.coherence_weight = 0.0;
+  const IlluminationOptions with;  // the paper's weight 10
+  const double spread_without =
+      reflectance_spread(problem, solve_illumination(problem.collection, problem.points, problem.ratios, without).illumination);
+  const double spread_with =
+      reflectance_spread(problem, solve_illumination(problem.collection, problem.points, problem.ratios, with).illumination);
+  EXPECT_LT(spread_with, 0.5 * spread_without) << spread_with << " vs " << spread_without;
+}
+
+TEST(IlluminationSolver, RejectsInvalidOptions) {
+  IlluminationOptions options;
+  options.grayscale_weight = 0.0;
+  EXPECT_THROW(options.validate(), InvalidArgument);
+  options = {};
+  options.sweeps = -1;
+  EXPECT_THROW(options.validate(), InvalidArgument);
+}
+
+TEST(IlluminationSolver, ReflectanceIsRadianceOverIllumination) {
+  ImageF radiance(2, 1, 3, 0.5f), illumination(2, 1, 3, 0.25f);
+  illumination(1, 0, 1) = -1.0f;
+  const ImageF reflectance = reflectance_from_illumination(radiance, illumination);
+  EXPECT_FLOAT_EQ(reflectance(0, 0, 0), 2.0f);
+  EXPECT_FLOAT_EQ(reflectance(1, 0, 1), 0.5f / 1e-4f);
+}
+
+}  // namespace
+}  // namespace intrinsic::collection
