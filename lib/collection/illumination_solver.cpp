@@ -37,18 +37,19 @@ std::string IlluminationSummary::brief() const {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+constexpr std::size_t kParallelPixels = 16384;
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 double total_energy(const PhotoCollection& collection, const detail::CollectionTerms& terms,
                     const std::vector<std::unique_ptr<detail::ImageSystem>>& systems, std::span<const ImageF> illumination,
                     const IlluminationOptions& options) {
   std::vector<double> single(collection.decomposed.size(), 0.0);
-  parallel_for(
-      static_cast<std::int64_t>(single.size()),
-      [&](std::int64_t first, std::int64_t last) {
-        for (std::int64_t k = first; k < last; ++k) single[k] = systems[k]->single_image_energy(illumination[k]);
-      },
-      1);
+  const auto photos = [&](std::int64_t first, std::int64_t last) {
+    for (std::int64_t k = first; k < last; ++k) single[k] = systems[k]->single_image_energy(illumination[k]);
+  };
+  if (!illumination.empty() && illumination.front().pixel_count() >= kParallelPixels)
+    parallel_for(static_cast<std::int64_t>(single.size()), photos, 1);
+  else photos(0, static_cast<std::int64_t>(single.size()));
   double energy = coherence_energy(terms, illumination, options.coherence_weight);
   for (const double e : single) energy += e;
   return energy;
@@ -120,11 +121,12 @@ IlluminationResult solve_illumination(const PhotoCollection& collection, std::sp
     const std::string stage = "sweep " + std::to_string(sweep + 1);
     report(stage, 0);
     for (std::size_t k = 0; k < images; ++k) {
-      parallel_for(
-          3, [&](std::int64_t first, std::int64_t last) {
-            for (std::int64_t c = first; c < last; ++c) systems[k]->solve_sweep(static_cast<int>(c), result.illumination);
-          },
-          1);
+      const auto channels = [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t c = first; c < last; ++c) systems[k]->solve_sweep(static_cast<int>(c), result.illumination);
+      };
+      // Threads pay off for photo-sized systems only; tiny ones would spend more waking them.
+      if (result.illumination[k].pixel_count() >= kParallelPixels) parallel_for(3, channels, 1);
+      else channels(0, 3);
       report(stage, k + 1);
     }
     summary.sweep_seconds.push_back(seconds_since(start));

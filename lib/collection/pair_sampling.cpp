@@ -37,15 +37,19 @@ KernelDensity::KernelDensity(std::span<const double> samples, int bins) {
     counts[std::min<std::size_t>(static_cast<std::size_t>((s - low_) / step_), counts.size() - 1)] += 1.0;
   density_.assign(counts.size(), 0.0);
   const double norm = 1.0 / (n * bandwidth_ * std::sqrt(2.0 * std::numbers::pi));
-  for (std::size_t i = 0; i < counts.size(); ++i) {
-    double sum = 0.0;
-    for (std::size_t j = 0; j < counts.size(); ++j) {
-      if (counts[j] == 0.0) continue;
-      const double u = (static_cast<double>(i) - static_cast<double>(j)) * step_ / bandwidth_;
-      sum += counts[j] * std::exp(-0.5 * u * u);
-    }
-    density_[i] = sum * norm;
+  // The kernel depends on the bin distance only; it is cut where it falls below e^-12.5.
+  const std::size_t reach = std::min(counts.size(), static_cast<std::size_t>(5.0 * bandwidth_ / step_) + 1);
+  std::vector<double> kernel(reach);
+  for (std::size_t k = 0; k < reach; ++k) {
+    const double u = static_cast<double>(k) * step_ / bandwidth_;
+    kernel[k] = std::exp(-0.5 * u * u);
   }
+  for (std::size_t j = 0; j < counts.size(); ++j) {
+    if (counts[j] == 0.0) continue;
+    const std::size_t lo_bin = j >= reach ? j - reach + 1 : 0, hi_bin = std::min(counts.size(), j + reach);
+    for (std::size_t i = lo_bin; i < hi_bin; ++i) density_[i] += counts[j] * kernel[i > j ? i - j : j - i];
+  }
+  for (double& d : density_) d *= norm;
 }
 
 double KernelDensity::operator()(double d) const {

@@ -1,3 +1,7 @@
 intrinsic_add_test(collection matting_laplacian_test)
 intrinsic_add_test(collection reflectance_ratios_test)
 intrinsic_add_test(collection illumination_solver_test)
+intrinsic_add_test(collection pair_sampling_test)
+intrinsic_add_test(collection point_normals_test)
+intrinsic_add_test(collection point_resampling_test)
+intrinsic_add_test(collection ambient_occlusion_test)

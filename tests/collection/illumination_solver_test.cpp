@@ -49,9 +49,9 @@ TEST(IlluminationSolver, SweepsConvergeToTheDirectSolutionOfTheJointSystem) {
   // against what anchors each one alone; with the paper's weights (grey 1e-3 against coherence
   // 10) that takes thousands of sweeps, so this tiny problem anchors the photos more firmly.
   IlluminationOptions options;
-  options.grayscale_weight = 0.05;
+  options.grayscale_weight = 0.1;
   options.coherence_weight = 1.0;
-  options.sweeps = 200;
+  options.sweeps = 60;
   const IlluminationResult swept = solve_illumination(problem.collection, problem.points, problem.ratios, options);
   ASSERT_GT(swept.summary.coherence_points, 5u);
   const std::vector<ImageF> joint =
