@@ -100,6 +100,10 @@ PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::f
   LoadSummary& info = summary ? *summary : local;
   info = {};
 
+  const std::set<std::string> wanted(options.decompose.begin(), options.decompose.end());
+  for (const std::string& name : wanted)
+    if (!model.find_image(name)) throw InvalidArgument("decompose: " + name + " is not a registered image of the model");
+
   const std::vector<std::uint32_t> order = model.ordered_image_ids();
   std::vector<std::uint32_t> present;
   for (const std::uint32_t id : order) {
@@ -117,10 +121,8 @@ PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::f
   }
   if (present.empty()) throw IoError("none of the registered images is in " + images_dir.string());
 
-  const std::set<std::string> wanted(options.decompose.begin(), options.decompose.end());
   for (const std::string& name : wanted) {
     const io::ColmapImage* image = model.find_image(name);
-    if (!image) throw InvalidArgument("decompose: " + name + " is not a registered image of the model");
     if (std::find(present.begin(), present.end(), image->id) == present.end())
       throw IoError("decompose: " + name + " is missing from " + images_dir.string());
   }

@@ -22,6 +22,7 @@ void IlluminationOptions::validate() const {
   require(epsilon >= 0.0, "IlluminationOptions.epsilon must be >= 0");
   require(sweeps >= 0, "IlluminationOptions.sweeps must be >= 0");
   require(min_radiance >= 0.0f, "IlluminationOptions.min_radiance must be >= 0");
+  require(footprint_radius >= 0, "IlluminationOptions.footprint_radius must be >= 0");
   linear_solver.validate();
 }
 
@@ -80,7 +81,7 @@ IlluminationResult solve_illumination(const PhotoCollection& collection, std::sp
   IlluminationSummary& summary = result.summary;
 
   Clock::time_point start = Clock::now();
-  const detail::CollectionTerms terms = detail::build_terms(collection, points, ratios, options.min_radiance);
+  const detail::CollectionTerms terms = detail::build_terms(collection, points, ratios, options);
   for (const auto& list : terms.pairs) summary.pairwise_terms += list.size();
   summary.coherence_points = terms.coherence.size();
   summary.coherence_terms = terms.coherence_terms;
@@ -141,7 +142,7 @@ double illumination_energy(const PhotoCollection& collection, std::span<const in
                            const IlluminationOptions& options) {
   options.validate();
   check_illumination(collection, illumination);
-  const detail::CollectionTerms terms = detail::build_terms(collection, points, ratios, options.min_radiance);
+  const detail::CollectionTerms terms = detail::build_terms(collection, points, ratios, options);
   double energy = coherence_energy(terms, illumination, options.coherence_weight);
   for (std::size_t k = 0; k < illumination.size(); ++k) {
     const ImageF& radiance = collection.photos[collection.decomposed[k]].radiance;
@@ -152,11 +153,7 @@ double illumination_energy(const PhotoCollection& collection, std::span<const in
       Eigen::VectorXd y;
       detail::multiply_lower(base, s, y);
       energy += s.dot(y) - 2.0 * options.grayscale_weight * grey.dot(s) + options.grayscale_weight * grey.squaredNorm();
-      for (const detail::PairTerm& pair : terms.pairs[k]) {
-        const double q = pair.ratio[c];
-        const double r = std::sqrt(q) * s[pair.q_pixel] - s[pair.p_pixel] / std::sqrt(q);
-        energy += options.pairwise_weight * r * r;
-      }
+      energy += detail::pair_energy(terms.pairs[k], terms.footprints[k], illumination[k], c, options.pairwise_weight);
     }
   }
   return energy;
@@ -166,7 +163,7 @@ std::vector<ImageF> solve_illumination_jointly(const PhotoCollection& collection
                                                std::span<const PairRatio> ratios, const IlluminationOptions& options) {
   options.validate();
   collection.validate();
-  const detail::CollectionTerms terms = detail::build_terms(collection, points, ratios, options.min_radiance);
+  const detail::CollectionTerms terms = detail::build_terms(collection, points, ratios, options);
   const std::size_t images = collection.decomposed.size();
   std::vector<Eigen::Index> offset(images + 1, 0);
   for (std::size_t k = 0; k < images; ++k)
@@ -189,23 +186,17 @@ std::vector<ImageF> solve_illumination_jointly(const PhotoCollection& collection
       for (int col = 0; col < bases[k].outerSize(); ++col)
         for (detail::SparseLower::InnerIterator it(bases[k], col); it; ++it)
           triplets.emplace_back(offset[k] + it.row(), offset[k] + it.col(), it.value());
-      std::vector<Eigen::Triplet<double>> local;
-      detail::add_pair_triplets(terms.pairs[k], c, options.pairwise_weight, local);
-      for (const auto& t : local) triplets.emplace_back(offset[k] + t.row(), offset[k] + t.col(), t.value());
+      detail::add_pair_triplets(terms.pairs[k], terms.footprints[k], c, options.pairwise_weight, triplets, offset[k]);
       rhs.segment(offset[k], greys[k].size()) = options.grayscale_weight * greys[k];
     }
     // Eq. 14, every pair of photos of every point: w (I_m S_n − I_n S_m)².
     for (const detail::CoherencePoint& point : terms.coherence)
       for (std::size_t m = 0; m < point.size(); ++m)
-        for (std::size_t k = m + 1; k < point.size(); ++k) {
-          const Eigen::Index im = offset[point[m].slot] + point[m].pixel;
-          const Eigen::Index in = offset[point[k].slot] + point[k].pixel;
-          const double rm = point[m].radiance[c], rn = point[k].radiance[c];
-          const double w = options.coherence_weight;
-          triplets.emplace_back(in, in, w * rm * rm);
-          triplets.emplace_back(im, im, w * rn * rn);
-          triplets.emplace_back(std::max(im, in), std::min(im, in), -w * rm * rn);
-        }
+        for (std::size_t k = m + 1; k < point.size(); ++k)
+          detail::add_difference_triplets(terms.footprints[point[k].slot][point[k].point], point[m].radiance[c],
+                                          &terms.footprints[point[m].slot][point[m].point], point[k].radiance[c],
+                                          options.coherence_weight, triplets, offset[point[k].slot],
+                                          offset[point[m].slot]);
     detail::SparseLower matrix(n, n);
     matrix.setFromTriplets(triplets.begin(), triplets.end());
     detail::CholeskyFactor factor;

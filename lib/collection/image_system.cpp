@@ -24,41 +24,70 @@ void set_channel(ImageF& image, int channel, const Eigen::VectorXd& values) {
     image.data()[i * image.channels() + channel] = static_cast<float>(values[static_cast<Eigen::Index>(i)]);
 }
 
+double Footprint::sample(const ImageF& illumination, int channel) const {
+  double sum = 0.0;
+  for (const int pixel : pixels) sum += illumination.data()[static_cast<std::size_t>(pixel) * 3 + channel];
+  return weight * sum;
+}
+
+namespace {
+
+Footprint make_footprint(const ImageF& image, int pixel, int radius) {
+  Footprint footprint;
+  const int x0 = pixel % image.width(), y0 = pixel / image.width();
+  for (int y = std::max(0, y0 - radius); y <= std::min(image.height() - 1, y0 + radius); ++y)
+    for (int x = std::max(0, x0 - radius); x <= std::min(image.width() - 1, x0 + radius); ++x)
+      footprint.pixels.push_back(x + y * image.width());
+  footprint.weight = 1.0 / static_cast<double>(footprint.pixels.size());
+  return footprint;
+}
+
+}  // namespace
+
 CollectionTerms build_terms(const PhotoCollection& collection, std::span<const int> points,
-                            std::span<const PairRatio> ratios, float min_radiance) {
+                            std::span<const PairRatio> ratios, const IlluminationOptions& options) {
   const std::vector<int> slot = decomposed_slots(collection);
-  const auto usable = [&](const PointObservation& o) {
-    return slot[o.photo] >= 0 && collection.photos[o.photo].radiance_at(o.pixel).minCoeff() >= min_radiance;
-  };
   CollectionTerms terms;
-  terms.pairs.resize(collection.decomposed.size());
+  const std::size_t slots = collection.decomposed.size();
+  terms.footprints.assign(slots, std::vector<Footprint>(collection.points.size()));
+  terms.pairs.resize(slots);
+  std::vector<std::vector<Eigen::Vector3d>> radiance(slots, std::vector<Eigen::Vector3d>(collection.points.size()));
+  // A footprint for every observation of a decomposed photo whose radiance is usable.
+  const auto prepare = [&](int point) {
+    require(point >= 0 && static_cast<std::size_t>(point) < collection.points.size(),
+            "solve_illumination: point index out of range");
+    for (const PointObservation& o : collection.observations[point]) {
+      if (slot[o.photo] < 0 || !terms.footprints[slot[o.photo]][point].pixels.empty()) continue;
+      const ImageF& image = collection.photos[o.photo].radiance;
+      // I and R at the point's pixel give S there (eq. 7); S is smooth enough over the small
+      // footprint for its mean to stand for it, I is not (the footprint may cross an edge).
+      const Eigen::Vector3d value = collection.photos[o.photo].radiance_at(o.pixel).cast<double>();
+      if (value.minCoeff() < options.min_radiance) continue;
+      radiance[slot[o.photo]][point] = value;
+      terms.footprints[slot[o.photo]][point] = make_footprint(image, o.pixel, options.footprint_radius);
+    }
+  };
   for (const PairRatio& ratio : ratios) {
     require(ratio.p >= 0 && ratio.q >= 0 && static_cast<std::size_t>(std::max(ratio.p, ratio.q)) < collection.points.size(),
             "solve_illumination: pair index out of range");
-    const auto& a = collection.observations[ratio.p];
-    const auto& b = collection.observations[ratio.q];
-    for (std::size_t i = 0, j = 0; i < a.size() && j < b.size();) {
-      if (a[i].photo < b[j].photo) { ++i; continue; }
-      if (b[j].photo < a[i].photo) { ++j; continue; }
-      if (usable(a[i]) && usable(b[j])) {
-        const CollectionPhoto& photo = collection.photos[a[i].photo];
-        // Eq. 7: Q_j(p,q) = I_j(p)/I_j(q) · R(q)/R(p).
-        const Eigen::Vector3d ip = photo.radiance_at(a[i].pixel).cast<double>();
-        const Eigen::Vector3d iq = photo.radiance_at(b[j].pixel).cast<double>();
-        const Eigen::Vector3d reflectance_ratio = ratio.log_ratio.cast<double>().array().exp();
-        terms.pairs[slot[a[i].photo]].push_back({a[i].pixel, b[j].pixel, (ip.array() / iq.array() * reflectance_ratio.array()).matrix()});
-      }
-      ++i;
-      ++j;
+    prepare(ratio.p);
+    prepare(ratio.q);
+  }
+  for (const int point : points) prepare(point);
+
+  for (const PairRatio& ratio : ratios) {
+    const Eigen::Vector3d reflectance_ratio = ratio.log_ratio.cast<double>().array().exp();
+    for (std::size_t k = 0; k < slots; ++k) {
+      if (terms.footprints[k][ratio.p].pixels.empty() || terms.footprints[k][ratio.q].pixels.empty()) continue;
+      // Eq. 7: Q_j(p,q) = I_j(p)/I_j(q) · R(q)/R(p).
+      const Eigen::Vector3d q = radiance[k][ratio.p].array() / radiance[k][ratio.q].array() * reflectance_ratio.array();
+      terms.pairs[k].push_back({ratio.p, ratio.q, q});
     }
   }
   for (const int point : points) {
-    require(point >= 0 && static_cast<std::size_t>(point) < collection.points.size(),
-            "solve_illumination: point index out of range");
     CoherencePoint seen;
-    for (const PointObservation& o : collection.observations[point])
-      if (usable(o))
-        seen.push_back({slot[o.photo], o.pixel, collection.photos[o.photo].radiance_at(o.pixel).cast<double>()});
+    for (std::size_t k = 0; k < slots; ++k)
+      if (!terms.footprints[k][point].pixels.empty()) seen.push_back({static_cast<int>(k), point, radiance[k][point]});
     if (seen.size() < 2) continue;
     terms.coherence_terms += seen.size();
     terms.coherence.push_back(std::move(seen));
@@ -83,16 +112,38 @@ Eigen::VectorXd grey_target(const ImageF& radiance) {
   return grey;
 }
 
-void add_pair_triplets(std::span<const PairTerm> pairs, int channel, double weight,
-                       std::vector<Eigen::Triplet<double>>& triplets) {
-  // w [Q^½ S(q) − Q^-½ S(p)]²: (q,q) += w Q, (p,p) += w / Q, (p,q) = (q,p) += −w.
+void add_difference_triplets(const Footprint& a, double ca, const Footprint* b, double cb, double weight,
+                             std::vector<Eigen::Triplet<double>>& triplets, Eigen::Index offset_a, Eigen::Index offset_b) {
+  // u = ca·f_a − cb·f_b over the pixels; weight · u uᵀ, lower triangle (duplicates are summed).
+  std::vector<std::pair<Eigen::Index, double>> u;
+  for (const int pixel : a.pixels) u.emplace_back(offset_a + pixel, ca * a.weight);
+  if (b)
+    for (const int pixel : b->pixels) u.emplace_back(offset_b + pixel, -cb * b->weight);
+  for (const auto& [i, ui] : u)
+    for (const auto& [j, uj] : u)
+      if (i >= j) triplets.emplace_back(i, j, weight * ui * uj);
+}
+
+void add_pair_triplets(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, int channel,
+                       double weight, std::vector<Eigen::Triplet<double>>& triplets, Eigen::Index offset) {
+  // w [Q^½ S(q) − Q^-½ S(p)]² (eq. 8-9).
   for (const PairTerm& pair : pairs) {
     const double q = pair.ratio[channel];
-    triplets.emplace_back(pair.q_pixel, pair.q_pixel, weight * q);
-    triplets.emplace_back(pair.p_pixel, pair.p_pixel, weight / q);
-    if (pair.p_pixel == pair.q_pixel) triplets.emplace_back(pair.p_pixel, pair.p_pixel, -2.0 * weight);
-    else triplets.emplace_back(std::max(pair.p_pixel, pair.q_pixel), std::min(pair.p_pixel, pair.q_pixel), -weight);
+    add_difference_triplets(footprints[pair.q], std::sqrt(q), &footprints[pair.p], 1.0 / std::sqrt(q), weight, triplets,
+                            offset, offset);
   }
+}
+
+double pair_energy(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, const ImageF& illumination,
+                   int channel, double weight) {
+  double energy = 0.0;
+  for (const PairTerm& pair : pairs) {
+    const double q = pair.ratio[channel];
+    const double r = std::sqrt(q) * footprints[pair.q].sample(illumination, channel) -
+                     footprints[pair.p].sample(illumination, channel) / std::sqrt(q);
+    energy += weight * r * r;
+  }
+  return energy;
 }
 
 double coherence_energy(const CollectionTerms& terms, std::span<const ImageF> illumination, double weight) {
@@ -101,8 +152,8 @@ double coherence_energy(const CollectionTerms& terms, std::span<const ImageF> il
     for (std::size_t m = 0; m < point.size(); ++m)
       for (std::size_t n = m + 1; n < point.size(); ++n)
         for (int c = 0; c < 3; ++c) {
-          const double sm = illumination[point[m].slot].data()[static_cast<std::size_t>(point[m].pixel) * 3 + c];
-          const double sn = illumination[point[n].slot].data()[static_cast<std::size_t>(point[n].pixel) * 3 + c];
+          const double sm = terms.footprints[point[m].slot][point[m].point].sample(illumination[point[m].slot], c);
+          const double sn = terms.footprints[point[n].slot][point[n].point].sample(illumination[point[n].slot], c);
           const double r = point[m].radiance[c] * sn - point[n].radiance[c] * sm;
           energy += weight * r * r;
         }
@@ -119,55 +170,62 @@ ImageSystem::ImageSystem(const ImageF& radiance, int slot, const CollectionTerms
       base_(base_matrix(radiance, options)),
       grey_(grey_target(radiance)) {
   const Eigen::Index n = base_.rows();
+  const std::vector<Footprint>& footprints = terms.footprints[slot];
   std::vector<Eigen::Triplet<double>> triplets;
   for (int c = 0; c < 3; ++c) {
     triplets.clear();
-    add_pair_triplets(terms.pairs[slot], c, options.pairwise_weight, triplets);
+    add_pair_triplets(terms.pairs[slot], footprints, c, options.pairwise_weight, triplets);
     pairs_[c].resize(n, n);
     pairs_[c].setFromTriplets(triplets.begin(), triplets.end());
   }
   for (std::size_t p = 0; p < terms.coherence.size(); ++p)
     for (std::size_t k = 0; k < terms.coherence[p].size(); ++k)
       if (terms.coherence[p][k].slot == slot) links_.push_back({static_cast<int>(p), static_cast<int>(k)});
+  // Eq. 16: per link, w_coh Σ_{n≠m} I_n² times the footprint's outer product.
   for (int c = 0; c < 3; ++c) {
-    coherence_diagonal_[c].resize(static_cast<Eigen::Index>(links_.size()));
+    coherence_weight_[c].resize(static_cast<Eigen::Index>(links_.size()));
     for (std::size_t l = 0; l < links_.size(); ++l) {
       const CoherencePoint& point = terms.coherence[links_[l].point];
       double sum = 0.0;
       for (std::size_t k = 0; k < point.size(); ++k)
         if (static_cast<int>(k) != links_[l].observation) sum += point[k].radiance[c] * point[k].radiance[c];
-      coherence_diagonal_[c][static_cast<Eigen::Index>(l)] = options.coherence_weight * sum;
+      coherence_weight_[c][static_cast<Eigen::Index>(l)] = options.coherence_weight * sum;
     }
   }
   if (!direct_) {
     // One preconditioner for all channels and both phases: the channel-averaged sweep matrix,
-    // and for its coarse part the same without pair couplings (their diagonal kept).
-    SparseLower mean = base_ + (pairs_[0] + pairs_[1] + pairs_[2]) / 3.0;
-    SparseLower local = base_;
-    for (int c = 0; c < 3; ++c)
-      for (int col = 0; col < pairs_[c].outerSize(); ++col)
-        for (SparseLower::InnerIterator it(pairs_[c], col); it; ++it)
-          if (it.row() == it.col()) local.coeffRef(col, col) += it.value() / 3.0;
+    // and for its coarse part the same without the long-range pair couplings.
+    triplets.clear();
     for (std::size_t l = 0; l < links_.size(); ++l) {
-      const int pixel = terms.coherence[links_[l].point][links_[l].observation].pixel;
       const Eigen::Index i = static_cast<Eigen::Index>(l);
-      const double diagonal = (coherence_diagonal_[0][i] + coherence_diagonal_[1][i] + coherence_diagonal_[2][i]) / 3.0;
-      mean.coeffRef(pixel, pixel) += diagonal;
-      local.coeffRef(pixel, pixel) += diagonal;
+      const double weight = (coherence_weight_[0][i] + coherence_weight_[1][i] + coherence_weight_[2][i]) / 3.0;
+      add_difference_triplets(link_footprint(links_[l]), 1.0, nullptr, 0.0, weight, triplets);
     }
+    SparseLower coherence(n, n);
+    coherence.setFromTriplets(triplets.begin(), triplets.end());
+    const SparseLower local = base_ + coherence;
+    SparseLower mean = local + (pairs_[0] + pairs_[1] + pairs_[2]) / 3.0;
     preconditioner_ = std::make_unique<TwoLevelPreconditioner>(mean, local, radiance, kCoarseSpacing);
   }
 }
 
 ImageSystem::~ImageSystem() = default;
 
+const Footprint& ImageSystem::link_footprint(const Link& link) const {
+  const CoherenceObservation& self = terms_.coherence[link.point][link.observation];
+  return terms_.footprints[slot_][self.point];
+}
+
 void ImageSystem::multiply(int channel, bool with_coherence, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
   multiply_lower(base_, x, y);
   y.noalias() += pairs_[channel].selfadjointView<Eigen::Lower>() * x;
   if (!with_coherence) return;
   for (std::size_t l = 0; l < links_.size(); ++l) {
-    const int pixel = terms_.coherence[links_[l].point][links_[l].observation].pixel;
-    y[pixel] += coherence_diagonal_[channel][static_cast<Eigen::Index>(l)] * x[pixel];
+    const Footprint& f = link_footprint(links_[l]);
+    double dot = 0.0;
+    for (const int pixel : f.pixels) dot += x[pixel];
+    const double scale = coherence_weight_[channel][static_cast<Eigen::Index>(l)] * f.weight * f.weight * dot;
+    for (const int pixel : f.pixels) y[pixel] += scale;
   }
 }
 
@@ -176,13 +234,15 @@ Eigen::VectorXd ImageSystem::solve(int channel, bool with_coherence, const Eigen
     auto& factor = factors_[channel];
     if (!factor) factor = std::make_unique<CholeskyFactor>();
     if (!with_coherence || !factor_has_coherence_[channel]) {
-      SparseLower matrix = base_ + pairs_[channel];
-      if (with_coherence)
-        for (std::size_t l = 0; l < links_.size(); ++l) {
-          const int pixel = terms_.coherence[links_[l].point][links_[l].observation].pixel;
-          matrix.coeffRef(pixel, pixel) += coherence_diagonal_[channel][static_cast<Eigen::Index>(l)];
-        }
-      factor->factorize(matrix);
+      // The coherence blocks are always in the pattern (zero weight in the initialisation), so
+      // the symbolic analysis of the first factorisation serves both.
+      std::vector<Eigen::Triplet<double>> triplets;
+      for (std::size_t l = 0; l < links_.size(); ++l)
+        add_difference_triplets(link_footprint(links_[l]), 1.0, nullptr, 0.0,
+                                with_coherence ? coherence_weight_[channel][static_cast<Eigen::Index>(l)] : 0.0, triplets);
+      SparseLower coherence(base_.rows(), base_.cols());
+      coherence.setFromTriplets(triplets.begin(), triplets.end());
+      factor->factorize(base_ + pairs_[channel] + coherence);
       factor_has_coherence_[channel] = with_coherence;
     }
     return factor->solve(rhs);
@@ -190,7 +250,8 @@ Eigen::VectorXd ImageSystem::solve(int channel, bool with_coherence, const Eigen
   Eigen::VectorXd x = guess;
   cg_iterations_ += conjugate_gradient(
       [&](const Eigen::VectorXd& in, Eigen::VectorXd& out) { multiply(channel, with_coherence, in, out); },
-      [&](const Eigen::VectorXd& r) { return preconditioner_->apply(r); }, rhs, x, options_.linear_solver.cg_tolerance, options_.linear_solver.cg_max_iterations);
+      [&](const Eigen::VectorXd& r) { return preconditioner_->apply(r); }, rhs, x, options_.linear_solver.cg_tolerance,
+      options_.linear_solver.cg_max_iterations);
   return x;
 }
 
@@ -202,7 +263,7 @@ ImageF ImageSystem::solve_initial() {
 }
 
 Eigen::VectorXd ImageSystem::coherence_rhs(int channel, const std::vector<ImageF>& illumination) const {
-  // Eq. 16 differentiated: w_coh I_m(p) Σ_{n≠m} I_n(p) S_n(p).
+  // Eq. 16 differentiated: w_coh I_m(p) Σ_{n≠m} I_n(p) S_n(p), spread over the footprint.
   Eigen::VectorXd rhs = options_.grayscale_weight * grey_;
   for (const Link& link : links_) {
     const CoherencePoint& point = terms_.coherence[link.point];
@@ -210,9 +271,10 @@ Eigen::VectorXd ImageSystem::coherence_rhs(int channel, const std::vector<ImageF
     for (std::size_t k = 0; k < point.size(); ++k)
       if (static_cast<int>(k) != link.observation)
         sum += point[k].radiance[channel] *
-               illumination[point[k].slot].data()[static_cast<std::size_t>(point[k].pixel) * 3 + channel];
-    const CoherenceObservation& self = point[link.observation];
-    rhs[self.pixel] += options_.coherence_weight * self.radiance[channel] * sum;
+               terms_.footprints[point[k].slot][point[k].point].sample(illumination[point[k].slot], channel);
+    const Footprint& f = link_footprint(link);
+    const double value = options_.coherence_weight * point[link.observation].radiance[channel] * sum * f.weight;
+    for (const int pixel : f.pixels) rhs[pixel] += value;
   }
   return rhs;
 }

@@ -13,38 +13,56 @@
 
 namespace intrinsic::collection::detail {
 
-// Eq. 8 in one photo: S(p) = Q_c S(q) per channel, at two pixels of the photo.
+// Where a point's illumination is read in a photo: the mean of S over the point's pixel and its
+// neighbours within IlluminationOptions::footprint_radius (clipped at the border).
+struct Footprint {
+  std::vector<int> pixels;
+  double weight = 1.0;  // of each pixel: 1 / pixels.size()
+
+  double sample(const ImageF& illumination, int channel) const;
+};
+
+// Eq. 8 in one photo: S(p) = Q_c S(q) per channel, S read over the points' footprints.
 struct PairTerm {
-  int p_pixel = 0;
-  int q_pixel = 0;
+  int p = 0;  // point indices into the photo's footprints
+  int q = 0;
   Eigen::Vector3d ratio = Eigen::Vector3d::Ones();  // Q_j(p, q) per channel (eq. 7)
 };
 
 // One point as the decomposed photos see it, for the coherence term.
 struct CoherenceObservation {
-  int slot = 0;  // position in PhotoCollection::decomposed
-  int pixel = 0;
-  Eigen::Vector3d radiance = Eigen::Vector3d::Zero();
+  int slot = 0;   // position in PhotoCollection::decomposed
+  int point = 0;  // its footprint is CollectionTerms::footprints[slot][point]
+  Eigen::Vector3d radiance = Eigen::Vector3d::Zero();  // at the point's pixel
 };
 using CoherencePoint = std::vector<CoherenceObservation>;
 
 // The terms of every decomposed photo: eq. 8 pair terms per photo and the coherence points.
 struct CollectionTerms {
+  // footprints[slot][point]: empty when the photo does not see the point (usably).
+  std::vector<std::vector<Footprint>> footprints;
   std::vector<std::vector<PairTerm>> pairs;  // per slot
   std::vector<CoherencePoint> coherence;     // points seen (usably) by >= 2 decomposed photos
   std::size_t coherence_terms = 0;
 };
 
 CollectionTerms build_terms(const PhotoCollection& collection, std::span<const int> points,
-                            std::span<const PairRatio> ratios, float min_radiance);
+                            std::span<const PairRatio> ratios, const IlluminationOptions& options);
 
 // w_smooth M + w_gray Id (lower triangle), the channel-independent part of a photo's matrix.
 SparseLower base_matrix(const ImageF& radiance, const IlluminationOptions& options);
 // The eq. 12 target per pixel: the mean of the radiance channels.
 Eigen::VectorXd grey_target(const ImageF& radiance);
-// Adds w_pair · eq. 8 of channel c as lower-triangle triplets.
-void add_pair_triplets(std::span<const PairTerm> pairs, int channel, double weight,
-                       std::vector<Eigen::Triplet<double>>& triplets);
+// Adds w_pair · eq. 8 of channel c as lower-triangle triplets, pixel indices shifted by `offset`.
+void add_pair_triplets(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, int channel,
+                       double weight, std::vector<Eigen::Triplet<double>>& triplets, Eigen::Index offset = 0);
+// Adds weight · (a·S(footprint a) − b·S(footprint b))² as lower-triangle triplets (b may be null).
+void add_difference_triplets(const Footprint& a, double ca, const Footprint* b, double cb, double weight,
+                             std::vector<Eigen::Triplet<double>>& triplets, Eigen::Index offset_a = 0,
+                             Eigen::Index offset_b = 0);
+// The single-image pair energy of one channel.
+double pair_energy(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, const ImageF& illumination,
+                   int channel, double weight);
 
 // Eq. 14 of the given illuminations (per slot), summed over points, photo pairs and channels.
 double coherence_energy(const CollectionTerms& terms, std::span<const ImageF> illumination, double weight);
@@ -77,6 +95,7 @@ class ImageSystem {
     int point = 0;        // index into CollectionTerms::coherence
     int observation = 0;  // this photo's entry in it
   };
+  const Footprint& link_footprint(const Link& link) const;
 
   const CollectionTerms& terms_;
   IlluminationOptions options_;
@@ -87,7 +106,7 @@ class ImageSystem {
   Eigen::VectorXd grey_;
   std::array<SparseLower, 3> pairs_;  // w_pair · eq. 8, lower
   std::vector<Link> links_;
-  std::array<Eigen::VectorXd, 3> coherence_diagonal_;  // w_coh Σ_{n≠m} I_n², per link
+  std::array<Eigen::VectorXd, 3> coherence_weight_;  // w_coh Σ_{n≠m} I_n², per link
   std::array<std::unique_ptr<CholeskyFactor>, 3> factors_;  // direct: the sweep matrices
   std::array<bool, 3> factor_has_coherence_{};
   std::unique_ptr<TwoLevelPreconditioner> preconditioner_;  // iterative

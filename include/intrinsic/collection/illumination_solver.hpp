@@ -15,6 +15,7 @@ namespace intrinsic::collection {
 
 // The multi-image guided decomposition (Laffont et al. 2012, Sec. 5): RGB illumination S_j per
 // pixel of each decomposed photo j minimising
+// (S_j(p): S over the point's footprint, see footprint_radius)
 //   E = w_pair Σ_j Σ_(p,q) [Q_j^½ S_j(q) − Q_j^-½ S_j(p)]²          (eq. 8-9, per channel)
 //     + w_smooth Σ_j Σ_c S_jcᵀ M_j S_jc                              (eq. 10-11, matting Laplacian)
 //     + w_gray Σ_j Σ_x Σ_c (S_jc(x) − mean_c I_j(x))²                (eq. 12)
@@ -32,6 +33,12 @@ struct IlluminationOptions {
   // Pairwise and coherence terms skip a photo's observation of a point where a channel of the
   // radiance is below this.
   float min_radiance = 1e-3f;
+  // A point's S in a photo is the mean over the (2r+1)² pixels around its pixel rather than the
+  // one pixel (r = 0, the paper's formulation); I stays the point pixel's. With a sparse reconstruction a point
+  // is an isolated pixel, and one-pixel constraints are met by a spike of S at that pixel that
+  // the smoothness prior barely resists; the mean over a small footprint cannot be met that
+  // way, so the constraints propagate. A COLMAP point stands for a surface patch anyway.
+  int footprint_radius = 1;
   LinearSolverOptions linear_solver;
 
   void validate() const;  // throws InvalidArgument naming the bad field
