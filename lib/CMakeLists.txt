@@ -4,7 +4,9 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/version.hpp.in
 
 add_subdirectory(core)
 add_subdirectory(io)
-#add_subdirectory(synth)
+add_subdirectory(strokes)
+add_subdirectory(solver)
+add_subdirectory(synth)
 add_subdirectory(eval)
 add_subdirectory(collection)
 

@@ -24,6 +24,9 @@ target_compile_definitions(intrinsic_test_support PUBLIC
 
 add_subdirectory(core)
 add_subdirectory(io)
+add_subdirectory(strokes)
+add_subdirectory(solver)
+add_subdirectory(synth)
 add_subdirectory(eval)
 add_subdirectory(collection)
 
