@@ -8,3 +8,11 @@ intrinsic_add_test(collection ambient_occlusion_test)
 intrinsic_add_test(collection lighting_transfer_test)
 intrinsic_add_test(collection collection_loader_test)
 intrinsic_add_test(collection coherent_decomposition_test)
+
+# Runs the built tool on files the test writes.
+if(INTRINSIC_BUILD_TOOLS)
+  intrinsic_add_test(collection intrinsic_collection_tool_test LIBS intrinsic_io nlohmann_json::nlohmann_json)
+  target_compile_definitions(test_collection_intrinsic_collection_tool_test PRIVATE
+    INTRINSIC_COLLECTION_TOOL="$<TARGET_FILE:intrinsic-collection>")
+  add_dependencies(test_collection_intrinsic_collection_tool_test intrinsic-collection)
+endif()

@@ -1,0 +1,206 @@
+// Coherent intrinsic images of photo collections (Laffont et al. 2012) against ground truth,
+// side by side with the single-image solver and Color Retinex on the same photos, plus the
+// end-to-end time per stage.
+//
+//   bench_collection [--data DIR] [--set facade|synth] [--decompose N] [--max-size 640]
+//                    [--threads 2] [--footprint R] [--encoding srgb|gamma2.2] [--out DIR]
+//
+// facade: ../shared/data/synth-facade (path-traced, real-COLMAP sparse model in sparse/0); the
+//   first N of its ground-truth views are decomposed, every photo is used for the ratios.
+// synth:  a facade collection rendered by the synth module (12 views, exact COLMAP model) into
+//   a temporary folder; the first N views are decomposed.
+// Prints markdown tables: mean over the decomposed photos of the grey LMSE (Grosse et al. 2009)
+// of reflectance and illumination and their mean, on surface pixels (ground-truth albedo > 0);
+// the cross-view spread of log-albedo at the model's 3D points (after one log offset per photo,
+// eval::cross_view_coherence); the time of each stage of the collection method.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <algorithm>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "intrinsic/collection/coherent_decomposition.hpp"
+#include "intrinsic/collection/collection_loader.hpp"
+#include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/pyramid.hpp"
+#include "intrinsic/eval/cross_view_coherence.hpp"
+#include "intrinsic/eval/lmse.hpp"
+#include "intrinsic/io/colmap.hpp"
+#include "intrinsic/io/image_io.hpp"
+#include "intrinsic/io/layers.hpp"
+#include "intrinsic/solver/baselines.hpp"
+#include "intrinsic/solver/intrinsic_solver.hpp"
+#include "intrinsic/synth/presets.hpp"
+#include "intrinsic/synth/writers.hpp"
+
+namespace fs = std::filesystem;
+using namespace intrinsic;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+struct Method {
+  std::string name;
+  std::vector<ImageF> albedo, shading;
+  double seconds = 0.0;
+};
+
+ImageF mask_of(const ImageF& albedo) {
+  ImageF mask(albedo.width(), albedo.height(), 1, 0.0f);
+  for (std::size_t i = 0; i < albedo.pixel_count(); ++i) {
+    const float* a = albedo.data() + 3 * i;
+    mask.data()[i] = a[0] + a[1] + a[2] > 0.0f ? 1.0f : 0.0f;
+  }
+  return mask;
+}
+
+std::string load_average() {
+  std::ifstream in("/proc/loadavg");
+  std::string one, five;
+  in >> one >> five;
+  return one + " / " + five;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::map<std::string, std::string> args = {{"--data", "../shared/data"}, {"--set", "facade"}, {"--decompose", "10"},
+                                             {"--max-size", "640"}, {"--threads", "2"}, {"--footprint", "1"},
+                                             {"--encoding", "srgb"}, {"--out", ""}};
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (!args.contains(argv[i])) {
+      std::fprintf(stderr, "unknown option %s\n", argv[i]);
+      return 2;
+    }
+    args[argv[i]] = argv[i + 1];
+  }
+  set_thread_count(std::stoi(args["--threads"]));
+  const int decompose_count = std::stoi(args["--decompose"]);
+  const std::string set = args["--set"];
+
+  fs::path folder, model_dir;
+  std::vector<std::string> truth_views;
+  std::optional<fs::path> temporary;
+  if (set == "facade") {
+    folder = fs::path(args["--data"]) / "synth-facade";
+    model_dir = folder / "sparse" / "0";
+    if (!fs::exists(model_dir)) {
+      std::fprintf(stderr, "bench_collection: %s not found\n", model_dir.c_str());
+      return 0;
+    }
+    for (const auto& entry : fs::directory_iterator(folder / "albedo")) truth_views.push_back(entry.path().stem().string());
+  } else {
+    temporary = fs::temp_directory_path() / "intrinsic-bench-collection";
+    folder = *temporary;
+    model_dir = folder / "sparse";
+    const Clock::time_point start = Clock::now();
+    const std::vector<synth::CollectionView> views = synth::facade_views(12);
+    synth::write_photo_collection(folder, synth::facade_scene(), synth::facade_camera(), views);
+    std::printf("rendered the synth collection in %.1f s\n", seconds_since(start));
+    for (const auto& view : views) truth_views.push_back(view.name);
+  }
+  std::sort(truth_views.begin(), truth_views.end());
+  truth_views.resize(std::min<std::size_t>(truth_views.size(), static_cast<std::size_t>(decompose_count)));
+
+  collection::LoadOptions load;
+  load.max_size = std::stoi(args["--max-size"]);
+  load.encoding = args["--encoding"] == "srgb" ? ColorEncoding::kSrgb : ColorEncoding::kGamma22;
+  for (const auto& v : truth_views) load.decompose.push_back(v + ".png");
+  collection::CoherentOptions options;
+  options.illumination.footprint_radius = std::stoi(args["--footprint"]);
+
+  std::printf("load average before: %s\n", load_average().c_str());
+  const Clock::time_point begin = Clock::now();
+  const io::ColmapModel model = io::read_colmap_model(model_dir);
+  const collection::PhotoCollection photos = collection::load_photo_collection(model, folder / "images", load);
+  const double load_seconds = seconds_since(begin);
+  const collection::CoherentResult result = collection::decompose_collection(photos, options);
+  const double end_to_end = seconds_since(begin);
+  std::printf("load average after: %s\n", load_average().c_str());
+
+  // Ground truth at the working geometry: the camera's distortion removed as for the photos.
+  std::vector<ImageF> truth_albedo, truth_shading, masks, radiance;
+  std::vector<std::uint32_t> image_ids;
+  for (const int k : photos.decomposed) {
+    const collection::CollectionPhoto& photo = photos.photos[k];
+    const std::string stem = fs::path(photo.name).stem().string();
+    const io::ColmapCamera& camera = model.cameras.at(model.images.at(photo.image_id).camera_id);
+    ImageF albedo = io::read_rgb(folder / "albedo" / (stem + ".exr"));
+    ImageF shading = io::read_rgb(folder / "shading" / (stem + ".exr"));
+    if (camera.has_distortion()) {
+      albedo = collection::undistort(albedo, camera);
+      shading = collection::undistort(shading, camera);
+    }
+    truth_albedo.push_back(resize_area(albedo, photo.camera.width, photo.camera.height));
+    truth_shading.push_back(resize_area(shading, photo.camera.width, photo.camera.height));
+    masks.push_back(mask_of(truth_albedo.back()));
+    radiance.push_back(photo.radiance);
+    image_ids.push_back(photo.image_id);
+  }
+
+  std::vector<Method> methods;
+  methods.push_back({"collection (this)", result.albedo, result.illumination, result.summary.total_seconds});
+  for (const std::string name : {"single-image solver", "Color Retinex"}) {
+    Method m{name, {}, {}, 0.0};
+    const Clock::time_point start = Clock::now();
+    for (std::size_t k = 0; k < radiance.size(); ++k) {
+      solver::IntrinsicProblem problem;
+      problem.image = radiance[k];
+      const solver::IntrinsicResult r =
+          name == "Color Retinex" ? solver::color_retinex(problem) : solver::decompose(problem);
+      m.albedo.push_back(r.albedo);
+      m.shading.push_back(r.shading);
+    }
+    m.seconds = seconds_since(start);
+    methods.push_back(std::move(m));
+  }
+
+  const std::vector<eval::PointTrack> tracks = eval::tracks_from_colmap(model, image_ids);
+  std::printf("\n%s: %zu photos decomposed at %dx%d, %zu photos for ratios, %d threads\n\n", set.c_str(),
+              photos.decomposed.size(), photos.photos[photos.decomposed[0]].camera.width,
+              photos.photos[photos.decomposed[0]].camera.height, photos.photos.size(), thread_count());
+  std::printf("| method | LMSE reflectance | LMSE illumination | mean | cross-view spread (aligned) | raw | seconds |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (const Method& m : methods) {
+    double a = 0.0, s = 0.0;
+    for (std::size_t k = 0; k < m.albedo.size(); ++k) {
+      const eval::MitScore score = eval::mit_score(truth_albedo[k], truth_shading[k], m.albedo[k], m.shading[k], masks[k]);
+      a += score.albedo_lmse;
+      s += score.shading_lmse;
+    }
+    a /= static_cast<double>(m.albedo.size());
+    s /= static_cast<double>(m.albedo.size());
+    const eval::CrossViewCoherence coherence = eval::cross_view_coherence(m.albedo, tracks);
+    std::printf("| %s | %.4f | %.4f | %.4f | %.4f | %.4f | %.1f |\n", m.name.c_str(), a, s, 0.5 * (a + s),
+                coherence.scale_aligned.mean, coherence.raw.mean, m.seconds);
+  }
+  const collection::CoherentSummary& summary = result.summary;
+  std::printf("\nTable 1: %s\n", summary.brief().c_str());
+  std::printf("%s\n\n| stage | seconds |\n|---|---|\n| load photos and model | %.2f |\n", summary.illumination.brief().c_str(),
+              load_seconds);
+  for (const auto& [stage, seconds] : summary.stage_seconds) std::printf("| %s | %.2f |\n", stage.c_str(), seconds);
+  std::printf("| **end to end** | **%.2f** |\n\nenergy per sweep:", end_to_end);
+  for (const double e : summary.illumination.energy) std::printf(" %.6g", e);
+  std::printf("\n");
+
+  if (!args["--out"].empty()) {
+    for (std::size_t k = 0; k < photos.decomposed.size(); ++k) {
+      io::IntrinsicLayers layers;
+      layers.input = radiance[k];
+      layers.albedo = result.albedo[k];
+      layers.shading = result.illumination[k];
+      const fs::path stem = fs::path(args["--out"]) / fs::path(photos.photos[photos.decomposed[k]].name).stem();
+      io::write_layers(stem.string() + ".exr", layers);
+      io::write_previews(stem, layers);
+    }
+  }
+  if (temporary) fs::remove_all(*temporary);
+  return 0;
+}
