@@ -1,10 +1,16 @@
 #include "intrinsic/collection/collection_loader.hpp"
 
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+
 #include <gtest/gtest.h>
 
 #include "collection/scene_fixture.hpp"
+#include "intrinsic/core/color.hpp"
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/io/image_io.hpp"
+#include "intrinsic/io/ply.hpp"
 #include "support/test_support.hpp"
 
 namespace intrinsic::collection {
@@ -87,6 +93,119 @@ TEST(CollectionLoader, ClearErrorsForMissingImagesEmptyModelsAndUnknownNames) {
   io::ColmapModel broken = model;
   broken.points.begin()->second.track.push_back({99, 0});
   EXPECT_THROW(load_photo_collection(broken, dir.path()), ParseError);
+}
+
+// COLMAP's fused.ply.vis: uint64 point count, then per point a uint32 count and the indices.
+void write_vis(const std::filesystem::path& path, const std::vector<std::vector<std::uint32_t>>& visibility) {
+  std::ofstream out(path, std::ios::binary);
+  const std::uint64_t count = visibility.size();
+  out.write(reinterpret_cast<const char*>(&count), sizeof count);
+  for (const auto& seen : visibility) {
+    const std::uint32_t n = static_cast<std::uint32_t>(seen.size());
+    out.write(reinterpret_cast<const char*>(&n), sizeof n);
+    out.write(reinterpret_cast<const char*>(seen.data()), static_cast<std::streamsize>(n * sizeof(std::uint32_t)));
+  }
+}
+
+TEST(CollectionLoader, UsesDenseFusedPointsAndTheirVisibility) {
+  const auto rendered = test::render_collection({.photos = 4, .width = 48, .height = 36, .focal = 40.0f});
+  TempDir dir;
+  const io::ColmapModel model = write_collection(rendered, dir);
+  // Every other point of the scene as a dense cloud; .vis indices are positions in the model's
+  // image order, not image ids.
+  const std::vector<std::uint32_t> order = model.ordered_image_ids();
+  io::PlyMesh fused;
+  std::vector<std::vector<std::uint32_t>> vis;
+  std::vector<std::size_t> kept;
+  for (std::size_t i = 0; i < rendered.points.size(); i += 2) {
+    kept.push_back(i);
+    fused.positions.push_back(rendered.points[i]);
+    fused.normals.push_back(Eigen::Vector3f::UnitZ());
+    fused.colors.push_back(io::Color8(128, 128, 128));
+    std::vector<std::uint32_t> seen;
+    for (const int k : rendered.visibility[i]) {
+      const auto at = std::find(order.begin(), order.end(), rendered.photos[k].image_id);
+      seen.push_back(static_cast<std::uint32_t>(at - order.begin()));
+    }
+    vis.push_back(seen);
+  }
+  io::write_ply(dir / "fused.ply", fused);
+  write_vis(dir / "fused.ply.vis", vis);
+  LoadOptions options;
+  options.dense_points = dir / "fused.ply";
+  const PhotoCollection collection = load_photo_collection(model, dir.path(), options);
+  const PhotoCollection reference = rendered.collection({0, 1, 2, 3});
+  std::size_t compared = 0;
+  for (std::size_t j = 0; j < kept.size(); ++j) {
+    if (reference.observations[kept[j]].empty()) continue;  // unseen points are dropped by both
+    ASSERT_LT(compared, collection.points.size());
+    EXPECT_EQ(collection.points[compared], rendered.points[kept[j]]);
+    ASSERT_EQ(collection.observations[compared].size(), reference.observations[kept[j]].size());
+    for (std::size_t o = 0; o < collection.observations[compared].size(); ++o) {
+      EXPECT_EQ(collection.observations[compared][o].photo, reference.observations[kept[j]][o].photo);
+      EXPECT_EQ(collection.observations[compared][o].pixel, reference.observations[kept[j]][o].pixel);
+    }
+    ++compared;
+  }
+  EXPECT_EQ(compared, collection.points.size());
+  EXPECT_GT(compared, 10u);
+
+  // A visibility index past the model's images is a parse error naming the .vis file.
+  vis.front().push_back(static_cast<std::uint32_t>(order.size()));
+  write_vis(dir / "fused.ply.vis", vis);
+  try {
+    load_photo_collection(model, dir.path(), options);
+    FAIL() << "expected ParseError";
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("fused.ply.vis"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(dir / "fused.ply.vis");
+  EXPECT_THROW(load_photo_collection(model, dir.path(), options), IoError);
+}
+
+TEST(CollectionLoader, LinearisesEightBitPhotosWithGamma22OrSrgb) {
+  const auto rendered = test::render_collection({.photos = 3, .width = 32, .height = 24, .focal = 27.0f});
+  TempDir dir;
+  io::ColmapModel model = test::colmap_model(rendered);
+  // 8-bit PNGs with the code value 100 everywhere (written as that linear value under sRGB).
+  const float code = 100.0f / 255.0f;
+  for (auto& [id, image] : model.images) {
+    image.name = "photo_" + std::to_string(id) + ".png";
+    io::write_png(dir / image.name, ImageF(32, 24, 3, srgb_to_linear(code)), ColorEncoding::kSrgb);
+  }
+  LoadOptions gamma;
+  const PhotoCollection by_gamma = load_photo_collection(model, dir.path(), gamma);
+  EXPECT_NEAR(by_gamma.photos[0].radiance(5, 5, 1), std::pow(code, 2.2f), 1e-5);
+  LoadOptions srgb;
+  srgb.encoding = ColorEncoding::kSrgb;
+  const PhotoCollection by_srgb = load_photo_collection(model, dir.path(), srgb);
+  EXPECT_NEAR(by_srgb.photos[0].radiance(5, 5, 1), srgb_to_linear(code), 1e-5);
+}
+
+// The real binary model of ../shared/data/colmap-statuette (undistorted PINHOLE cameras; five
+// registered photos are held out of the folder).
+TEST(CollectionLoader, ReadsTheBinaryModelOfARealReconstruction) {
+  const auto data = intrinsic::test::shared_data("colmap-statuette");
+  if (!data) GTEST_SKIP() << "../shared/data/colmap-statuette not found";
+  const std::filesystem::path model = *data / "dense" / "0" / "sparse";
+  const std::filesystem::path images = *data / "dense" / "0" / "images";
+  try {
+    load_photo_collection(model, images);
+    FAIL() << "expected IoError for the held-out photos";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("DSC_5287.jpg"), std::string::npos) << e.what();
+  }
+  LoadOptions options;
+  options.max_size = 100;
+  options.skip_missing_images = true;
+  LoadSummary summary;
+  const PhotoCollection collection = load_photo_collection(model, images, options, &summary);
+  EXPECT_EQ(collection.photos.size(), 18u);
+  EXPECT_EQ(summary.missing_images.size(), 5u);
+  EXPECT_EQ(summary.points_in_model, 1443u);
+  EXPECT_FALSE(summary.undistorted);
+  EXPECT_EQ(collection.photos[0].radiance.width(), 100);
+  EXPECT_GT(collection.points.size(), 1000u);
 }
 
 TEST(CollectionLoader, UndistortsThroughTheCameraModel) {

@@ -78,6 +78,16 @@ TEST(IntrinsicCollectionTool, TransfersLighting) {
   for (std::size_t i = 0; i < layers.input.size(); i += 97)
     EXPECT_NEAR(layers.input.data()[i], layers.albedo.data()[i] * std::max(0.0f, layers.shading.data()[i]),
                 2e-3f * (1.0f + layers.input.data()[i]));
+  // Several targets: each is harmonised to the source's lighting, one EXR per target in the folder.
+  ASSERT_EQ(run(dir, "transfer " + base + " --from photo_0.exr --to photo_2.exr,photo_5.exr -o " +
+                         (dir / "harmonised").string(), &err),
+            0)
+      << err;
+  for (const std::string stem : {"photo_2", "photo_5"}) {
+    const io::IntrinsicLayers relit = io::read_layers(dir / "harmonised" / (stem + ".exr"));
+    EXPECT_EQ(relit.metadata.at("lighting_from"), "photo_0.exr") << stem;
+    EXPECT_EQ(relit.input.width(), 48) << stem;
+  }
 }
 
 TEST(IntrinsicCollectionTool, ReportsMissingImagesAndUnknownPhotos) {
