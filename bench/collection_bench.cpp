@@ -4,6 +4,7 @@
 //
 //   bench_collection [--data DIR] [--set facade|synth] [--decompose N] [--max-size 640]
 //                    [--threads 2] [--footprint R] [--encoding srgb|gamma2.2] [--out DIR]
+//                    [--solver auto|cholmod|cg] [--compare-solvers 0|1]
 //
 // facade: ../shared/data/synth-facade (path-traced, real-COLMAP sparse model in sparse/0); the
 //   first N of its ground-truth views are decomposed, every photo is used for the ratios.
@@ -11,9 +12,16 @@
 //   a temporary folder; the first N views are decomposed.
 // Prints markdown tables: mean over the decomposed photos of the grey LMSE (Grosse et al. 2009)
 // of reflectance and illumination and their mean, on surface pixels (ground-truth albedo > 0);
-// the cross-view spread of log-albedo at the model's 3D points (after one log offset per photo,
-// eval::cross_view_coherence); the time of each stage of the collection method.
+// the cross-view spread of log-albedo at the model's 3D points, at the pixels where the
+// decomposed photos see them (after one log offset per photo, eval::cross_view_coherence); the
+// time of each stage of the collection method.
+// --compare-solvers 1: solves the illumination systems of the same points and pairs again with
+//   CHOLMOD and with preconditioned CG, and prints the time of each, the peak memory after each
+//   and the largest difference between the two illuminations (relative to the largest value).
+#include <sys/resource.h>
+
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -68,12 +76,50 @@ std::string load_average() {
   return one + " / " + five;
 }
 
+double peak_memory_gb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / (1024.0 * 1024.0);  // ru_maxrss is in KiB
+}
+
+// The illumination solve of the same points and pairs with each linear solver.
+void compare_solvers(const collection::PhotoCollection& photos, const collection::CoherentResult& result,
+                     const collection::CoherentOptions& options) {
+  std::printf("\n| linear solver | setup s | init s | sweeps s | illumination total s | CG iterations | peak RSS GB |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  std::vector<std::vector<ImageF>> solutions;
+  for (const auto kind : {collection::LinearSolverKind::kConjugateGradient, collection::LinearSolverKind::kCholmod}) {
+    collection::IlluminationOptions illumination = options.illumination;
+    illumination.linear_solver.kind = kind;
+    const Clock::time_point start = Clock::now();
+    collection::IlluminationResult solved =
+        collection::solve_illumination(photos, result.summary.resampling.selected, result.ratios, illumination);
+    const double total = seconds_since(start);
+    double sweeps = 0.0;
+    for (const double s : solved.summary.sweep_seconds) sweeps += s;
+    std::printf("| %s | %.2f | %.2f | %.2f | %.2f | %ld | %.2f |\n",
+                kind == collection::LinearSolverKind::kCholmod ? "CHOLMOD (factorised once)" : "two-level PCG",
+                solved.summary.setup_seconds, solved.summary.init_seconds, sweeps, total, solved.summary.cg_iterations,
+                peak_memory_gb());
+    solutions.push_back(std::move(solved.illumination));
+  }
+  double largest = 0.0, difference = 0.0;
+  for (std::size_t k = 0; k < solutions[0].size(); ++k)
+    for (std::size_t i = 0; i < solutions[0][k].size(); ++i) {
+      largest = std::max(largest, std::abs(static_cast<double>(solutions[1][k].data()[i])));
+      difference = std::max(difference, std::abs(static_cast<double>(solutions[0][k].data()[i] - solutions[1][k].data()[i])));
+    }
+  std::printf("\nmax |S_pcg - S_cholmod| / max |S_cholmod| = %.3g\n", difference / largest);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // lines appear as each result is known
   std::map<std::string, std::string> args = {{"--data", "../shared/data"}, {"--set", "facade"}, {"--decompose", "10"},
                                              {"--max-size", "640"}, {"--threads", "2"}, {"--footprint", "1"},
-                                             {"--encoding", "srgb"}, {"--out", ""}};
+                                             {"--encoding", "srgb"}, {"--out", ""},
+                                             {"--solver", "auto"}, {"--compare-solvers", "0"}};
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!args.contains(argv[i])) {
       std::fprintf(stderr, "unknown option %s\n", argv[i]);
@@ -115,19 +161,29 @@ int main(int argc, char** argv) {
   for (const auto& v : truth_views) load.decompose.push_back(v + ".png");
   collection::CoherentOptions options;
   options.illumination.footprint_radius = std::stoi(args["--footprint"]);
+  const std::map<std::string, collection::LinearSolverKind> kinds = {
+      {"auto", collection::LinearSolverKind::kAuto},
+      {"cholmod", collection::LinearSolverKind::kCholmod},
+      {"cg", collection::LinearSolverKind::kConjugateGradient}};
+  options.illumination.linear_solver.kind = kinds.at(args["--solver"]);
 
   std::printf("load average before: %s\n", load_average().c_str());
   const Clock::time_point begin = Clock::now();
   const io::ColmapModel model = io::read_colmap_model(model_dir);
   const collection::PhotoCollection photos = collection::load_photo_collection(model, folder / "images", load);
   const double load_seconds = seconds_since(begin);
-  const collection::CoherentResult result = collection::decompose_collection(photos, options);
+  std::string stage_now;
+  const collection::CoherentResult result = collection::decompose_collection(
+      photos, options, [&](const std::string& stage, std::size_t done, std::size_t total) {
+        if (stage == stage_now && done < total) return;
+        stage_now = stage;
+        std::fprintf(stderr, "[%7.1f s] %s %zu/%zu\n", seconds_since(begin), stage.c_str(), done, total);
+      });
   const double end_to_end = seconds_since(begin);
   std::printf("load average after: %s\n", load_average().c_str());
 
   // Ground truth at the working geometry: the camera's distortion removed as for the photos.
   std::vector<ImageF> truth_albedo, truth_shading, masks, radiance;
-  std::vector<std::uint32_t> image_ids;
   for (const int k : photos.decomposed) {
     const collection::CollectionPhoto& photo = photos.photos[k];
     const std::string stem = fs::path(photo.name).stem().string();
@@ -142,7 +198,6 @@ int main(int argc, char** argv) {
     truth_shading.push_back(resize_area(shading, photo.camera.width, photo.camera.height));
     masks.push_back(mask_of(truth_albedo.back()));
     radiance.push_back(photo.radiance);
-    image_ids.push_back(photo.image_id);
   }
 
   std::vector<Method> methods;
@@ -162,7 +217,20 @@ int main(int argc, char** argv) {
     methods.push_back(std::move(m));
   }
 
-  const std::vector<eval::PointTrack> tracks = eval::tracks_from_colmap(model, image_ids);
+  // Tracks at the working geometry: where each decomposed (undistorted, resized) photo sees the
+  // model's points, the same pixels for every method.
+  const std::vector<int> slots = collection::decomposed_slots(photos);
+  std::vector<eval::PointTrack> tracks;
+  for (const auto& observations : photos.observations) {
+    eval::PointTrack track;
+    for (const collection::PointObservation& o : observations) {
+      if (slots[o.photo] < 0) continue;
+      const int width = photos.photos[o.photo].camera.width;
+      track.observations.push_back(
+          {slots[o.photo], Eigen::Vector2f(static_cast<float>(o.pixel % width), static_cast<float>(o.pixel / width))});
+    }
+    if (track.observations.size() >= 2) tracks.push_back(std::move(track));
+  }
   std::printf("\n%s: %zu photos decomposed at %dx%d, %zu photos for ratios, %d threads\n\n", set.c_str(),
               photos.decomposed.size(), photos.photos[photos.decomposed[0]].camera.width,
               photos.photos[photos.decomposed[0]].camera.height, photos.photos.size(), thread_count());
@@ -189,6 +257,8 @@ int main(int argc, char** argv) {
   std::printf("| **end to end** | **%.2f** |\n\nenergy per sweep:", end_to_end);
   for (const double e : summary.illumination.energy) std::printf(" %.6g", e);
   std::printf("\n");
+
+  if (args["--compare-solvers"] == "1") compare_solvers(photos, result, options);
 
   if (!args["--out"].empty()) {
     for (std::size_t k = 0; k < photos.decomposed.size(); ++k) {

@@ -13,9 +13,11 @@ namespace intrinsic::collection {
 //                       from the channel-averaged matrix: incomplete Cholesky plus a coarse-grid
 //                       correction in the matting prior's local affine model (a direct factor
 //                       every 16 pixels); warm-started from the previous sweep. At photo
-//                       resolutions an exact factor of the 5x5-stencil matting Laplacian with the
-//                       long-range pair couplings fills in to ~70M entries (~550 MB, ~7·10^10
-//                       flops at 640x480) per channel, too much to keep three per photo;
+//                       resolutions an exact factor fills in: the 5x5-stencil matting Laplacian
+//                       alone gives ~50M entries (~400 MB, ~3·10^10 flops) at 640x480, and the
+//                       long-range pair couplings add more, too much to keep three per photo
+//                       (bench/RESULTS.md: at 320x240 CHOLMOD took 2.65x the time and 9x the
+//                       memory of this solver for the same 10 photos);
 //   kAuto               kCholmod up to direct_max_pixels pixels, else kConjugateGradient.
 enum class LinearSolverKind { kAuto, kCholmod, kConjugateGradient };
 
