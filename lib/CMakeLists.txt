@@ -8,6 +8,7 @@ add_subdirectory(strokes)
 add_subdirectory(solver)
 add_subdirectory(synth)
 add_subdirectory(eval)
+add_subdirectory(collection)
 
 # The umbrella target users link.
 add_library(intrinsic INTERFACE)

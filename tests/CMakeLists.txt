@@ -28,6 +28,7 @@ add_subdirectory(strokes)
 add_subdirectory(solver)
 add_subdirectory(synth)
 add_subdirectory(eval)
+add_subdirectory(collection)
 
 add_test(NAME layering
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DLAYERS_FILE=${PROJECT_BINARY_DIR}/layers.txt

@@ -1,0 +1,36 @@
+#pragma once
+
+#include <cstddef>
+
+namespace intrinsic::collection {
+
+// How the per-image sparse systems are solved. Each image's system matrix is fixed once its
+// terms are known (only right-hand sides change between sweeps), so its factorisation is
+// computed once and reused:
+//   kCholmod            exact sparse Cholesky (CHOLMOD supernodal through Eigen), one factor
+//                       per channel, kept for the sweeps;
+//   kConjugateGradient  conjugate gradients with one preconditioner per image, built once
+//                       from the channel-averaged matrix: incomplete Cholesky plus a coarse-grid
+//                       correction in the matting prior's local affine model (a direct factor
+//                       every 16 pixels); warm-started from the previous sweep. At photo
+//                       resolutions an exact factor fills in: the 5x5-stencil matting Laplacian
+//                       alone gives ~50M entries (~400 MB, ~3·10^10 flops) at 640x480, and the
+//                       long-range pair couplings add more, too much to keep three per photo
+//                       (bench/RESULTS.md: at 320x240 CHOLMOD took 2.65x the time and 9x the
+//                       memory of this solver for the same 10 photos);
+//   kAuto               kCholmod up to direct_max_pixels pixels, else kConjugateGradient.
+enum class LinearSolverKind { kAuto, kCholmod, kConjugateGradient };
+
+struct LinearSolverOptions {
+  LinearSolverKind kind = LinearSolverKind::kAuto;
+  std::size_t direct_max_pixels = 50'000;
+  double cg_tolerance = 1e-5;  // on the relative residual |b − Ax| / |b|
+  int cg_max_iterations = 2000;
+
+  void validate() const;  // throws InvalidArgument naming the bad field
+  bool direct(std::size_t pixels) const {
+    return kind == LinearSolverKind::kCholmod || (kind == LinearSolverKind::kAuto && pixels <= direct_max_pixels);
+  }
+};
+
+}  // namespace intrinsic::collection
