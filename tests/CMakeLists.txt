@@ -14,7 +14,7 @@ function(intrinsic_add_test module stem)
   set_tests_properties(${module}/${stem} PROPERTIES LABELS ${module})
 endfunction()
 
-add_library(intrinsic_test_support STATIC support/test_support.cpp)
+add_library(intrinsic_test_support STATIC support/test_support.cpp support/analytic_scene.cpp)
 target_include_directories(intrinsic_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(intrinsic_test_support PUBLIC intrinsic_core GTest::gtest)
 set(INTRINSIC_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
@@ -24,6 +24,7 @@ target_compile_definitions(intrinsic_test_support PUBLIC
 
 add_subdirectory(core)
 add_subdirectory(io)
+add_subdirectory(volume)
 
 add_test(NAME layering
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DLAYERS_FILE=${PROJECT_BINARY_DIR}/layers.txt

@@ -1,0 +1,266 @@
+// TsdfVolume::integrate: allocation of the blocks in the truncation band, then the projective
+// TSDF update of their voxels (Curless & Levoy's running average, capped as in KinectFusion).
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "intrinsic/core/error.hpp"
+#include "intrinsic/core/parallel.hpp"
+#include "intrinsic/volume/tsdf_volume.hpp"
+#include "voxel_kernels.hpp"
+
+namespace intrinsic::volume {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double elapsed_ms(Clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
+}
+
+// Visits every cell of the unit grid that the segment a -> b passes through (Amanatides & Woo).
+template <typename Visit>
+void traverse_cells(const Eigen::Vector3f& a, const Eigen::Vector3f& b, Visit&& visit) {
+  Eigen::Vector3i cell = detail::floor_vector(a);
+  const Eigen::Vector3i last = detail::floor_vector(b);
+  visit(cell);
+  const Eigen::Vector3f d = b - a;
+  Eigen::Vector3i step = Eigen::Vector3i::Zero();
+  Eigen::Vector3f t_max = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
+  Eigen::Vector3f t_delta = t_max;
+  for (int i = 0; i < 3; ++i) {
+    if (d[i] > 0.0f) {
+      step[i] = 1;
+      t_max[i] = (static_cast<float>(cell[i] + 1) - a[i]) / d[i];
+      t_delta[i] = 1.0f / d[i];
+    } else if (d[i] < 0.0f) {
+      step[i] = -1;
+      t_max[i] = (static_cast<float>(cell[i]) - a[i]) / d[i];
+      t_delta[i] = -1.0f / d[i];
+    }
+  }
+  // The segment crosses exactly this many cell faces.
+  const int crossings = (last - cell).cwiseAbs().sum();
+  for (int n = 0; n < crossings; ++n) {
+    int axis = 0;
+    t_max.minCoeff(&axis);
+    cell[axis] += step[axis];
+    t_max[axis] += t_delta[axis];
+    visit(cell);
+  }
+}
+
+struct Frame {
+  const ImageF& depth;
+  const PinholeCamera& camera;
+  Eigen::Matrix3f camera_from_world_rotation;
+  Eigen::Vector3f camera_from_world_translation;
+  const FrameAttributes& attributes;
+};
+
+// Packed keys of the blocks that the truncation bands of rows [first, last) pass through,
+// each once.
+std::vector<std::uint64_t> band_blocks(const Frame& frame, const Rigid3f& world_from_camera,
+                                       const VolumeOptions& options, int first_row, int last_row) {
+  const float to_blocks = 1.0f / (options.voxel_size * kBlockSide);
+  BlockHash seen(512);
+  std::vector<std::uint64_t> keys;
+  const Eigen::Matrix3f rotation = world_from_camera.linear() * to_blocks;
+  const Eigen::Vector3f origin = world_from_camera.translation() * to_blocks;
+  for (int y = first_row; y < last_row; ++y) {
+    const float* row = frame.depth.row(y);
+    for (int x = 0; x < frame.depth.width(); ++x) {
+      const float d = row[x];
+      if (!(d >= options.depth_min && d <= options.depth_max)) continue;
+      const Eigen::Vector3f ray = rotation * frame.camera.ray(static_cast<float>(x), static_cast<float>(y));
+      const float near = std::max(0.0f, d - options.truncation);
+      const float far = d + options.truncation;
+      traverse_cells(origin + near * ray, origin + far * ray, [&](const Eigen::Vector3i& block) {
+        if (!BlockHash::in_range(block)) return;
+        const std::uint64_t key = BlockHash::pack(block);
+        const auto next = static_cast<std::int32_t>(keys.size());
+        if (seen.insert(key, next) == next) keys.push_back(key);
+      });
+    }
+  }
+  return keys;
+}
+
+// The depth at (u, v): bilinear between the four pixels around it when they are valid and
+// within `blend_limit` of each other (one surface), else the nearest pixel (px, py). Bilinear
+// samples make the projective distance continuous across voxels, which the TSDF's gradient
+// (the ray-cast normals) needs when a pixel covers more than a small part of a voxel.
+inline float sample_depth(const ImageF& depth, float u, float v, int px, int py, float blend_limit) {
+  const int x0 = static_cast<int>(std::floor(u)), y0 = static_cast<int>(std::floor(v));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= depth.width() || y0 + 1 >= depth.height()) return depth(px, py);
+  const float* top = depth.pixel(x0, y0);
+  const float* bottom = top + depth.width();
+  const float d00 = top[0], d10 = top[1], d01 = bottom[0], d11 = bottom[1];
+  const float low = std::min(std::min(d00, d10), std::min(d01, d11));
+  const float high = std::max(std::max(d00, d10), std::max(d01, d11));
+  if (!(low > 0.0f && high - low <= blend_limit)) return depth(px, py);
+  const float fx = u - static_cast<float>(x0), fy = v - static_cast<float>(y0);
+  const float upper = d00 + fx * (d10 - d00), lower = d01 + fx * (d11 - d01);
+  return upper + fy * (lower - upper);
+}
+
+// Updates the voxels of one block; returns how many were updated.
+template <typename T>
+std::int64_t update_block(const Frame& frame, const VolumeOptions& options, const Eigen::Vector3i& block,
+                          std::int64_t block_index, T* tsdf_channel, const VoxelArrays& arrays) {
+  const ImageF& depth = frame.depth;
+  const PinholeCamera& camera = frame.camera;
+  const Eigen::Matrix3f& rotation = frame.camera_from_world_rotation;
+  const float voxel = options.voxel_size;
+  const Eigen::Vector3f first_centre = ((block * kBlockSide).cast<float>().array() + 0.5f) * voxel;
+  const Eigen::Vector3f base = rotation * first_centre + frame.camera_from_world_translation;
+  const Eigen::Vector3f step_x = rotation.col(0) * voxel, step_y = rotation.col(1) * voxel,
+                        step_z = rotation.col(2) * voxel;
+  const float inv_truncation = 1.0f / options.truncation;
+  const float band = options.attribute_band_voxels * voxel;
+  const auto max_weight = static_cast<std::uint8_t>(options.max_weight);
+  const auto max_reflectance_weight = static_cast<std::uint8_t>(options.max_reflectance_weight);
+  const ImageF* reflectance = arrays.log_reflectance ? frame.attributes.log_reflectance : nullptr;
+  const ImageU8* strokes = arrays.stroke_id ? frame.attributes.stroke_id : nullptr;
+  const int width = depth.width(), height = depth.height();
+  const float blend_limit = 0.5f * options.truncation;
+  std::int64_t updated = 0;
+  for (int z = 0; z < kBlockSide; ++z)
+    for (int y = 0; y < kBlockSide; ++y) {
+      Eigen::Vector3f point = base + static_cast<float>(z) * step_z + static_cast<float>(y) * step_y;
+      const std::size_t row_index = static_cast<std::size_t>(block_index) * kBlockVoxels +
+                                    static_cast<std::size_t>(z * 64 + y * 8);
+      for (int x = 0; x < kBlockSide; ++x, point += step_x) {
+        if (point.z() <= 0.0f) continue;
+        const float inv_z = 1.0f / point.z();
+        const float u = camera.fx * point.x() * inv_z + camera.cx;
+        const float v = camera.fy * point.y() * inv_z + camera.cy;
+        if (!(u > -0.5f && v > -0.5f && u < static_cast<float>(width) - 0.5f && v < static_cast<float>(height) - 0.5f))
+          continue;
+        const int px = static_cast<int>(u + 0.5f), py = static_cast<int>(v + 0.5f);  // nearest pixel
+        const float d = sample_depth(depth, u, v, px, py, blend_limit);
+        if (!(d >= options.depth_min && d <= options.depth_max)) continue;
+        const float sdf = d - point.z();
+        if (sdf < -options.truncation) continue;  // hidden behind the observed surface
+        const std::size_t i = row_index + static_cast<std::size_t>(x);
+        const float observed = std::min(1.0f, sdf * inv_truncation);
+        const std::uint8_t w = arrays.weight[i];
+        const float fused = (detail::decode(tsdf_channel[i]) * static_cast<float>(w) + observed) /
+                            static_cast<float>(w + 1);
+        tsdf_channel[i] = detail::encode<T>(fused);
+        arrays.weight[i] = std::min<std::uint8_t>(static_cast<std::uint8_t>(w + 1), max_weight);
+        ++updated;
+        if (std::abs(sdf) >= band) continue;
+        if (reflectance) {
+          const Eigen::Map<const Eigen::Vector3f> value(reflectance->pixel(px, py));
+          if (value.allFinite()) {
+            Eigen::Map<Eigen::Vector3f> stored(arrays.log_reflectance + 3 * i);
+            const std::uint8_t rw = arrays.reflectance_weight[i];
+            stored = (stored * static_cast<float>(rw) + value) / static_cast<float>(rw + 1);
+            arrays.reflectance_weight[i] =
+                std::min<std::uint8_t>(static_cast<std::uint8_t>(rw + 1), max_reflectance_weight);
+          }
+        }
+        if (strokes) {
+          const std::uint8_t id = (*strokes)(px, py);
+          if (id != 0) arrays.stroke_id[i] = id;
+        }
+      }
+    }
+  return updated;
+}
+
+void check_frame(const ImageF& depth, const PinholeCamera& camera, const FrameAttributes& attributes,
+                 bool volume_has_attributes) {
+  camera.validate();
+  require(depth.channels() == 1 && depth.same_size(camera.width, camera.height),
+          "TsdfVolume::integrate: depth must be a 1-channel image of the camera's size");
+  if (attributes.log_reflectance) {
+    require(volume_has_attributes, "TsdfVolume::integrate: log_reflectance given but the volume stores no attributes");
+    require(attributes.log_reflectance->channels() == 3 && attributes.log_reflectance->same_size(depth),
+            "TsdfVolume::integrate: log_reflectance must be a 3-channel image of the depth's size");
+  }
+  if (attributes.stroke_id) {
+    require(volume_has_attributes, "TsdfVolume::integrate: stroke_id given but the volume stores no attributes");
+    require(attributes.stroke_id->channels() == 1 && attributes.stroke_id->same_size(depth),
+            "TsdfVolume::integrate: stroke_id must be a 1-channel image of the depth's size");
+  }
+}
+
+}  // namespace
+
+IntegrationSummary TsdfVolume::integrate(const ImageF& depth, const PinholeCamera& camera,
+                                         const Rigid3f& world_from_camera, const FrameAttributes& attributes) {
+  check_frame(depth, camera, attributes, options_.attributes);
+  IntegrationSummary summary;
+  const Rigid3f camera_from_world = world_from_camera.inverse();
+  const Frame frame{depth, camera, camera_from_world.linear(), camera_from_world.translation(), attributes};
+
+  // 1. Blocks of the truncation band: found per chunk of rows in parallel, then allocated
+  //    serially in chunk order, so that block indices do not depend on the thread count.
+  auto start = Clock::now();
+  constexpr int kRowsPerChunk = 8;
+  const int chunks = (depth.height() + kRowsPerChunk - 1) / kRowsPerChunk;
+  std::vector<std::vector<std::uint64_t>> chunk_keys(static_cast<std::size_t>(chunks));
+  parallel_for(
+      chunks,
+      [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t k = first; k < last; ++k)
+          chunk_keys[static_cast<std::size_t>(k)] =
+              band_blocks(frame, world_from_camera, options_, static_cast<int>(k) * kRowsPerChunk,
+                          std::min(depth.height(), static_cast<int>(k + 1) * kRowsPerChunk));
+      },
+      1);
+  ++integration_count_;
+  std::vector<std::int64_t> touched;
+  BlockHash dropped(16);
+  for (const auto& keys : chunk_keys)
+    for (const std::uint64_t key : keys) {
+      std::int64_t block = hash_.find(key);
+      if (block < 0) {
+        if (block_count() >= options_.max_blocks) {
+          capacity_reached_ = true;
+          dropped.insert(key, 0);
+          continue;
+        }
+        block = block_count();
+        hash_.insert(key, static_cast<std::int32_t>(block));
+        block_coordinates_.push_back(BlockHash::unpack(key));
+        block_stamp_.push_back(0);
+        ++summary.new_blocks;
+      }
+      auto& stamp = block_stamp_[static_cast<std::size_t>(block)];
+      if (stamp != integration_count_) {
+        stamp = integration_count_;
+        touched.push_back(block);
+      }
+    }
+  resize_channels(block_coordinates_.size());
+  summary.touched_blocks = static_cast<std::int64_t>(touched.size());
+  summary.dropped_blocks = static_cast<std::int64_t>(dropped.size());
+  summary.capacity_reached = summary.dropped_blocks > 0;
+  summary.allocate_ms = elapsed_ms(start);
+
+  // 2. Voxel updates, one block per task (no two tasks share a voxel).
+  start = Clock::now();
+  const VoxelArrays channels = arrays();
+  auto update = [&](auto* tsdf_channel) {
+    return parallel_reduce(
+        static_cast<std::int64_t>(touched.size()), std::int64_t{0},
+        [&](std::int64_t first, std::int64_t last) {
+          std::int64_t updated = 0;
+          for (std::int64_t k = first; k < last; ++k) {
+            const std::int64_t block = touched[static_cast<std::size_t>(k)];
+            updated += update_block(frame, options_, block_coordinates(block), block, tsdf_channel, channels);
+          }
+          return updated;
+        },
+        [](std::int64_t a, std::int64_t b) { return a + b; }, 16);
+  };
+  summary.updated_voxels = channels.tsdf_f32 ? update(channels.tsdf_f32) : update(channels.tsdf_i16);
+  summary.update_ms = elapsed_ms(start);
+  return summary;
+}
+
+}  // namespace intrinsic::volume

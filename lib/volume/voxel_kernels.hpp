@@ -1,0 +1,204 @@
+#pragma once
+
+// Building blocks of the volume's hot loops (integration, ray casting, marching cubes), written
+// once over the plain struct-of-arrays channels and templated on the TSDF storage type.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <utility>
+
+#include <Eigen/Core>
+
+#include "intrinsic/volume/tsdf_volume.hpp"
+
+namespace intrinsic::volume::detail {
+
+inline float decode(std::int16_t v) { return static_cast<float>(v) * (1.0f / kTsdfScale); }
+inline float decode(float v) { return v; }
+
+template <typename T>
+T encode(float tsdf);
+template <>
+inline std::int16_t encode<std::int16_t>(float tsdf) {
+  return static_cast<std::int16_t>(std::lround(std::clamp(tsdf, -1.0f, 1.0f) * kTsdfScale));
+}
+template <>
+inline float encode<float>(float tsdf) {
+  return std::clamp(tsdf, -1.0f, 1.0f);
+}
+
+// Read-only view of a volume's channels with the TSDF stored as T.
+template <typename T>
+struct GridView {
+  const BlockHash* hash = nullptr;
+  const T* tsdf = nullptr;
+  const std::uint8_t* weight = nullptr;
+  const float* log_reflectance = nullptr;  // null without attributes
+  const std::uint8_t* reflectance_weight = nullptr;
+  const std::uint8_t* stroke_id = nullptr;
+  float voxel_size = 0.0f;
+  int min_weight = 1;
+};
+
+template <typename T>
+const T* tsdf_channel(const ConstVoxelArrays& arrays);
+template <>
+inline const std::int16_t* tsdf_channel<std::int16_t>(const ConstVoxelArrays& arrays) {
+  return arrays.tsdf_i16;
+}
+template <>
+inline const float* tsdf_channel<float>(const ConstVoxelArrays& arrays) {
+  return arrays.tsdf_f32;
+}
+
+template <typename T>
+GridView<T> make_view(const TsdfVolume& volume, int min_weight) {
+  const ConstVoxelArrays arrays = volume.arrays();
+  GridView<T> view;
+  view.hash = &volume.hash();
+  view.tsdf = tsdf_channel<T>(arrays);
+  view.weight = arrays.weight;
+  view.log_reflectance = arrays.log_reflectance;
+  view.reflectance_weight = arrays.reflectance_weight;
+  view.stroke_id = arrays.stroke_id;
+  view.voxel_size = volume.voxel_size();
+  view.min_weight = min_weight;
+  return view;
+}
+
+// Calls body(GridView<T>) with T the volume's TSDF storage type.
+template <typename Body>
+decltype(auto) with_view(const TsdfVolume& volume, int min_weight, Body&& body) {
+  if (volume.options().tsdf_precision == TsdfPrecision::kFloat32)
+    return body(make_view<float>(volume, min_weight));
+  return body(make_view<std::int16_t>(volume, min_weight));
+}
+
+// Remembers the last block looked up: consecutive samples along a ray or a block's voxels
+// mostly fall into the same block.
+class BlockCache {
+ public:
+  std::int64_t find(const BlockHash& hash, const Eigen::Vector3i& block) {
+    if (block == block_) return index_;
+    block_ = block;
+    index_ = BlockHash::in_range(block) ? hash.find(BlockHash::pack(block)) : -1;
+    return index_;
+  }
+
+ private:
+  Eigen::Vector3i block_{BlockHash::kCoordinateLimit, 0, 0};  // outside the packable range
+  std::int64_t index_ = -1;
+};
+
+inline Eigen::Vector3i floor_vector(const Eigen::Vector3f& q) {
+  return {static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
+          static_cast<int>(std::floor(q.z()))};
+}
+
+// Index of a voxel through the cache, -1 when not allocated.
+inline std::int64_t find_voxel(const BlockHash& hash, BlockCache& cache, const Eigen::Vector3i& voxel) {
+  const std::int64_t block = cache.find(hash, TsdfVolume::block_of(voxel));
+  return block < 0 ? -1 : block * kBlockVoxels + TsdfVolume::local_index(voxel);
+}
+
+// Corner c of a cell sits at offset (c & 1, (c >> 1) & 1, (c >> 2) & 1) from its first corner.
+inline Eigen::Vector3i corner_offset(int c) { return {c & 1, (c >> 1) & 1, (c >> 2) & 1}; }
+
+// The 8 voxel centres around a point, for trilinear interpolation.
+struct Cell {
+  std::array<std::int64_t, 8> index{};
+  std::array<float, 8> tsdf{};
+  Eigen::Vector3f fraction = Eigen::Vector3f::Zero();  // of the point inside the cell
+  Eigen::Vector3i first = Eigen::Vector3i::Zero();     // voxel of corner 0
+};
+
+// Fills `cell` for the point q in voxel units (world / voxel_size); false when a corner is
+// unallocated or observed fewer than min_weight times.
+template <typename T>
+bool gather_cell(const GridView<T>& view, BlockCache& cache, const Eigen::Vector3f& q, Cell& cell) {
+  // Voxel centres lie at integer + 0.5.
+  const Eigen::Vector3f shifted = q.array() - 0.5f;
+  cell.first = floor_vector(shifted);
+  cell.fraction = shifted - cell.first.cast<float>();
+  const Eigen::Vector3i local = cell.first.unaryExpr([](int v) { return v & 7; });
+  if ((local.array() < kBlockSide - 1).all()) {
+    // All corners in one block.
+    const std::int64_t block = cache.find(*view.hash, TsdfVolume::block_of(cell.first));
+    if (block < 0) return false;
+    const std::int64_t base = block * kBlockVoxels + TsdfVolume::local_index(cell.first);
+    static constexpr std::array<int, 8> kStep = {0, 1, 8, 9, 64, 65, 72, 73};
+    for (int c = 0; c < 8; ++c) cell.index[c] = base + kStep[c];
+  } else {
+    for (int c = 0; c < 8; ++c) {
+      cell.index[c] = find_voxel(*view.hash, cache, cell.first + corner_offset(c));
+      if (cell.index[c] < 0) return false;
+    }
+  }
+  for (int c = 0; c < 8; ++c) {
+    const auto i = static_cast<std::size_t>(cell.index[c]);
+    if (view.weight[i] < view.min_weight) return false;
+    cell.tsdf[c] = decode(view.tsdf[i]);
+  }
+  return true;
+}
+
+inline float interpolate(const Cell& cell) {
+  const Eigen::Vector3f& f = cell.fraction;
+  const auto& v = cell.tsdf;
+  const float x00 = v[0] + f.x() * (v[1] - v[0]), x10 = v[2] + f.x() * (v[3] - v[2]);
+  const float x01 = v[4] + f.x() * (v[5] - v[4]), x11 = v[6] + f.x() * (v[7] - v[6]);
+  const float y0 = x00 + f.y() * (x10 - x00), y1 = x01 + f.y() * (x11 - x01);
+  return y0 + f.z() * (y1 - y0);
+}
+
+// Gradient of the trilinear interpolant, per voxel unit.
+inline Eigen::Vector3f interpolant_gradient(const Cell& cell) {
+  const Eigen::Vector3f& f = cell.fraction;
+  const auto& v = cell.tsdf;
+  auto lerp = [](float a, float b, float t) { return a + t * (b - a); };
+  const float dx = lerp(lerp(v[1] - v[0], v[3] - v[2], f.y()), lerp(v[5] - v[4], v[7] - v[6], f.y()), f.z());
+  const float dy = lerp(lerp(v[2] - v[0], v[3] - v[1], f.x()), lerp(v[6] - v[4], v[7] - v[5], f.x()), f.z());
+  const float dz = lerp(lerp(v[4] - v[0], v[5] - v[1], f.x()), lerp(v[6] - v[2], v[7] - v[3], f.x()), f.y());
+  return {dx, dy, dz};
+}
+
+// Trilinear weight of corner c.
+inline float corner_weight(const Eigen::Vector3f& f, int c) {
+  return ((c & 1) ? f.x() : 1.0f - f.x()) * ((c & 2) ? f.y() : 1.0f - f.y()) *
+         ((c & 4) ? f.z() : 1.0f - f.z());
+}
+
+// A voxel carries attributes once it was fused in the attribute band or given a stroke.
+template <typename T>
+bool has_attributes(const GridView<T>& view, std::size_t i) {
+  return view.reflectance_weight[i] > 0 || view.stroke_id[i] != 0;
+}
+
+// Attributes of the sample, over the corners that carry attributes: log-reflectance
+// interpolated (renormalised over the corners that have one), its interpolated weight, and the
+// stroke id of the nearest such corner.
+template <typename T>
+void interpolate_attributes(const GridView<T>& view, const Cell& cell, VoxelSample& sample) {
+  if (!view.log_reflectance) return;
+  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+  float total = 0.0f, weight = 0.0f, nearest_weight = -1.0f;
+  for (int c = 0; c < 8; ++c) {
+    const auto i = static_cast<std::size_t>(cell.index[c]);
+    if (!has_attributes(view, i)) continue;
+    const float w = corner_weight(cell.fraction, c);
+    if (w > nearest_weight) {
+      nearest_weight = w;
+      sample.stroke_id = view.stroke_id[i];
+    }
+    if (view.reflectance_weight[i] == 0) continue;
+    sum += w * Eigen::Map<const Eigen::Vector3f>(view.log_reflectance + 3 * i);
+    total += w;
+    weight += w * view.reflectance_weight[i];
+  }
+  sample.log_reflectance = total > 0.0f ? Eigen::Vector3f(sum / total) : Eigen::Vector3f::Zero();
+  sample.reflectance_weight = weight;
+}
+
+}  // namespace intrinsic::volume::detail

@@ -1,0 +1,4 @@
+intrinsic_add_test(volume block_hash_test)
+intrinsic_add_test(volume tsdf_volume_test)
+intrinsic_add_test(volume raycast_test)
+intrinsic_add_test(volume mesh_test)

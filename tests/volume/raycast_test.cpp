@@ -1,0 +1,181 @@
+#include "intrinsic/volume/raycast.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "support/analytic_scene.hpp"
+
+namespace intrinsic::volume {
+namespace {
+
+using test::AnalyticScene;
+
+// A room corner (floor and two walls) with a ball in it.
+AnalyticScene corner_scene() {
+  AnalyticScene scene;
+  scene.add_plane({0.0f, 0.0f, 1.0f}, 0.0f);
+  scene.add_plane({1.0f, 0.0f, 0.0f}, -1.0f);
+  scene.add_plane({0.0f, 1.0f, 0.0f}, 1.0f);
+  scene.add_sphere({-0.3f, 0.4f, 0.3f}, 0.25f);
+  return scene;
+}
+
+std::vector<Rigid3f> corner_views() {
+  const Eigen::Vector3f target(-0.3f, 0.3f, 0.2f);
+  return {test::look_at({0.8f, -0.9f, 1.0f}, target), test::look_at({0.3f, -1.1f, 1.2f}, target),
+          test::look_at({1.0f, -0.4f, 0.8f}, target)};
+}
+
+TsdfVolume fused_corner(const VolumeOptions& options = {}, const FrameAttributes& attributes = {}) {
+  const AnalyticScene scene = corner_scene();
+  const PinholeCamera camera = test::small_camera();
+  TsdfVolume volume(options);
+  for (const Rigid3f& pose : corner_views()) volume.integrate(scene.render_depth(camera, pose), camera, pose, attributes);
+  return volume;
+}
+
+// Pixels whose exact depth is smooth around them and seen at less than 70 degrees from the
+// surface normal: there a ray-cast is expected to match the exact depth.
+std::vector<std::pair<int, int>> comparable_pixels(const ImageF& depth, const ImageF& normals,
+                                                   const PinholeCamera& camera, const Rigid3f& pose) {
+  std::vector<std::pair<int, int>> out;
+  for (int y = 1; y + 1 < depth.height(); ++y)
+    for (int x = 1; x + 1 < depth.width(); ++x) {
+      const float d = depth(x, y);
+      if (d <= 0.0f) continue;
+      bool smooth = true;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) smooth = smooth && std::abs(depth(x + dx, y + dy) - d) < 0.02f * d;
+      const Eigen::Vector3f ray = (pose.linear() * camera.ray(static_cast<float>(x), static_cast<float>(y))).normalized();
+      const float cosine = -ray.dot(Eigen::Map<const Eigen::Vector3f>(normals.pixel(x, y)));
+      if (smooth && cosine > std::cos(70.0f * 3.14159265f / 180.0f)) out.emplace_back(x, y);
+    }
+  return out;
+}
+
+float percentile(std::vector<float> values, double p) {
+  std::sort(values.begin(), values.end());
+  return values[static_cast<std::size_t>(p * static_cast<double>(values.size() - 1))];
+}
+
+// Ray-cast depth, vertices and normals against the exact maps of the same view.
+void expect_matches_exact(const TsdfVolume& volume, const Rigid3f& pose) {
+  const AnalyticScene scene = corner_scene();
+  const PinholeCamera camera = test::small_camera();
+  ImageF depth, vertices, normals;
+  scene.render_maps(camera, pose, depth, vertices, normals);
+  const RaycastResult cast = raycast(volume, camera, pose);
+  const auto pixels = comparable_pixels(depth, normals, camera, pose);
+  ASSERT_GT(pixels.size(), 20000u);
+  std::vector<float> depth_error, angle_error;
+  std::size_t missed = 0;
+  const float voxel = volume.voxel_size();
+  for (const auto& [x, y] : pixels) {
+    if (cast.depth(x, y) <= 0.0f) {
+      ++missed;
+      continue;
+    }
+    depth_error.push_back(std::abs(cast.depth(x, y) - depth(x, y)));
+    const Eigen::Map<const Eigen::Vector3f> n(cast.normals.pixel(x, y)), exact_n(normals.pixel(x, y));
+    ASSERT_NEAR(n.norm(), 1.0f, 1e-4f);
+    angle_error.push_back(std::acos(std::clamp(n.dot(exact_n), -1.0f, 1.0f)) * 180.0f / 3.14159265f);
+    // The vertex lies on the pixel's ray at the reported depth.
+    const Eigen::Vector3f in_camera = pose.inverse() * Eigen::Map<const Eigen::Vector3f>(cast.vertices.pixel(x, y));
+    ASSERT_NEAR(in_camera.z(), cast.depth(x, y), 1e-4f);
+    ASSERT_NEAR(camera.project(in_camera).x(), static_cast<float>(x), 1e-2f);
+    ASSERT_NEAR(camera.project(in_camera).y(), static_cast<float>(y), 1e-2f);
+  }
+  EXPECT_LT(static_cast<double>(missed), 0.01 * static_cast<double>(pixels.size()));
+  EXPECT_LT(percentile(depth_error, 0.5), 0.05f * voxel);
+  EXPECT_LT(percentile(depth_error, 0.99), 0.25f * voxel);
+  // The worst pixels lie at the room's creases, where the trilinear field rounds the corner, and
+  // on the ball's rim seen at 60-70 degrees, where the projective distances of the views differ.
+  EXPECT_LT(percentile(depth_error, 1.0), 1.5f * voxel);
+  EXPECT_LT(percentile(angle_error, 0.5), 2.0f);
+  EXPECT_LT(percentile(angle_error, 0.95), 8.0f);
+}
+
+TEST(Raycast, DepthOfAnIntegratedViewMatchesTheExactDepth) {
+  const TsdfVolume volume = fused_corner();
+  expect_matches_exact(volume, corner_views()[0]);
+}
+
+TEST(Raycast, DepthOfANovelViewMatchesTheExactDepth) {
+  const TsdfVolume volume = fused_corner();
+  expect_matches_exact(volume, test::look_at({0.6f, -0.9f, 1.1f}, {-0.35f, 0.3f, 0.25f}));
+}
+
+TEST(Raycast, FloatStorageGivesTheSameSurface) {
+  const TsdfVolume volume = fused_corner(VolumeOptions{.tsdf_precision = TsdfPrecision::kFloat32});
+  expect_matches_exact(volume, corner_views()[1]);
+}
+
+TEST(Raycast, RangeLimitsTheSearch) {
+  const TsdfVolume volume = fused_corner();
+  const PinholeCamera camera = test::small_camera();
+  const Rigid3f pose = corner_views()[0];
+  const RaycastResult full = raycast(volume, camera, pose);
+  EXPECT_GT(full.hits, 60000);
+  RaycastOptions near_only;
+  near_only.max_depth = 0.5f;  // every surface is farther
+  EXPECT_EQ(raycast(volume, camera, pose, near_only).hits, 0);
+  RaycastOptions band;
+  band.min_depth = 1.6f;
+  band.max_depth = 2.0f;
+  const RaycastResult limited = raycast(volume, camera, pose, band);
+  EXPECT_GT(limited.hits, 0);
+  EXPECT_LT(limited.hits, full.hits);
+  for (std::size_t i = 0; i < limited.depth.size(); ++i) {
+    const float d = limited.depth.data()[i];
+    if (d > 0.0f) {
+      ASSERT_TRUE(d >= 1.6f - 0.01f && d <= 2.0f + 0.02f) << d;
+    }
+  }
+}
+
+TEST(Raycast, InterpolatesAttributes) {
+  const PinholeCamera camera = test::small_camera();
+  ImageF reflectance(camera.width, camera.height, 3);
+  for (std::size_t i = 0; i < reflectance.pixel_count(); ++i) {
+    reflectance.data()[3 * i] = -2.0f;
+    reflectance.data()[3 * i + 1] = -1.0f;
+    reflectance.data()[3 * i + 2] = -0.5f;
+  }
+  ImageU8 strokes(camera.width, camera.height, 1, 9);
+  const TsdfVolume volume = fused_corner({}, {&reflectance, &strokes});
+  const RaycastResult cast = raycast(volume, camera, corner_views()[0]);
+  ASSERT_FALSE(cast.log_reflectance.empty());
+  std::int64_t with_reflectance = 0;
+  for (int y = 0; y < camera.height; ++y)
+    for (int x = 0; x < camera.width; ++x) {
+      if (cast.depth(x, y) <= 0.0f) {
+        EXPECT_EQ(cast.reflectance_weight(x, y), 0.0f);
+        continue;
+      }
+      if (cast.reflectance_weight(x, y) <= 0.0f) continue;
+      ++with_reflectance;
+      EXPECT_NEAR(cast.log_reflectance(x, y, 0), -2.0f, 1e-5f);
+      EXPECT_NEAR(cast.log_reflectance(x, y, 1), -1.0f, 1e-5f);
+      EXPECT_NEAR(cast.log_reflectance(x, y, 2), -0.5f, 1e-5f);
+      EXPECT_EQ(cast.stroke_id(x, y), 9);
+    }
+  EXPECT_GT(static_cast<double>(with_reflectance), 0.99 * static_cast<double>(cast.hits));
+  RaycastOptions geometry_only;
+  geometry_only.attributes = false;
+  EXPECT_TRUE(raycast(volume, camera, corner_views()[0], geometry_only).log_reflectance.empty());
+}
+
+TEST(Raycast, EmptyVolumeHasNoSurface) {
+  const TsdfVolume volume;
+  const RaycastResult cast = raycast(volume, test::small_camera(), Rigid3f::Identity());
+  EXPECT_EQ(cast.hits, 0);
+  RaycastOptions bad;
+  bad.step_fraction = 0.0f;
+  EXPECT_THROW(raycast(volume, test::small_camera(), Rigid3f::Identity(), bad), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace intrinsic::volume
