@@ -1,6 +1,7 @@
 // TsdfVolume::integrate: allocation of the blocks in the truncation band, then the projective
 // TSDF update of their voxels (Curless & Levoy's running average, capped as in KinectFusion).
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -59,32 +60,37 @@ struct Frame {
   const FrameAttributes& attributes;
 };
 
-// Packed keys of the blocks that the truncation bands of rows [first, last) pass through,
-// each once.
-std::vector<std::uint64_t> band_blocks(const Frame& frame, const Rigid3f& world_from_camera,
-                                       const VolumeOptions& options, int first_row, int last_row) {
+// Packed keys of the blocks that the truncation bands of rows [first, last) pass through. A
+// small direct-mapped table of recent keys drops most repeats (neighbouring pixels share
+// blocks); the few left are dropped when the chunks are merged.
+void band_blocks(const Frame& frame, const Rigid3f& world_from_camera, const VolumeOptions& options,
+                 int first_row, int last_row, std::vector<std::uint64_t>& keys) {
   const float to_blocks = 1.0f / (options.voxel_size * kBlockSide);
-  BlockHash seen(512);
-  std::vector<std::uint64_t> keys;
+  std::array<std::uint64_t, 256> recent;
+  recent.fill(BlockHash::kEmptyKey);
+  keys.clear();
   const Eigen::Matrix3f rotation = world_from_camera.linear() * to_blocks;
   const Eigen::Vector3f origin = world_from_camera.translation() * to_blocks;
+  const PinholeCamera& camera = frame.camera;
+  const Eigen::Vector3f step_x = rotation.col(0) / camera.fx;  // the ray's change from pixel to pixel
   for (int y = first_row; y < last_row; ++y) {
     const float* row = frame.depth.row(y);
-    for (int x = 0; x < frame.depth.width(); ++x) {
+    Eigen::Vector3f ray = rotation * camera.ray(0.0f, static_cast<float>(y));
+    for (int x = 0; x < frame.depth.width(); ++x, ray += step_x) {
       const float d = row[x];
       if (!(d >= options.depth_min && d <= options.depth_max)) continue;
-      const Eigen::Vector3f ray = rotation * frame.camera.ray(static_cast<float>(x), static_cast<float>(y));
       const float near = std::max(0.0f, d - options.truncation);
       const float far = d + options.truncation;
       traverse_cells(origin + near * ray, origin + far * ray, [&](const Eigen::Vector3i& block) {
         if (!BlockHash::in_range(block)) return;
         const std::uint64_t key = BlockHash::pack(block);
-        const auto next = static_cast<std::int32_t>(keys.size());
-        if (seen.insert(key, next) == next) keys.push_back(key);
+        std::uint64_t& slot = recent[(key ^ (key >> 21) ^ (key >> 42)) & 255];
+        if (slot == key) return;
+        slot = key;
+        keys.push_back(key);
       });
     }
   }
-  return keys;
 }
 
 // The depth at (u, v): bilinear between the four pixels around it when they are valid and
@@ -92,7 +98,7 @@ std::vector<std::uint64_t> band_blocks(const Frame& frame, const Rigid3f& world_
 // samples make the projective distance continuous across voxels, which the TSDF's gradient
 // (the ray-cast normals) needs when a pixel covers more than a small part of a voxel.
 inline float sample_depth(const ImageF& depth, float u, float v, int px, int py, float blend_limit) {
-  const int x0 = static_cast<int>(std::floor(u)), y0 = static_cast<int>(std::floor(v));
+  const int x0 = detail::floor_to_int(u), y0 = detail::floor_to_int(v);
   if (x0 < 0 || y0 < 0 || x0 + 1 >= depth.width() || y0 + 1 >= depth.height()) return depth(px, py);
   const float* top = depth.pixel(x0, y0);
   const float* bottom = top + depth.width();
@@ -146,8 +152,9 @@ std::int64_t update_block(const Frame& frame, const VolumeOptions& options, cons
         const std::size_t i = row_index + static_cast<std::size_t>(x);
         const float observed = std::min(1.0f, sdf * inv_truncation);
         const std::uint8_t w = arrays.weight[i];
-        const float fused = (detail::decode(tsdf_channel[i]) * static_cast<float>(w) + observed) /
-                            static_cast<float>(w + 1);
+        const float fused = w == 0 ? observed
+                                   : (detail::decode(tsdf_channel[i]) * static_cast<float>(w) + observed) /
+                                         static_cast<float>(w + 1);
         tsdf_channel[i] = detail::encode<T>(fused);
         arrays.weight[i] = std::min<std::uint8_t>(static_cast<std::uint8_t>(w + 1), max_weight);
         ++updated;
@@ -202,20 +209,21 @@ IntegrationSummary TsdfVolume::integrate(const ImageF& depth, const PinholeCamer
   auto start = Clock::now();
   constexpr int kRowsPerChunk = 8;
   const int chunks = (depth.height() + kRowsPerChunk - 1) / kRowsPerChunk;
-  std::vector<std::vector<std::uint64_t>> chunk_keys(static_cast<std::size_t>(chunks));
+  chunk_keys_.resize(static_cast<std::size_t>(chunks));
   parallel_for(
       chunks,
       [&](std::int64_t first, std::int64_t last) {
         for (std::int64_t k = first; k < last; ++k)
-          chunk_keys[static_cast<std::size_t>(k)] =
-              band_blocks(frame, world_from_camera, options_, static_cast<int>(k) * kRowsPerChunk,
-                          std::min(depth.height(), static_cast<int>(k + 1) * kRowsPerChunk));
+          band_blocks(frame, world_from_camera, options_, static_cast<int>(k) * kRowsPerChunk,
+                      std::min(depth.height(), static_cast<int>(k + 1) * kRowsPerChunk),
+                      chunk_keys_[static_cast<std::size_t>(k)]);
       },
       1);
   ++integration_count_;
-  std::vector<std::int64_t> touched;
+  std::vector<std::int64_t>& touched = touched_;
+  touched.clear();
   BlockHash dropped(16);
-  for (const auto& keys : chunk_keys)
+  for (const auto& keys : chunk_keys_)
     for (const std::uint64_t key : keys) {
       std::int64_t block = hash_.find(key);
       if (block < 0) {

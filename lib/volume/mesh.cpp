@@ -57,7 +57,8 @@ Eigen::Vector3f voxel_gradient(const detail::GridView<T>& view, const BlockNeigh
   for (int axis = 0; axis < 3; ++axis) {
     const Eigen::Vector3i plus = voxel + Eigen::Vector3i::Unit(axis), minus = voxel - Eigen::Vector3i::Unit(axis);
     const std::int64_t a = around.voxel(plus.x(), plus.y(), plus.z()), b = around.voxel(minus.x(), minus.y(), minus.z());
-    if (a < 0 || b < 0 || view.weight[a] < view.min_weight || view.weight[b] < view.min_weight)
+    if (a < 0 || b < 0 || !detail::observed(view, static_cast<std::size_t>(a)) ||
+        !detail::observed(view, static_cast<std::size_t>(b)))
       return Eigen::Vector3f::Zero();
     gradient[axis] = 0.5f * (detail::decode(view.tsdf[a]) - detail::decode(view.tsdf[b]));
   }
@@ -74,12 +75,12 @@ BlockVertices edge_vertices(const detail::GridView<T>& view, const TsdfVolume& v
     for (int y = 0; y < kBlockSide; ++y)
       for (int x = 0; x < kBlockSide; ++x) {
         const auto i = static_cast<std::size_t>(around.voxel(x, y, z));
-        if (view.weight[i] < view.min_weight) continue;
+        if (!detail::observed(view, i)) continue;
         const float f0 = detail::decode(view.tsdf[i]);
         for (int axis = 0; axis < 3; ++axis) {
           const Eigen::Vector3i next = Eigen::Vector3i(x, y, z) + Eigen::Vector3i::Unit(axis);
           const std::int64_t j = around.voxel(next.x(), next.y(), next.z());
-          if (j < 0 || view.weight[j] < view.min_weight) continue;
+          if (j < 0 || !detail::observed(view, static_cast<std::size_t>(j))) continue;
           const float f1 = detail::decode(view.tsdf[j]);
           if ((f0 < 0.0f) == (f1 < 0.0f)) continue;
           const float t = f0 / (f0 - f1);
@@ -133,7 +134,7 @@ std::vector<Eigen::Vector3i> block_triangles(const detail::GridView<T>& view, co
         for (int c = 0; c < 8 && observed; ++c) {
           const Eigen::Vector3i corner = Eigen::Vector3i(x, y, z) + detail::corner_offset(c);
           const std::int64_t v = around.voxel(corner.x(), corner.y(), corner.z());
-          observed = v >= 0 && view.weight[v] >= view.min_weight;
+          observed = v >= 0 && detail::observed(view, static_cast<std::size_t>(v));
           if (observed && detail::decode(view.tsdf[v]) < 0.0f) index |= 1 << c;
         }
         if (!observed || index == 0 || index == 255) continue;

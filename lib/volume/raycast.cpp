@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <type_traits>
 
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
@@ -117,45 +118,26 @@ bool march(const detail::GridView<T>& view, detail::BlockCache& cache, const Ray
       continue;
     }
     const auto i = static_cast<std::size_t>(block_index * kBlockVoxels + TsdfVolume::local_index(voxel));
-    if (view.weight[i] < view.min_weight) {
+    if (!detail::observed(view, i)) {
       z += voxel_step;
       have_previous = false;
       continue;
     }
     const float tsdf = detail::decode(view.tsdf[i]);
     if (tsdf <= 0.0f) {
-      if (!have_previous || previous_tsdf <= 0.0f) return false;  // behind a surface seen from its back
-      // A crossing between previous_z and z: regula falsi on the trilinear field.
-      float a = previous_z, b = z;
-      if (!detail::gather_cell(view, cache, ray.origin + a * ray.direction, cell)) return false;
-      float fa = detail::interpolate(cell);
-      if (!detail::gather_cell(view, cache, ray.origin + b * ray.direction, cell)) return false;
-      float fb = detail::interpolate(cell);
-      // Nearest-voxel values bracket the crossing; widen by a voxel where the field does not.
-      if (fa <= 0.0f) {
-        a -= voxel_step;
-        if (!detail::gather_cell(view, cache, ray.origin + a * ray.direction, cell)) return false;
-        fa = detail::interpolate(cell);
-      }
-      if (fb > 0.0f) {
-        b += voxel_step;
-        if (!detail::gather_cell(view, cache, ray.origin + b * ray.direction, cell)) return false;
-        fb = detail::interpolate(cell);
-      }
-      if (!(fa > 0.0f && fb <= 0.0f)) return false;
-      float zc = b;
-      for (int iteration = 0; iteration < 3; ++iteration) {
-        zc = a + (b - a) * fa / (fa - fb);
+      if (!have_previous) return false;  // entered behind a surface: seen from its back
+      // A crossing between previous_z and z: a secant estimate from the nearest-voxel values,
+      // then Newton steps along the ray on the trilinear field until it is within 1% of a
+      // voxel of zero.
+      float zc = previous_z + (z - previous_z) * previous_tsdf / (previous_tsdf - tsdf);
+      for (int iteration = 0;; ++iteration) {
         if (!detail::gather_cell(view, cache, ray.origin + zc * ray.direction, cell)) return false;
-        const float fc = detail::interpolate(cell);
-        if (std::abs(fc) < 1e-4f) break;
-        if (fc > 0.0f) {
-          a = zc;
-          fa = fc;
-        } else {
-          b = zc;
-          fb = fc;
-        }
+        const float f = detail::interpolate(cell);
+        if (std::abs(f) * truncation_voxels < 0.01f) break;
+        const float slope = detail::interpolant_gradient(cell).dot(ray.direction);
+        if (!(slope < 0.0f) || iteration == 3) return false;
+        zc -= f / slope;
+        if (!(zc > previous_z - voxel_step && zc < z + voxel_step)) return false;
       }
       z_hit = zc;
       return true;
@@ -185,6 +167,17 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
         std::int64_t hits = 0;
         for (auto y = static_cast<int>(first); y < last; ++y)
           for (int x = 0; x < camera.width; ++x) {
+            // Every output pixel is written, hit or not, so buffers can be reused uncleared.
+            float* depth = &out.depth(x, y);
+            Eigen::Map<Eigen::Vector3f> vertex(out.vertices.pixel(x, y)), normal(out.normals.pixel(x, y));
+            *depth = 0.0f;
+            vertex.setZero();
+            normal.setZero();
+            if (attributes) {
+              Eigen::Map<Eigen::Vector3f>(out.log_reflectance.pixel(x, y)).setZero();
+              out.reflectance_weight(x, y) = 0.0f;
+              out.stroke_id(x, y) = 0;
+            }
             auto [z_begin, z_end] = tiles.range(x, y);
             z_begin = std::max(z_begin, options.min_depth);
             z_end = std::min(z_end, options.max_depth);
@@ -197,9 +190,9 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
             const float norm = gradient.norm();
             if (!(norm > 1e-6f)) continue;
             ++hits;
-            out.depth(x, y) = z;
-            Eigen::Map<Eigen::Vector3f>(out.vertices.pixel(x, y)) = (ray.origin + z * ray.direction) * volume.voxel_size();
-            Eigen::Map<Eigen::Vector3f>(out.normals.pixel(x, y)) = gradient / norm;
+            *depth = z;
+            vertex = (ray.origin + z * ray.direction) * volume.voxel_size();
+            normal = gradient / norm;
             if (attributes) {
               VoxelSample sample;
               detail::interpolate_attributes(view, cell, sample);
@@ -232,25 +225,38 @@ std::string RaycastResult::brief() const {
   return text;
 }
 
-RaycastResult raycast(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3f& world_from_camera,
-                      const RaycastOptions& options) {
+void raycast(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3f& world_from_camera,
+             const RaycastOptions& options, RaycastResult& out) {
   camera.validate();
   options.validate();
   const auto start = std::chrono::steady_clock::now();
   const bool attributes = options.attributes && volume.has_attributes();
-  RaycastResult out;
-  out.depth = ImageF(camera.width, camera.height, 1);
-  out.vertices = ImageF(camera.width, camera.height, 3);
-  out.normals = ImageF(camera.width, camera.height, 3);
+  auto shape = [&](auto& image, int channels) {
+    if (!image.same_size(camera.width, camera.height) || image.channels() != channels)
+      image = std::decay_t<decltype(image)>(camera.width, camera.height, channels);
+  };
+  shape(out.depth, 1);
+  shape(out.vertices, 3);
+  shape(out.normals, 3);
   if (attributes) {
-    out.log_reflectance = ImageF(camera.width, camera.height, 3);
-    out.reflectance_weight = ImageF(camera.width, camera.height, 1);
-    out.stroke_id = ImageU8(camera.width, camera.height, 1);
+    shape(out.log_reflectance, 3);
+    shape(out.reflectance_weight, 1);
+    shape(out.stroke_id, 1);
+  } else {
+    out.log_reflectance = {};
+    out.reflectance_weight = {};
+    out.stroke_id = {};
   }
   out.hits = detail::with_view(volume, options.min_weight, [&](const auto& view) {
     return cast_rays(view, volume, camera, world_from_camera, options, attributes, out);
   });
   out.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+RaycastResult raycast(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3f& world_from_camera,
+                      const RaycastOptions& options) {
+  RaycastResult out;
+  raycast(volume, camera, world_from_camera, options, out);
   return out;
 }
 

@@ -49,6 +49,12 @@ std::string IntegrationSummary::brief() const {
 
 TsdfVolume::TsdfVolume(const VolumeOptions& options) : options_(options) { options_.validate(); }
 
+float TsdfVolume::tsdf(std::int64_t voxel) const {
+  const auto i = static_cast<std::size_t>(voxel);
+  if (weight_[i] == 0) return 1.0f;
+  return tsdf_f32_.empty() ? detail::decode(tsdf_i16_[i]) : tsdf_f32_[i];
+}
+
 Eigen::Vector3i TsdfVolume::voxel_containing(const Eigen::Vector3f& world) const {
   return detail::floor_vector(world / options_.voxel_size);
 }
@@ -95,9 +101,9 @@ void TsdfVolume::resize_channels(std::size_t blocks) {
     }
   }
   if (options_.tsdf_precision == TsdfPrecision::kInt16)
-    tsdf_i16_.resize(voxels, detail::encode<std::int16_t>(1.0f));
+    tsdf_i16_.resize(voxels, detail::kUnobserved<std::int16_t>);
   else
-    tsdf_f32_.resize(voxels, 1.0f);
+    tsdf_f32_.resize(voxels, detail::kUnobserved<float>);
   weight_.resize(voxels, 0);
   if (options_.attributes) {
     log_reflectance_.resize(3 * voxels, 0.0f);
@@ -128,9 +134,9 @@ void TsdfVolume::set_tsdf(std::int64_t voxel, float tsdf, int weight) {
   require(weight >= 0 && weight <= options_.max_weight, "TsdfVolume::set_tsdf: weight outside 0..max_weight");
   const auto i = static_cast<std::size_t>(voxel);
   if (tsdf_f32_.empty())
-    tsdf_i16_[i] = detail::encode<std::int16_t>(tsdf);
+    tsdf_i16_[i] = weight > 0 ? detail::encode<std::int16_t>(tsdf) : detail::kUnobserved<std::int16_t>;
   else
-    tsdf_f32_[i] = detail::encode<float>(tsdf);
+    tsdf_f32_[i] = weight > 0 ? detail::encode<float>(tsdf) : detail::kUnobserved<float>;
   weight_[i] = static_cast<std::uint8_t>(weight);
 }
 

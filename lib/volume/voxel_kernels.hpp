@@ -18,11 +18,27 @@ namespace intrinsic::volume::detail {
 inline float decode(std::int16_t v) { return static_cast<float>(v) * (1.0f / kTsdfScale); }
 inline float decode(float v) { return v; }
 
+// The stored value of a voxel never observed (weight 0), outside the encoded range [-1, 1]: hot
+// loops tell unknown voxels from the TSDF channel alone, one memory access per voxel.
+template <typename T>
+constexpr T kUnobserved = T{};
+template <>
+inline constexpr std::int16_t kUnobserved<std::int16_t> = -32768;
+template <>
+inline constexpr float kUnobserved<float> = -2.0f;
+
+// Rounding and floor without libm calls (without SSE4.1 std::floor and std::lround are calls).
+inline int round_to_int(float x) { return static_cast<int>(x >= 0.0f ? x + 0.5f : x - 0.5f); }
+inline int floor_to_int(float x) {
+  const int truncated = static_cast<int>(x);
+  return truncated - (static_cast<float>(truncated) > x ? 1 : 0);
+}
+
 template <typename T>
 T encode(float tsdf);
 template <>
 inline std::int16_t encode<std::int16_t>(float tsdf) {
-  return static_cast<std::int16_t>(std::lround(std::clamp(tsdf, -1.0f, 1.0f) * kTsdfScale));
+  return static_cast<std::int16_t>(round_to_int(std::clamp(tsdf, -1.0f, 1.0f) * kTsdfScale));
 }
 template <>
 inline float encode<float>(float tsdf) {
@@ -30,6 +46,14 @@ inline float encode<float>(float tsdf) {
 }
 
 // Read-only view of a volume's channels with the TSDF stored as T.
+template <typename T>
+struct GridView;
+
+// Whether voxel i counts as observed: weight >= min_weight (with min_weight 1, whether its TSDF
+// is not kUnobserved).
+template <typename T>
+bool observed(const GridView<T>& view, std::size_t i);
+
 template <typename T>
 struct GridView {
   const BlockHash* hash = nullptr;
@@ -68,6 +92,11 @@ GridView<T> make_view(const TsdfVolume& volume, int min_weight) {
   return view;
 }
 
+template <typename T>
+inline bool observed(const GridView<T>& view, std::size_t i) {
+  return view.min_weight <= 1 ? view.tsdf[i] != kUnobserved<T> : view.weight[i] >= view.min_weight;
+}
+
 // Calls body(GridView<T>) with T the volume's TSDF storage type.
 template <typename Body>
 decltype(auto) with_view(const TsdfVolume& volume, int min_weight, Body&& body) {
@@ -81,20 +110,22 @@ decltype(auto) with_view(const TsdfVolume& volume, int min_weight, Body&& body) 
 class BlockCache {
  public:
   std::int64_t find(const BlockHash& hash, const Eigen::Vector3i& block) {
-    if (block == block_) return index_;
-    block_ = block;
-    index_ = BlockHash::in_range(block) ? hash.find(BlockHash::pack(block)) : -1;
+    if (!BlockHash::in_range(block)) return -1;
+    const std::uint64_t key = BlockHash::pack(block);
+    if (key != key_) {
+      key_ = key;
+      index_ = hash.find(key);
+    }
     return index_;
   }
 
  private:
-  Eigen::Vector3i block_{BlockHash::kCoordinateLimit, 0, 0};  // outside the packable range
+  std::uint64_t key_ = BlockHash::kEmptyKey;
   std::int64_t index_ = -1;
 };
 
 inline Eigen::Vector3i floor_vector(const Eigen::Vector3f& q) {
-  return {static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
-          static_cast<int>(std::floor(q.z()))};
+  return {floor_to_int(q.x()), floor_to_int(q.y()), floor_to_int(q.z())};
 }
 
 // Index of a voxel through the cache, -1 when not allocated.
@@ -122,23 +153,35 @@ bool gather_cell(const GridView<T>& view, BlockCache& cache, const Eigen::Vector
   const Eigen::Vector3f shifted = q.array() - 0.5f;
   cell.first = floor_vector(shifted);
   cell.fraction = shifted - cell.first.cast<float>();
+  static constexpr std::array<int, 8> kStep = {0, 1, 8, 9, 64, 65, 72, 73};
   const Eigen::Vector3i local = cell.first.unaryExpr([](int v) { return v & 7; });
   if ((local.array() < kBlockSide - 1).all()) {
     // All corners in one block.
     const std::int64_t block = cache.find(*view.hash, TsdfVolume::block_of(cell.first));
     if (block < 0) return false;
     const std::int64_t base = block * kBlockVoxels + TsdfVolume::local_index(cell.first);
-    static constexpr std::array<int, 8> kStep = {0, 1, 8, 9, 64, 65, 72, 73};
     for (int c = 0; c < 8; ++c) cell.index[c] = base + kStep[c];
   } else {
+    // The corners span 2, 4 or 8 blocks: look each up once.
+    const Eigen::Vector3i first_block = TsdfVolume::block_of(cell.first);
+    const Eigen::Vector3i spans = (local.array() == kBlockSide - 1).cast<int>();
+    std::array<std::int64_t, 8> blocks{};
     for (int c = 0; c < 8; ++c) {
-      cell.index[c] = find_voxel(*view.hash, cache, cell.first + corner_offset(c));
-      if (cell.index[c] < 0) return false;
+      const Eigen::Vector3i offset = corner_offset(c).cwiseProduct(spans);
+      const int slot = offset.x() | (offset.y() << 1) | (offset.z() << 2);
+      if (slot != c) {
+        blocks[c] = blocks[slot];  // a corner that stays in an already found block
+      } else {
+        blocks[c] = cache.find(*view.hash, first_block + offset);
+        if (blocks[c] < 0) return false;
+      }
+      const Eigen::Vector3i voxel = cell.first + corner_offset(c);
+      cell.index[c] = blocks[c] * kBlockVoxels + TsdfVolume::local_index(voxel);
     }
   }
   for (int c = 0; c < 8; ++c) {
     const auto i = static_cast<std::size_t>(cell.index[c]);
-    if (view.weight[i] < view.min_weight) return false;
+    if (!observed(view, i)) return false;
     cell.tsdf[c] = decode(view.tsdf[i]);
   }
   return true;

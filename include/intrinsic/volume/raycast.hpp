@@ -45,9 +45,12 @@ struct RaycastResult {
 
 // Marches every pixel's ray through the allocated blocks, from the nearest block the ray can
 // meet, with steps of the TSDF distance, and finds the first + to - crossing of the trilinear
-// field (refined by secant steps). Normals are the normalised gradient of the trilinear
-// interpolant at the surface point.
+// field (refined by Newton steps along the ray). Normals are the normalised gradient of the
+// trilinear interpolant at the surface point.
 RaycastResult raycast(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3f& world_from_camera,
                       const RaycastOptions& options = {});
+// The same into `out`, reusing its images where they have the right size.
+void raycast(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3f& world_from_camera,
+             const RaycastOptions& options, RaycastResult& out);
 
 }  // namespace intrinsic::volume

@@ -80,8 +80,8 @@ struct IntegrationSummary {
 // attribute pointers are null when the volume stores no attributes.
 template <typename Byte, typename Short, typename Float>
 struct BasicVoxelArrays {
-  Short* tsdf_i16 = nullptr;     // tsdf * kTsdfScale
-  Float* tsdf_f32 = nullptr;     // tsdf in [-1, 1]
+  Short* tsdf_i16 = nullptr;     // tsdf * kTsdfScale; -32768 where never observed
+  Float* tsdf_f32 = nullptr;     // tsdf in [-1, 1]; -2 where never observed
   Byte* weight = nullptr;        // 0 = never observed
   Float* log_reflectance = nullptr;  // 3 per voxel
   Byte* reflectance_weight = nullptr;
@@ -162,11 +162,8 @@ class TsdfVolume {
   // capacity is reached or the coordinates are out of range.
   std::int64_t allocate_block(const Eigen::Vector3i& block);
 
-  // Decoded per-voxel values by voxel index.
-  float tsdf(std::int64_t voxel) const {
-    const auto i = static_cast<std::size_t>(voxel);
-    return tsdf_f32_.empty() ? static_cast<float>(tsdf_i16_[i]) / kTsdfScale : tsdf_f32_[i];
-  }
+  // Decoded per-voxel values by voxel index; the TSDF of a voxel never observed reads 1.
+  float tsdf(std::int64_t voxel) const;
   int weight(std::int64_t voxel) const { return weight_[static_cast<std::size_t>(voxel)]; }
   // Sets a voxel's tsdf (clamped to [-1, 1]) and weight (0..max_weight).
   void set_tsdf(std::int64_t voxel, float tsdf, int weight);
@@ -197,6 +194,9 @@ class TsdfVolume {
   std::vector<std::uint8_t> stroke_id_;
   std::vector<std::uint32_t> block_stamp_;  // last integration that touched each block
   std::uint32_t integration_count_ = 0;
+  // Integration scratch, kept to avoid reallocating it every frame.
+  std::vector<std::vector<std::uint64_t>> chunk_keys_;
+  std::vector<std::int64_t> touched_;
   bool capacity_reached_ = false;
 };
 
