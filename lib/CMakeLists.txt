@@ -5,6 +5,7 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/version.hpp.in
 add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(volume)
+add_subdirectory(tracking)
 #add_subdirectory(synth)
 #add_subdirectory(eval)
 

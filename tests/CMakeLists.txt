@@ -25,6 +25,7 @@ target_compile_definitions(intrinsic_test_support PUBLIC
 add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(volume)
+add_subdirectory(tracking)
 
 add_test(NAME layering
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DLAYERS_FILE=${PROJECT_BINARY_DIR}/layers.txt

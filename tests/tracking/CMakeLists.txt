@@ -1,0 +1,2 @@
+intrinsic_add_test(tracking icp_test)
+intrinsic_add_test(tracking reconstruction_test)
