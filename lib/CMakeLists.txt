@@ -7,7 +7,7 @@ add_subdirectory(io)
 add_subdirectory(volume)
 add_subdirectory(tracking)
 #add_subdirectory(synth)
-#add_subdirectory(eval)
+add_subdirectory(eval)
 
 # The umbrella target users link.
 add_library(intrinsic INTERFACE)

@@ -26,6 +26,7 @@ add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(volume)
 add_subdirectory(tracking)
+add_subdirectory(eval)
 
 add_test(NAME layering
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DLAYERS_FILE=${PROJECT_BINARY_DIR}/layers.txt
