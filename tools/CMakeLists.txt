@@ -14,3 +14,4 @@ function(intrinsic_add_tool name)
 endfunction()
 
 intrinsic_add_tool(intrinsic-eval LIBS intrinsic_eval nlohmann_json::nlohmann_json)
+intrinsic_add_tool(intrinsic-rgbd LIBS intrinsic_tracking intrinsic_io nlohmann_json::nlohmann_json)

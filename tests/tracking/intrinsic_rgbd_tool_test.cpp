@@ -1,0 +1,149 @@
+// End-to-end runs of intrinsic-rgbd --reconstruct-only on a TUM-layout sequence the test renders.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "intrinsic/io/image_io.hpp"
+#include "intrinsic/io/ply.hpp"
+#include "intrinsic/io/rgbd_sequence.hpp"
+#include "room_scene.hpp"
+#include "support/test_support.hpp"
+
+namespace intrinsic::tracking {
+namespace {
+
+using nlohmann::json;
+
+struct ToolRun {
+  int status = 0;
+  std::string err;
+};
+
+std::string read_file(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// The pan of the reconstruction test: 1 cm and 0.6 degrees a frame.
+Rigid3f trajectory(int k) {
+  const float s = static_cast<float>(k);
+  return test_scene::first_pose() *
+         rigid_from_rotation_vector({0.002 * s, 0.01 * s, 0.003 * s}, {0.008 * s, -0.003 * s, 0.005 * s}).cast<float>();
+}
+
+class IntrinsicRgbdTool : public ::testing::Test {
+ protected:
+  static constexpr int kFrames = 4;
+
+  // One sequence for all tests.
+  static void SetUpTestSuite() {
+    sequence_ = new test::TempDir;
+    const test::AnalyticScene scene = test_scene::room();
+    const PinholeCamera camera = test::small_camera();
+    std::string rgb = "# colour\n", depth = "# depth\n";
+    std::vector<TumPose> truth;
+    for (int k = 0; k < kFrames; ++k) {
+      char stamp[32];
+      std::snprintf(stamp, sizeof stamp, "%.6f", 100.0 + k / 30.0);
+      io::write_png(*sequence_ / "rgb" / (std::string(stamp) + ".png"), ImageF(camera.width, camera.height, 3, 0.5f));
+      io::write_depth_png(*sequence_ / "depth" / (std::string(stamp) + ".png"), scene.render_depth(camera, trajectory(k)),
+                          5000.0);
+      rgb += std::string(stamp) + " rgb/" + stamp + ".png\n";
+      depth += std::string(stamp) + " depth/" + stamp + ".png\n";
+      truth.push_back(to_tum(100.0 + k / 30.0, trajectory(k).cast<double>()));
+    }
+    test::write_text(*sequence_ / "rgb.txt", rgb);
+    test::write_text(*sequence_ / "depth.txt", depth);
+    io::write_tum_trajectory(*sequence_ / "groundtruth.txt", truth);
+    io::write_camera_json(*sequence_ / "camera.json", camera, 5000.0);
+  }
+  static void TearDownTestSuite() { delete sequence_; }
+
+  ToolRun run(const std::string& arguments) const {
+    // Surfaces up to 2.5 m keep the runs short.
+    const std::string command = std::string(INTRINSIC_RGBD_TOOL) + " " + sequence_->path().string() +
+                                " --depth-max 2.5 " + arguments + " > /dev/null 2> " + (output_ / "stderr").string();
+    std::filesystem::create_directories(output_.path());
+    ToolRun result;
+    result.status = std::system(command.c_str());
+    result.err = read_file(output_ / "stderr");
+    return result;
+  }
+
+  static test::TempDir* sequence_;
+  test::TempDir output_;
+};
+
+test::TempDir* IntrinsicRgbdTool::sequence_ = nullptr;
+
+TEST_F(IntrinsicRgbdTool, TracksFusesAndWritesTheOutputs) {
+  const ToolRun result = run("-o " + (output_ / "out").string() + " --reconstruct-only --threads 2");
+  ASSERT_EQ(result.status, 0) << result.err;
+  // The trajectory follows the ground truth (the first frame is placed at its pose).
+  const std::vector<TumPose> poses = io::read_tum_trajectory(output_ / "out" / "trajectory.txt");
+  ASSERT_EQ(poses.size(), static_cast<std::size_t>(kFrames));
+  for (int k = 0; k < kFrames; ++k) {
+    EXPECT_NEAR(poses[static_cast<std::size_t>(k)].timestamp, 100.0 + k / 30.0, 1e-6);
+    const Rigid3d error = trajectory(k).cast<double>().inverse() * to_rigid(poses[static_cast<std::size_t>(k)]);
+    EXPECT_LT(translation_norm(error), 1e-3) << "frame " << k;
+  }
+  // The mesh lies on the room's surfaces.
+  const io::PlyMesh mesh = io::read_ply(output_ / "out" / "mesh.ply");
+  ASSERT_GT(mesh.faces.size(), 10000u);
+  const test::AnalyticScene scene = test_scene::room();
+  std::size_t near = 0;
+  for (const Eigen::Vector3f& p : mesh.positions) near += scene.distance(p) < 0.005f;
+  EXPECT_GT(static_cast<double>(near), 0.99 * static_cast<double>(mesh.positions.size()));
+  const json report = json::parse(read_file(output_ / "out" / "report.json"));
+  EXPECT_EQ(report["frames"], kFrames);
+  EXPECT_EQ(report["tracking_failures"], 0);
+  EXPECT_EQ(report["bytes_per_voxel"], 3);
+  EXPECT_GT(report["blocks"].get<int>(), 0);
+  EXPECT_EQ(report["voxels"].get<int>(), 512 * report["blocks"].get<int>());
+  for (const char* stage : {"integrate", "raycast", "icp"}) EXPECT_GT(report["median_ms"][stage].get<double>(), 0.0);
+  EXPECT_EQ(report["per_frame"].size(), static_cast<std::size_t>(kFrames));
+  EXPECT_EQ(report["mesh"]["triangles"], mesh.faces.size());
+}
+
+TEST_F(IntrinsicRgbdTool, GroundTruthPosesAndFrameRange) {
+  const ToolRun result = run("-o " + (output_ / "gt").string() + " --reconstruct-only --poses groundtruth --frames 1:3");
+  ASSERT_EQ(result.status, 0) << result.err;
+  const std::vector<TumPose> poses = io::read_tum_trajectory(output_ / "gt" / "trajectory.txt");
+  ASSERT_EQ(poses.size(), 2u);
+  EXPECT_TRUE(to_rigid(poses[0]).isApprox(trajectory(1).cast<double>(), 1e-6));
+  const json report = json::parse(read_file(output_ / "gt" / "report.json"));
+  EXPECT_EQ(report["poses"], "groundtruth");
+  EXPECT_EQ(report["median_ms"]["icp"], 0.0);
+}
+
+TEST_F(IntrinsicRgbdTool, WarnsWhenTheVolumeIsFull) {
+  const ToolRun result = run("-o " + (output_ / "full").string() + " --reconstruct-only --max-blocks 20 --frames 0:2");
+  ASSERT_EQ(result.status, 0) << result.err;
+  EXPECT_NE(result.err.find("warning: the volume is full"), std::string::npos) << result.err;
+  const json report = json::parse(read_file(output_ / "full" / "report.json"));
+  EXPECT_EQ(report["capacity_reached"], true);
+  EXPECT_EQ(report["blocks"], 20);
+  EXPECT_GT(report["dropped_blocks"].get<int>(), 0);
+}
+
+TEST_F(IntrinsicRgbdTool, ErrorsNameTheProblem) {
+  // (Each run pays the tool's start-up, about a second, so only two.)
+  ToolRun result = run("-o " + (output_ / "a").string());
+  EXPECT_NE(result.status, 0);
+  EXPECT_NE(result.err.find("error: "), std::string::npos);
+  EXPECT_NE(result.err.find("--reconstruct-only"), std::string::npos);
+  result = run("-o " + (output_ / "b").string() + " --reconstruct-only --frames 7:9");
+  EXPECT_NE(result.status, 0);
+  EXPECT_NE(result.err.find("error: --frames 7:9 selects no frame"), std::string::npos) << result.err;
+  EXPECT_FALSE(std::filesystem::exists(output_ / "b" / "mesh.ply"));
+}
+
+}  // namespace
+}  // namespace intrinsic::tracking
