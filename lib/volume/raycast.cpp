@@ -1,6 +1,5 @@
 #include "intrinsic/volume/raycast.hpp"
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -14,78 +13,124 @@
 namespace intrinsic::volume {
 namespace {
 
-constexpr int kTile = 8;  // pixels per side of a range tile
-
-// Per tile of kTile x kTile pixels, the camera-z interval of the allocated blocks that
-// project into it (the rays of the tile need only be marched there).
-class RangeTiles {
+// Per pixel, the camera-z interval where a ray can meet the surface: the union of the
+// projections of each block's surface band, the box around its voxels with |tsdf| < 1 (observed
+// and not truncated; a first crossing lies inside such a box). Rays start there rather than at
+// the camera, mostly a few centimetres before their hit.
+class RangeImage {
  public:
-  RangeTiles(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3f& camera_from_world,
-             const RaycastOptions& options)
-      : columns_((camera.width + kTile - 1) / kTile), rows_((camera.height + kTile - 1) / kTile),
-        near_(static_cast<std::size_t>(columns_ * rows_)), far_(near_.size()) {
-    for (auto& v : near_) v.store(std::numeric_limits<float>::infinity(), std::memory_order_relaxed);
-    for (auto& v : far_) v.store(-std::numeric_limits<float>::infinity(), std::memory_order_relaxed);
-    const float block_size = volume.voxel_size() * kBlockSide;
+  template <typename T>
+  RangeImage(const detail::GridView<T>& view, const TsdfVolume& volume, const PinholeCamera& camera,
+             const Rigid3f& camera_from_world, const RaycastOptions& options)
+      : width_(camera.width),
+        near_(static_cast<std::size_t>(camera.width) * camera.height, std::numeric_limits<float>::infinity()),
+        far_(near_.size(), 0.0f) {
+    // The blocks' projected bounding rectangles, then rasterised by bands of rows, each band by
+    // one task, so that no two tasks write the same pixel.
+    std::vector<Footprint> footprints(static_cast<std::size_t>(volume.block_count()));
     parallel_for(volume.block_count(), [&](std::int64_t first, std::int64_t last) {
       for (std::int64_t b = first; b < last; ++b) {
-        const Eigen::Vector3f origin = volume.block_coordinates(b).cast<float>() * block_size;
-        float z_min = std::numeric_limits<float>::infinity(), z_max = -z_min;
-        float u_min = z_min, u_max = -z_min, v_min = z_min, v_max = -z_min;
-        bool straddles = false;  // a corner at or behind the camera plane
-        for (int c = 0; c < 8; ++c) {
-          const Eigen::Vector3f p = camera_from_world * (origin + detail::corner_offset(c).cast<float>() * block_size);
-          z_min = std::min(z_min, p.z());
-          z_max = std::max(z_max, p.z());
-          if (p.z() < 1e-3f) {
-            straddles = true;
-            continue;
-          }
-          const Eigen::Vector2f pixel = camera.project(p);
-          u_min = std::min(u_min, pixel.x());
-          u_max = std::max(u_max, pixel.x());
-          v_min = std::min(v_min, pixel.y());
-          v_max = std::max(v_max, pixel.y());
-        }
-        if (z_max < options.min_depth || z_min > options.max_depth) continue;
-        int tx0 = 0, tx1 = columns_ - 1, ty0 = 0, ty1 = rows_ - 1;
-        if (!straddles) {
-          if (u_max < -0.5f || v_max < -0.5f || u_min > camera.width - 0.5f || v_min > camera.height - 0.5f) continue;
-          tx0 = std::max(0, static_cast<int>(std::floor((u_min + 0.5f) / kTile)));
-          tx1 = std::min(columns_ - 1, static_cast<int>(std::floor((u_max + 0.5f) / kTile)));
-          ty0 = std::max(0, static_cast<int>(std::floor((v_min + 0.5f) / kTile)));
-          ty1 = std::min(rows_ - 1, static_cast<int>(std::floor((v_max + 0.5f) / kTile)));
-        }
-        for (int ty = ty0; ty <= ty1; ++ty)
-          for (int tx = tx0; tx <= tx1; ++tx) {
-            const auto t = static_cast<std::size_t>(ty * columns_ + tx);
-            atomic_min(near_[t], z_min);
-            atomic_max(far_[t], z_max);
-          }
+        Eigen::Vector3i low, high;
+        if (!surface_band(view, b, low, high)) continue;
+        const Eigen::Vector3i voxel = volume.block_coordinates(b) * kBlockSide + low;
+        // Voxel centres of the band, widened by half a voxel on each side.
+        footprints[static_cast<std::size_t>(b)] =
+            project(voxel.cast<float>() * volume.voxel_size(), (high - low + Eigen::Vector3i::Ones()).cast<float>() * volume.voxel_size(),
+                    camera, camera_from_world, options);
       }
     });
+    constexpr int kBand = 16;
+    parallel_for(
+        (camera.height + kBand - 1) / kBand,
+        [&](std::int64_t first, std::int64_t last) {
+          const int y_begin = static_cast<int>(first) * kBand;
+          const int y_end = std::min(camera.height, static_cast<int>(last) * kBand);
+          for (const Footprint& f : footprints) {
+            if (f.x0 > f.x1 || f.y1 < y_begin || f.y0 >= y_end) continue;
+            for (int y = std::max(f.y0, y_begin); y <= std::min(f.y1, y_end - 1); ++y) {
+              float* near = &near_[static_cast<std::size_t>(y) * width_];
+              float* far = &far_[static_cast<std::size_t>(y) * width_];
+              for (int x = f.x0; x <= f.x1; ++x) {
+                near[x] = std::min(near[x], f.z_min);
+                far[x] = std::max(far[x], f.z_max);
+              }
+            }
+          }
+        },
+        1);
   }
 
   // The interval for pixel (x, y); empty (near > far) when no block projects there.
   std::pair<float, float> range(int x, int y) const {
-    const auto t = static_cast<std::size_t>((y / kTile) * columns_ + x / kTile);
-    return {near_[t].load(std::memory_order_relaxed), far_[t].load(std::memory_order_relaxed)};
+    const auto i = static_cast<std::size_t>(y) * width_ + static_cast<std::size_t>(x);
+    return {near_[i], far_[i]};
   }
 
  private:
-  static void atomic_min(std::atomic<float>& target, float value) {
-    float current = target.load(std::memory_order_relaxed);
-    while (value < current && !target.compare_exchange_weak(current, value, std::memory_order_relaxed)) {
+  struct Footprint {
+    int x0 = 0, x1 = -1, y0 = 0, y1 = -1;  // pixel rectangle, empty when x0 > x1
+    float z_min = 0.0f, z_max = 0.0f;
+  };
+
+  // The local voxel box [low, high] of a block's voxels with |tsdf| < 1; false if there are none.
+  template <typename T>
+  static bool surface_band(const detail::GridView<T>& view, std::int64_t block, Eigen::Vector3i& low,
+                           Eigen::Vector3i& high) {
+    low = Eigen::Vector3i::Constant(kBlockSide);
+    high = Eigen::Vector3i::Constant(-1);
+    const T* tsdf = view.tsdf + block * kBlockVoxels;
+    const T limit = detail::encode<T>(1.0f);
+    for (int i = 0; i < kBlockVoxels; ++i) {
+      const T v = tsdf[i];
+      if (v == detail::kUnobserved<T> || v >= limit || v <= -limit) continue;
+      const Eigen::Vector3i local(i & 7, (i >> 3) & 7, i >> 6);
+      low = low.cwiseMin(local);
+      high = high.cwiseMax(local);
     }
-  }
-  static void atomic_max(std::atomic<float>& target, float value) {
-    float current = target.load(std::memory_order_relaxed);
-    while (value > current && !target.compare_exchange_weak(current, value, std::memory_order_relaxed)) {
-    }
+    return high.x() >= 0;
   }
 
-  int columns_, rows_;
-  std::vector<std::atomic<float>> near_, far_;
+  // The footprint of the box [origin, origin + size] (metres, world).
+  static Footprint project(const Eigen::Vector3f& origin, const Eigen::Vector3f& size, const PinholeCamera& camera,
+                           const Rigid3f& camera_from_world, const RaycastOptions& options) {
+    Footprint f;
+    float z_min = std::numeric_limits<float>::infinity(), z_max = -z_min;
+    float u_min = z_min, u_max = -z_min, v_min = z_min, v_max = -z_min;
+    bool straddles = false;  // a corner at or behind the camera plane
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3f p = camera_from_world * (origin + detail::corner_offset(c).cast<float>().cwiseProduct(size));
+      z_min = std::min(z_min, p.z());
+      z_max = std::max(z_max, p.z());
+      if (p.z() < 1e-3f) {
+        straddles = true;
+        continue;
+      }
+      const Eigen::Vector2f pixel = camera.project(p);
+      u_min = std::min(u_min, pixel.x());
+      u_max = std::max(u_max, pixel.x());
+      v_min = std::min(v_min, pixel.y());
+      v_max = std::max(v_max, pixel.y());
+    }
+    if (z_max < options.min_depth || z_min > options.max_depth) return f;
+    f.z_min = z_min;
+    f.z_max = z_max;
+    if (straddles) {  // covers whatever it may: the whole image
+      f.x0 = 0;
+      f.x1 = camera.width - 1;
+      f.y0 = 0;
+      f.y1 = camera.height - 1;
+      return f;
+    }
+    // Pixels whose centre lies within the rectangle, widened by one for the pixel's extent.
+    f.x0 = std::max(0, detail::floor_to_int(u_min));
+    f.x1 = std::min(camera.width - 1, detail::floor_to_int(u_max) + 1);
+    f.y0 = std::max(0, detail::floor_to_int(v_min));
+    f.y1 = std::min(camera.height - 1, detail::floor_to_int(v_max) + 1);
+    return f;
+  }
+
+  int width_;
+  std::vector<float> near_, far_;
 };
 
 struct Ray {
@@ -130,14 +175,21 @@ bool march(const detail::GridView<T>& view, detail::BlockCache& cache, const Ray
       // then Newton steps along the ray on the trilinear field until it is within 1% of a
       // voxel of zero.
       float zc = previous_z + (z - previous_z) * previous_tsdf / (previous_tsdf - tsdf);
+      if (!detail::gather_cell(view, cache, ray.origin + zc * ray.direction, cell)) return false;
       for (int iteration = 0;; ++iteration) {
-        if (!detail::gather_cell(view, cache, ray.origin + zc * ray.direction, cell)) return false;
         const float f = detail::interpolate(cell);
         if (std::abs(f) * truncation_voxels < 0.01f) break;
         const float slope = detail::interpolant_gradient(cell).dot(ray.direction);
         if (!(slope < 0.0f) || iteration == 3) return false;
         zc -= f / slope;
         if (!(zc > previous_z - voxel_step && zc < z + voxel_step)) return false;
+        // Still inside the same cell: only the position within it changes.
+        const Eigen::Vector3f fraction =
+            (ray.origin + zc * ray.direction).array() - 0.5f - cell.first.cast<float>().array();
+        if ((fraction.array() >= 0.0f).all() && (fraction.array() <= 1.0f).all())
+          cell.fraction = fraction;
+        else if (!detail::gather_cell(view, cache, ray.origin + zc * ray.direction, cell))
+          return false;
       }
       z_hit = zc;
       return true;
@@ -154,7 +206,7 @@ template <typename T>
 std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume, const PinholeCamera& camera,
                        const Rigid3f& world_from_camera, const RaycastOptions& options, bool attributes,
                        RaycastResult& out) {
-  const RangeTiles tiles(volume, camera, world_from_camera.inverse(), options);
+  const RangeImage ranges(view, volume, camera, world_from_camera.inverse(), options);
   const float inv_voxel = 1.0f / volume.voxel_size();
   const Eigen::Matrix3f rotation = world_from_camera.linear();
   const Ray base{world_from_camera.translation() * inv_voxel, Eigen::Vector3f::Zero()};
@@ -178,7 +230,7 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
               out.reflectance_weight(x, y) = 0.0f;
               out.stroke_id(x, y) = 0;
             }
-            auto [z_begin, z_end] = tiles.range(x, y);
+            auto [z_begin, z_end] = ranges.range(x, y);
             z_begin = std::max(z_begin, options.min_depth);
             z_end = std::min(z_end, options.max_depth);
             if (!(z_begin <= z_end)) continue;
