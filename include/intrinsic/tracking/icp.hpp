@@ -16,7 +16,7 @@ struct IcpOptions {
   // Gauss-Newton iterations per pyramid level, finest level first (3 levels: 640x480, 320x240,
   // 160x120 for VGA input). A level stops early once an update moves less than the
   // convergence thresholds.
-  std::vector<int> iterations = {4, 5, 10};
+  std::vector<int> iterations = {2, 4, 8};
   // Correspondence pruning (the paper's Sect. 5.1): a pair farther apart than max_distance
   // (metres), or whose normals differ by more than max_normal_angle_deg, is an outlier; after
   // alignment the outliers of the input depth map are its foreground.
