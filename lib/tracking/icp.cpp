@@ -37,8 +37,9 @@ Pair associate(const Model& model, const Thresholds& limits, const Eigen::Vector
                const Eigen::Vector3f* normal, Eigen::Vector3f& model_point, Eigen::Vector3f& model_normal) {
   const Eigen::Vector3f in_model = model.rotation * point + model.translation;
   if (in_model.z() <= 0.0f) return Pair::kUnmatched;
-  const float u = model.camera.fx * in_model.x() / in_model.z() + model.camera.cx + 0.5f;
-  const float v = model.camera.fy * in_model.y() / in_model.z() + model.camera.cy + 0.5f;
+  const float inv_z = 1.0f / in_model.z();
+  const float u = model.camera.fx * in_model.x() * inv_z + model.camera.cx + 0.5f;
+  const float v = model.camera.fy * in_model.y() * inv_z + model.camera.cy + 0.5f;
   if (!(u >= 0.0f && v >= 0.0f && u < static_cast<float>(model.camera.width) &&
         v < static_cast<float>(model.camera.height)))
     return Pair::kUnmatched;
@@ -89,6 +90,7 @@ System accumulate(const detail::SourcePyramid& source, int level, const Model& m
                   const Eigen::Matrix3f& rotation, const Eigen::Vector3f& translation, ImageU8* mask) {
   const ImageF& depth = source.depth(level);
   const PinholeCamera& camera = source.camera(level);
+  const float inv_fx = 1.0f / camera.fx, inv_fy = 1.0f / camera.fy;
   const int width = depth.width();
   return parallel_reduce(
       depth.height(), System{},
@@ -101,8 +103,9 @@ System accumulate(const detail::SourcePyramid& source, int level, const Model& m
             const float d = row[x];
             if (d <= 0.0f) continue;
             ++part.valid;
-            const Eigen::Vector3f point =
-                rotation * camera.unproject(static_cast<float>(x), static_cast<float>(y), d) + translation;
+            const Eigen::Vector3f in_camera((static_cast<float>(x) - camera.cx) * inv_fx * d,
+                                            (static_cast<float>(y) - camera.cy) * inv_fy * d, d);
+            const Eigen::Vector3f point = rotation * in_camera + translation;
             const float* n = source.normal(level, x, y);
             Eigen::Vector3f normal;
             if (n) normal = rotation * Eigen::Map<const Eigen::Vector3f>(n);

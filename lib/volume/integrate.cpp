@@ -93,19 +93,21 @@ void band_blocks(const Frame& frame, const Rigid3f& world_from_camera, const Vol
   }
 }
 
-// The depth at (u, v): bilinear between the four pixels around it when they are valid and
-// within `blend_limit` of each other (one surface), else the nearest pixel (px, py). Bilinear
-// samples make the projective distance continuous across voxels, which the TSDF's gradient
-// (the ray-cast normals) needs when a pixel covers more than a small part of a voxel.
-inline float sample_depth(const ImageF& depth, float u, float v, int px, int py, float blend_limit) {
+// The depth at (u, v): bilinear between the four pixels around it when they all lie in
+// [depth_min, depth_max] and within `blend_limit` of each other (one surface), else `nearest`,
+// the nearest pixel's. Bilinear samples make the projective distance continuous across voxels,
+// which the TSDF's gradient (the ray-cast normals) needs when a pixel covers more than a small
+// part of a voxel.
+inline float blend_depth(const ImageF& depth, float u, float v, float nearest, float depth_min, float depth_max,
+                         float blend_limit) {
   const int x0 = detail::floor_to_int(u), y0 = detail::floor_to_int(v);
-  if (x0 < 0 || y0 < 0 || x0 + 1 >= depth.width() || y0 + 1 >= depth.height()) return depth(px, py);
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= depth.width() || y0 + 1 >= depth.height()) return nearest;
   const float* top = depth.pixel(x0, y0);
   const float* bottom = top + depth.width();
   const float d00 = top[0], d10 = top[1], d01 = bottom[0], d11 = bottom[1];
   const float low = std::min(std::min(d00, d10), std::min(d01, d11));
   const float high = std::max(std::max(d00, d10), std::max(d01, d11));
-  if (!(low > 0.0f && high - low <= blend_limit)) return depth(px, py);
+  if (!(low >= depth_min && high <= depth_max && high - low <= blend_limit)) return nearest;
   const float fx = u - static_cast<float>(x0), fy = v - static_cast<float>(y0);
   const float upper = d00 + fx * (d10 - d00), lower = d01 + fx * (d11 - d01);
   return upper + fy * (lower - upper);
@@ -145,9 +147,14 @@ std::int64_t update_block(const Frame& frame, const VolumeOptions& options, cons
         if (!(u > -0.5f && v > -0.5f && u < static_cast<float>(width) - 0.5f && v < static_cast<float>(height) - 0.5f))
           continue;
         const int px = static_cast<int>(u + 0.5f), py = static_cast<int>(v + 0.5f);  // nearest pixel
-        const float d = sample_depth(depth, u, v, px, py, blend_limit);
-        if (!(d >= options.depth_min && d <= options.depth_max)) continue;
-        const float sdf = d - point.z();
+        const float nearest = depth(px, py);
+        if (!(nearest >= options.depth_min && nearest <= options.depth_max)) continue;
+        float sdf = nearest - point.z();
+        // A blended depth lies within blend_limit of the nearest one: only voxels that can end up
+        // inside the band need it (elsewhere it changes nothing).
+        if (sdf < -options.truncation - blend_limit) continue;
+        if (sdf < options.truncation + blend_limit)
+          sdf = blend_depth(depth, u, v, nearest, options.depth_min, options.depth_max, blend_limit) - point.z();
         if (sdf < -options.truncation) continue;  // hidden behind the observed surface
         const std::size_t i = row_index + static_cast<std::size_t>(x);
         const float observed = std::min(1.0f, sdf * inv_truncation);

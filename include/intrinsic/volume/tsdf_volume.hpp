@@ -121,7 +121,8 @@ class TsdfVolume {
   // around each sample's truncation band are allocated (up to the capacity), then every voxel of
   // those blocks is updated with the projective signed distance (depth minus voxel z) at the
   // point it projects to: depth interpolated bilinearly where the four pixels around it agree
-  // within half the truncation, else the nearest pixel's. Attributes come from the nearest pixel.
+  // within half the truncation, else the nearest pixel's (pixels outside [depth_min, depth_max]
+  // count as invalid). Attributes come from the nearest pixel.
   IntegrationSummary integrate(const ImageF& depth, const PinholeCamera& camera,
                                const Rigid3f& world_from_camera, const FrameAttributes& attributes = {});
 
