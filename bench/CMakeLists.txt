@@ -4,6 +4,22 @@ add_executable(bench_eval eval_bench.cpp)
 target_link_libraries(bench_eval PRIVATE intrinsic_eval benchmark::benchmark_main)
 intrinsic_set_warnings(bench_eval)
 
+add_executable(bench_intrinsic_image intrinsic_image_bench.cpp)
+target_link_libraries(bench_intrinsic_image PRIVATE intrinsic_solver intrinsic_eval intrinsic_io)
+intrinsic_set_warnings(bench_intrinsic_image)
+
+add_executable(bench_intrinsic_speed intrinsic_speed_bench.cpp)
+target_link_libraries(bench_intrinsic_speed PRIVATE intrinsic_solver intrinsic_io)
+intrinsic_set_warnings(bench_intrinsic_speed)
+
+add_executable(bench_intrinsic_strokes intrinsic_strokes_bench.cpp)
+target_link_libraries(bench_intrinsic_strokes PRIVATE intrinsic_solver intrinsic_eval intrinsic_io)
+intrinsic_set_warnings(bench_intrinsic_strokes)
+
+add_executable(bench_synth_render synth_render_bench.cpp)
+target_link_libraries(bench_synth_render PRIVATE intrinsic_synth benchmark::benchmark_main)
+intrinsic_set_warnings(bench_synth_render)
+
 # A plain program (ours beside the peers in bench/run_reconstruction_bench.sh), not Google Benchmark:
 # it reports medians over the frames of real and rendered sequences.
 add_executable(reconstruction_bench reconstruction_bench.cpp)

@@ -26,6 +26,9 @@ add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(volume)
 add_subdirectory(tracking)
+add_subdirectory(strokes)
+add_subdirectory(solver)
+add_subdirectory(synth)
 add_subdirectory(eval)
 
 add_test(NAME layering
