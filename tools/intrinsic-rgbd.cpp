@@ -88,6 +88,7 @@ struct Settings {
   std::optional<std::string> intrinsics;
   std::optional<std::string> frames;
   std::int64_t max_blocks = volume::VolumeOptions{}.max_blocks;
+  std::optional<double> max_memory_mb;
 };
 
 tracking::ReconstructionOptions reconstruction_options(const Settings& settings) {
@@ -95,6 +96,7 @@ tracking::ReconstructionOptions reconstruction_options(const Settings& settings)
   options.volume.voxel_size = settings.voxel_size;
   options.volume.truncation = settings.truncation.value_or(4.0f * settings.voxel_size);
   options.volume.max_blocks = settings.max_blocks;
+  if (settings.max_memory_mb) options.volume.max_bytes = static_cast<std::size_t>(*settings.max_memory_mb * 1e6);
   options.volume.depth_min = options.icp.depth_min = options.raycast.min_depth = settings.depth_min;
   options.volume.depth_max = options.icp.depth_max = options.raycast.max_depth = settings.depth_max;
   options.volume.attributes = false;  // geometry only
@@ -160,7 +162,9 @@ int run(const Settings& settings) {
         dropped_blocks += result.integration.dropped_blocks;
         if (result.integration.capacity_reached && !capacity_warned) {
           capacity_warned = true;
-          std::cerr << "warning: the volume is full (--max-blocks " << settings.max_blocks << ") from frame " << i
+          std::cerr << "warning: the volume is full (" << options.volume.block_capacity() << " blocks, "
+                    << static_cast<double>(reconstruction.volume().memory_bytes()) / 1e6
+                    << " MB; see --max-blocks, --max-memory) from frame " << i
                     << " on; surfaces outside the allocated blocks are not reconstructed\n";
         }
       }
@@ -193,6 +197,8 @@ int run(const Settings& settings) {
       {"bytes_per_voxel", options.volume.bytes_per_voxel()},
       {"bytes", volume.memory_bytes()},
       {"max_blocks", options.volume.max_blocks},
+      {"max_bytes", options.volume.max_bytes},
+      {"block_capacity", options.volume.block_capacity()},
       {"capacity_reached", volume.capacity_reached()},
       {"dropped_blocks", dropped_blocks},
       {"tracking_failures", lost.size()},
@@ -248,6 +254,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-blocks", settings.max_blocks, "Capacity of the volume in 8^3-voxel blocks")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--max-memory", settings.max_memory_mb,
+                 "Capacity of the volume in MB (10^6 bytes) of voxels, blocks and hash (default: no bound beyond "
+                 "--max-blocks)")
+      ->check(CLI::PositiveNumber);
   tools::add_threads_option(app);
   return tools::run_tool(app, argc, argv, [&] { return run(settings); });
 }

@@ -230,11 +230,12 @@ IntegrationSummary TsdfVolume::integrate(const ImageF& depth, const PinholeCamer
   std::vector<std::int64_t>& touched = touched_;
   touched.clear();
   BlockHash dropped(16);
+  const std::int64_t capacity = options_.block_capacity();
   for (const auto& keys : chunk_keys_)
     for (const std::uint64_t key : keys) {
       std::int64_t block = hash_.find(key);
       if (block < 0) {
-        if (block_count() >= options_.max_blocks) {
+        if (block_count() >= capacity) {
           capacity_reached_ = true;
           dropped.insert(key, 0);
           continue;

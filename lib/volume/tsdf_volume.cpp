@@ -1,5 +1,6 @@
 #include "intrinsic/volume/tsdf_volume.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -23,6 +24,8 @@ void VolumeOptions::validate() const {
   check(max_weight >= 1 && max_weight <= 255, "max_weight", "must be in 1..255");
   check(max_blocks >= 1 && max_blocks <= std::numeric_limits<std::int32_t>::max() / kBlockVoxels,
         "max_blocks", "must be in 1..2^31/512");
+  check(max_bytes == 0 || max_bytes >= 4 * bytes_per_block(), "max_bytes",
+        "must be 0 (no bound) or hold at least 4 blocks (" + std::to_string(4 * bytes_per_block()) + " bytes)");
   check(std::isfinite(depth_min) && depth_min > 0.0f, "depth_min", "must be positive");
   check(std::isfinite(depth_max) && depth_max > depth_min, "depth_max", "must exceed depth_min");
   check(max_reflectance_weight >= 1 && max_reflectance_weight <= 255, "max_reflectance_weight",
@@ -37,6 +40,15 @@ std::size_t VolumeOptions::bytes_per_voxel() const {
   return bytes;
 }
 
+std::size_t VolumeOptions::bytes_per_block() const {
+  return kBlockVoxels * bytes_per_voxel() + sizeof(Eigen::Vector3i) + sizeof(std::uint32_t) + 4 * BlockHash::kSlotBytes;
+}
+
+std::int64_t VolumeOptions::block_capacity() const {
+  if (max_bytes == 0) return max_blocks;
+  return std::min(max_blocks, static_cast<std::int64_t>(max_bytes / bytes_per_block()));
+}
+
 std::string IntegrationSummary::brief() const {
   char text[256];
   std::snprintf(text, sizeof text, "%lld blocks (%lld new%s), %lld voxels updated, %.1f + %.1f ms%s",
@@ -47,7 +59,12 @@ std::string IntegrationSummary::brief() const {
   return text;
 }
 
-TsdfVolume::TsdfVolume(const VolumeOptions& options) : options_(options) { options_.validate(); }
+// The hash starts small for a small capacity so that memory_bytes() stays within max_bytes: its
+// table then never exceeds the 4 slots a block that bytes_per_block() counts.
+TsdfVolume::TsdfVolume(const VolumeOptions& options)
+    : options_(options), hash_(static_cast<std::size_t>(std::clamp<std::int64_t>(options.block_capacity(), 1, 1024))) {
+  options_.validate();
+}
 
 float TsdfVolume::tsdf(std::int64_t voxel) const {
   const auto i = static_cast<std::size_t>(voxel);
@@ -84,7 +101,7 @@ void TsdfVolume::resize_channels(std::size_t blocks) {
   const std::size_t voxels = blocks * kBlockVoxels;
   if (voxels > weight_.capacity()) {
     // Grow geometrically, but never beyond the capacity bound.
-    const std::size_t limit = static_cast<std::size_t>(options_.max_blocks) * kBlockVoxels;
+    const std::size_t limit = static_cast<std::size_t>(options_.block_capacity()) * kBlockVoxels;
     const std::size_t target = std::min(limit, std::max(voxels, 2 * weight_.capacity()));
     auto grow = [target](auto& channel, std::size_t per_voxel) {
       if (channel.capacity() < target * per_voxel) channel.reserve(target * per_voxel);
@@ -118,7 +135,7 @@ std::int64_t TsdfVolume::allocate_block(const Eigen::Vector3i& block) {
   const std::uint64_t key = BlockHash::pack(block);
   const std::int32_t found = hash_.find(key);
   if (found >= 0) return found;
-  if (block_count() >= options_.max_blocks) {
+  if (block_count() >= options_.block_capacity()) {
     capacity_reached_ = true;
     return -1;
   }

@@ -133,6 +133,18 @@ TEST_F(IntrinsicRgbdTool, WarnsWhenTheVolumeIsFull) {
   EXPECT_GT(report["dropped_blocks"].get<int>(), 0);
 }
 
+TEST_F(IntrinsicRgbdTool, MemoryBoundCapsTheVolume) {
+  // Geometry only: a block costs 512 voxels x 3 bytes + 16 bytes of coordinates and stamp + at
+  // most 4 hash slots of 16 bytes = 1616 bytes, so 32.5 kB hold 20 blocks.
+  const ToolRun result = run("-o " + (output_ / "mb").string() + " --reconstruct-only --max-memory 0.0325 --frames 0:2");
+  ASSERT_EQ(result.status, 0) << result.err;
+  EXPECT_NE(result.err.find("warning: the volume is full"), std::string::npos) << result.err;
+  const json report = json::parse(read_file(output_ / "mb" / "report.json"));
+  EXPECT_EQ(report["capacity_reached"], true);
+  EXPECT_EQ(report["blocks"], 20);
+  EXPECT_LE(report["bytes"].get<double>(), 32500.0);
+}
+
 TEST_F(IntrinsicRgbdTool, ErrorsNameTheProblem) {
   // (Each run pays the tool's start-up, about a second, so only two.)
   ToolRun result = run("-o " + (output_ / "a").string());

@@ -177,6 +177,42 @@ TEST(TsdfVolume, CapacityOverflowIsReported) {
   expect_matches_scene(volume, scene, view.pose);
 }
 
+TEST(TsdfVolume, ByteCapacityBoundsTheStorage) {
+  const AnalyticScene scene = tilted_plane();
+  const View view = plane_view();
+  const ImageF depth = scene.render_depth(view.camera, view.pose);
+  TsdfVolume unbounded;
+  unbounded.integrate(depth, view.camera, view.pose);
+  const std::int64_t needed = unbounded.block_count();
+  ASSERT_GT(needed, 40);
+
+  VolumeOptions options;
+  // Attributes on: 512 voxels x 17 bytes + 16 bytes of coordinates and stamp + 4 hash slots of 16.
+  EXPECT_EQ(options.bytes_per_block(), 512u * 17u + 16u + 64u);
+  // Room for half the blocks and most of one more.
+  const std::int64_t half = needed / 2;
+  options.max_bytes = static_cast<std::size_t>(half + 1) * options.bytes_per_block() - 1;
+  EXPECT_EQ(options.block_capacity(), half);
+  TsdfVolume volume(options);
+  const IntegrationSummary summary = volume.integrate(depth, view.camera, view.pose);
+  EXPECT_TRUE(summary.capacity_reached);
+  EXPECT_EQ(summary.dropped_blocks, needed - half);
+  EXPECT_EQ(volume.block_count(), half);
+  EXPECT_LE(volume.memory_bytes(), options.max_bytes);
+  expect_matches_scene(volume, scene, view.pose);
+
+  // The smaller bound applies.
+  options.max_blocks = 5;
+  EXPECT_EQ(options.block_capacity(), 5);
+  options.max_bytes = 3 * options.bytes_per_block();
+  try {
+    options.validate();
+    FAIL() << "accepted a byte capacity below 4 blocks";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("max_bytes"), std::string::npos);
+  }
+}
+
 TEST(TsdfVolume, FusesAttributesNearTheSurface) {
   const AnalyticScene scene = tilted_plane();
   const View view = plane_view();

@@ -17,6 +17,8 @@ class BlockHash {
   // packed into 21 bits each (with 1 cm voxels that is +-84 km).
   static constexpr int kCoordinateLimit = 1 << 20;
   static constexpr std::uint64_t kEmptyKey = ~std::uint64_t{0};
+  // Bytes of one slot (key and value, padded).
+  static constexpr std::size_t kSlotBytes = 16;
 
   explicit BlockHash(std::size_t expected_size = 1024);
 
@@ -67,6 +69,7 @@ class BlockHash {
     return x ^ (x >> 31);
   }
   void rehash(std::size_t capacity);
+  static_assert(sizeof(Slot) == kSlotBytes);
 
   std::vector<Slot> slots_;
   std::uint64_t mask_ = 0;

@@ -36,6 +36,9 @@ struct VolumeOptions {
   int max_weight = 128;
   // Capacity: integration allocates no block beyond this count and reports it (1..2^31/512).
   std::int64_t max_blocks = std::int64_t{1} << 17;
+  // Capacity in bytes (0: none beyond max_blocks): at most max_bytes / bytes_per_block() blocks,
+  // so that memory_bytes() stays within it. The smaller of the two bounds applies.
+  std::size_t max_bytes = 0;
   // Depth samples outside [depth_min, depth_max] (metres) are ignored.
   float depth_min = 0.1f;
   float depth_max = 4.0f;
@@ -53,6 +56,11 @@ struct VolumeOptions {
   void validate() const;
   // Storage of one voxel in bytes, for the chosen precision and channels.
   std::size_t bytes_per_voxel() const;
+  // Storage a block may take: its voxels, its coordinates and stamp, and the hash slots it can
+  // cost at worst (the table doubles when half full: up to 4 slots a block).
+  std::size_t bytes_per_block() const;
+  // The number of blocks the volume may hold: max_blocks, lowered by max_bytes if set.
+  std::int64_t block_capacity() const;
 };
 
 // Per-pixel values fused with a depth map (each optional; images of the depth's size).
