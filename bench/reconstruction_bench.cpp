@@ -218,6 +218,16 @@ int main(int argc, char** argv) {
     if (sequence != &scenes) entry["surface"] = surface_error(run.mesh, room_clean, 0.01f);
     accuracy[sequence->name] = entry;
   }
+  // Far walls (3-4 m) carry 3-5 cm disparity steps in the noisy depth: the same at 3 m.
+  {
+    const Run run = reconstruct(room_noisy, options_for(3.0f), false);
+    json entry = trajectory_error(run.poses, room_noisy.truth);
+    entry["frames"] = room_noisy.depth.size();
+    entry["lost_frames"] = run.lost;
+    entry["icp_ms"] = run.icp_ms;
+    entry["surface"] = surface_error(run.mesh, room_clean, 0.01f);
+    accuracy["room_noisy_3m"] = entry;
+  }
   // The surface with the ground-truth poses, and what the compact TSDF costs.
   json& storage = results["storage"];
   for (const Sequence* sequence : {&room_clean, &room_noisy})
