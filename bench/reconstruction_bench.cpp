@@ -3,7 +3,7 @@
 // noisy depth) and on 7-Scenes, surface error of the room's mesh against the ground-truth
 // surface, and what the compact TSDF storage costs against float storage.
 //
-//   reconstruction_bench --data ../shared/data [--threads 2] [--repeat 3] [--json out.json]
+//   reconstruction_bench --data ../shared/data [--threads 2] [--repeat 3] [--speed-only] [--json out.json]
 //
 // bench/run_reconstruction_bench.sh runs it beside the peers (Open3D, OpenCV) and tabulates.
 #include <algorithm>
@@ -183,16 +183,26 @@ Run reconstruct(const Sequence& sequence, const tracking::ReconstructionOptions&
   return run;
 }
 
+// Prints the results and, with a path, writes them there too; the exit status.
+int write(const json& results, const std::string& json_path) {
+  const std::string text = results.dump(1);
+  std::cout << text << "\n";
+  if (!json_path.empty()) std::ofstream(json_path) << text << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app("Reconstruction benchmark (integration, ray casting, ICP; ATE; surface error)");
   std::string data = "../shared/data", json_path;
   int threads = 2, repeat = 3;
+  bool speed_only = false;
   app.add_option("--data", data, "The shared data folder")->capture_default_str();
   app.add_option("--threads", threads, "Threads")->capture_default_str();
   app.add_option("--repeat", repeat, "Passes over the 7-Scenes frames for the timings")->capture_default_str();
   app.add_option("--json", json_path, "Also write the results here");
+  app.add_flag("--speed-only", speed_only, "Only the 7-Scenes timings (to bracket peers in a repeat run)");
   CLI11_PARSE(app, argc, argv);
   set_thread_count(threads);
   const fs::path root(data);
@@ -204,6 +214,7 @@ int main(int argc, char** argv) {
   timing["geometry_int16"] = speed(scenes, options_for(4.0f), repeat);
   timing["geometry_float32"] = speed(scenes, options_for(4.0f, false, volume::TsdfPrecision::kFloat32), repeat);
   timing["with_attributes"] = speed(scenes, options_for(4.0f, true), repeat);
+  if (speed_only) return write(results, json_path);
 
   const Sequence room_clean = load("room_clean", root / "synth-room");
   const Sequence room_noisy = load("room_noisy", root / "synth-room", "depth_noisy");
@@ -236,8 +247,5 @@ int main(int argc, char** argv) {
       storage[sequence->name + (precision == volume::TsdfPrecision::kInt16 ? "_int16" : "_float32")] =
           surface_error(run.mesh, room_clean, 0.01f);
     }
-  const std::string text = results.dump(1);
-  std::cout << text << "\n";
-  if (!json_path.empty()) std::ofstream(json_path) << text << "\n";
-  return 0;
+  return write(results, json_path);
 }

@@ -1,15 +1,16 @@
 #!/bin/sh
 # Runs the reconstruction benchmark beside its peers in one go, then tabulates medians, ratios
 # and bytes per voxel (bench/RESULTS.md, issue 4):
-#   ours    build/dev/bench/reconstruction_bench (7-Scenes timings, ATE, surface error)
+#   ours    BUILD_DIR/bench/reconstruction_bench (7-Scenes timings, ATE, surface error)
 #   Open3D  ../shared/tools/peers/open3d_tsdf.py (ScalableTSDFVolume, VoxelBlockGrid) and
 #           bench/open3d_odometry.py (RGB-D odometry ATE), Debian python3-open3d
 #   OpenCV  ../shared/tools/peers/cvvolume_bench.cpp (rgbd kinfu::Volume dense and hash, ICPOdometry)
 #
 #   bench/run_reconstruction_bench.sh [BUILD_DIR] [OUT_DIR]     (from the repository root)
+# BUILD_DIR defaults to build/release (cmake --preset release -DINTRINSIC_BUILD_BENCH=ON).
 # Environment: DATA (default ../shared/data), PEERS (../shared/tools/peers), THREADS (2).
 set -eu
-BUILD=${1:-build/dev}
+BUILD=${1:-build/release}
 OUT=${2:-$BUILD/bench/reconstruction}
 DATA=${DATA:-../shared/data}
 PEERS=${PEERS:-../shared/tools/peers}
