@@ -2,9 +2,6 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
-#include <cstdlib>
-#include <fstream>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -18,18 +15,6 @@ namespace intrinsic::tracking {
 namespace {
 
 using nlohmann::json;
-
-struct ToolRun {
-  int status = 0;
-  std::string err;
-};
-
-std::string read_file(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 // The pan of the reconstruction test: 1 cm and 0.6 degrees a frame.
 Rigid3f trajectory(int k) {
@@ -66,15 +51,9 @@ class IntrinsicRgbdTool : public ::testing::Test {
   }
   static void TearDownTestSuite() { delete sequence_; }
 
-  ToolRun run(const std::string& arguments) const {
+  test::ToolRun run(const std::string& arguments) const {
     // Surfaces up to 2.5 m keep the runs short.
-    const std::string command = std::string(INTRINSIC_RGBD_TOOL) + " " + sequence_->path().string() +
-                                " --depth-max 2.5 " + arguments + " > /dev/null 2> " + (output_ / "stderr").string();
-    std::filesystem::create_directories(output_.path());
-    ToolRun result;
-    result.status = std::system(command.c_str());
-    result.err = read_file(output_ / "stderr");
-    return result;
+    return test::run_tool(INTRINSIC_RGBD_TOOL, sequence_->path().string() + " --depth-max 2.5 " + arguments, output_);
   }
 
   static test::TempDir* sequence_;
@@ -84,7 +63,7 @@ class IntrinsicRgbdTool : public ::testing::Test {
 test::TempDir* IntrinsicRgbdTool::sequence_ = nullptr;
 
 TEST_F(IntrinsicRgbdTool, TracksFusesAndWritesTheOutputs) {
-  const ToolRun result = run("-o " + (output_ / "out").string() + " --reconstruct-only --threads 2");
+  const test::ToolRun result = run("-o " + (output_ / "out").string() + " --reconstruct-only --threads 2");
   ASSERT_EQ(result.status, 0) << result.err;
   // The trajectory follows the ground truth (the first frame is placed at its pose).
   const std::vector<TumPose> poses = io::read_tum_trajectory(output_ / "out" / "trajectory.txt");
@@ -101,7 +80,7 @@ TEST_F(IntrinsicRgbdTool, TracksFusesAndWritesTheOutputs) {
   std::size_t near = 0;
   for (const Eigen::Vector3f& p : mesh.positions) near += scene.distance(p) < 0.005f;
   EXPECT_GT(static_cast<double>(near), 0.99 * static_cast<double>(mesh.positions.size()));
-  const json report = json::parse(read_file(output_ / "out" / "report.json"));
+  const json report = json::parse(test::read_text(output_ / "out" / "report.json"));
   EXPECT_EQ(report["frames"], kFrames);
   EXPECT_EQ(report["tracking_failures"], 0);
   EXPECT_EQ(report["bytes_per_voxel"], 3);
@@ -113,21 +92,21 @@ TEST_F(IntrinsicRgbdTool, TracksFusesAndWritesTheOutputs) {
 }
 
 TEST_F(IntrinsicRgbdTool, GroundTruthPosesAndFrameRange) {
-  const ToolRun result = run("-o " + (output_ / "gt").string() + " --reconstruct-only --poses groundtruth --frames 1:3");
+  const test::ToolRun result = run("-o " + (output_ / "gt").string() + " --reconstruct-only --poses groundtruth --frames 1:3");
   ASSERT_EQ(result.status, 0) << result.err;
   const std::vector<TumPose> poses = io::read_tum_trajectory(output_ / "gt" / "trajectory.txt");
   ASSERT_EQ(poses.size(), 2u);
   EXPECT_TRUE(to_rigid(poses[0]).isApprox(trajectory(1).cast<double>(), 1e-6));
-  const json report = json::parse(read_file(output_ / "gt" / "report.json"));
+  const json report = json::parse(test::read_text(output_ / "gt" / "report.json"));
   EXPECT_EQ(report["poses"], "groundtruth");
   EXPECT_EQ(report["median_ms"]["icp"], 0.0);
 }
 
 TEST_F(IntrinsicRgbdTool, WarnsWhenTheVolumeIsFull) {
-  const ToolRun result = run("-o " + (output_ / "full").string() + " --reconstruct-only --max-blocks 20 --frames 0:2");
+  const test::ToolRun result = run("-o " + (output_ / "full").string() + " --reconstruct-only --max-blocks 20 --frames 0:2");
   ASSERT_EQ(result.status, 0) << result.err;
   EXPECT_NE(result.err.find("warning: the volume is full"), std::string::npos) << result.err;
-  const json report = json::parse(read_file(output_ / "full" / "report.json"));
+  const json report = json::parse(test::read_text(output_ / "full" / "report.json"));
   EXPECT_EQ(report["capacity_reached"], true);
   EXPECT_EQ(report["blocks"], 20);
   EXPECT_GT(report["dropped_blocks"].get<int>(), 0);
@@ -136,10 +115,10 @@ TEST_F(IntrinsicRgbdTool, WarnsWhenTheVolumeIsFull) {
 TEST_F(IntrinsicRgbdTool, MemoryBoundCapsTheVolume) {
   // Geometry only: a block costs 512 voxels x 3 bytes + 16 bytes of coordinates and stamp + at
   // most 4 hash slots of 16 bytes = 1616 bytes, so 32.5 kB hold 20 blocks.
-  const ToolRun result = run("-o " + (output_ / "mb").string() + " --reconstruct-only --max-memory 0.0325 --frames 0:2");
+  const test::ToolRun result = run("-o " + (output_ / "mb").string() + " --reconstruct-only --max-memory 0.0325 --frames 0:2");
   ASSERT_EQ(result.status, 0) << result.err;
   EXPECT_NE(result.err.find("warning: the volume is full"), std::string::npos) << result.err;
-  const json report = json::parse(read_file(output_ / "mb" / "report.json"));
+  const json report = json::parse(test::read_text(output_ / "mb" / "report.json"));
   EXPECT_EQ(report["capacity_reached"], true);
   EXPECT_EQ(report["blocks"], 20);
   EXPECT_LE(report["bytes"].get<double>(), 32500.0);
@@ -147,7 +126,7 @@ TEST_F(IntrinsicRgbdTool, MemoryBoundCapsTheVolume) {
 
 TEST_F(IntrinsicRgbdTool, ErrorsNameTheProblem) {
   // (Each run pays the tool's start-up, about a second, so only two.)
-  ToolRun result = run("-o " + (output_ / "a").string());
+  test::ToolRun result = run("-o " + (output_ / "a").string());
   EXPECT_NE(result.status, 0);
   EXPECT_NE(result.err.find("error: "), std::string::npos);
   EXPECT_NE(result.err.find("--reconstruct-only"), std::string::npos);
