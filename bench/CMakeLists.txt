@@ -23,3 +23,10 @@ intrinsic_set_warnings(bench_synth_render)
 add_executable(bench_collection collection_bench.cpp)
 target_link_libraries(bench_collection PRIVATE intrinsic_collection intrinsic_solver intrinsic_eval intrinsic_synth intrinsic_io)
 intrinsic_set_warnings(bench_collection)
+
+# A plain program (ours beside the peers in bench/run_reconstruction_bench.sh), not Google Benchmark:
+# it reports medians over the frames of real and rendered sequences.
+add_executable(reconstruction_bench reconstruction_bench.cpp)
+target_link_libraries(reconstruction_bench PRIVATE intrinsic_tracking intrinsic_io CLI11::CLI11
+                                                   nlohmann_json::nlohmann_json)
+intrinsic_set_warnings(reconstruction_bench)
