@@ -119,7 +119,8 @@ int main(int argc, char** argv) {
   std::map<std::string, std::string> args = {{"--data", "../shared/data"}, {"--set", "facade"}, {"--decompose", "10"},
                                              {"--max-size", "640"}, {"--threads", "2"}, {"--footprint", "1"},
                                              {"--encoding", "srgb"}, {"--out", ""},
-                                             {"--solver", "auto"}, {"--compare-solvers", "0"}};
+                                             {"--solver", "auto"}, {"--compare-solvers", "0"},
+                                             {"--cg-tolerance", "1e-5"}, {"--coarse-spacing", "16"}, {"--baselines", "1"}};
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!args.contains(argv[i])) {
       std::fprintf(stderr, "unknown option %s\n", argv[i]);
@@ -166,6 +167,8 @@ int main(int argc, char** argv) {
       {"cholmod", collection::LinearSolverKind::kCholmod},
       {"cg", collection::LinearSolverKind::kConjugateGradient}};
   options.illumination.linear_solver.kind = kinds.at(args["--solver"]);
+  options.illumination.linear_solver.cg_tolerance = std::stod(args["--cg-tolerance"]);
+  options.illumination.linear_solver.coarse_spacing = std::stoi(args["--coarse-spacing"]);
 
   std::printf("load average before: %s\n", load_average().c_str());
   const Clock::time_point begin = Clock::now();
@@ -203,6 +206,7 @@ int main(int argc, char** argv) {
   std::vector<Method> methods;
   methods.push_back({"collection (this)", result.albedo, result.illumination, result.summary.total_seconds});
   for (const std::string name : {"single-image solver", "Color Retinex"}) {
+    if (args["--baselines"] != "1") break;
     Method m{name, {}, {}, 0.0};
     const Clock::time_point start = Clock::now();
     for (std::size_t k = 0; k < radiance.size(); ++k) {

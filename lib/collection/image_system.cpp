@@ -2,16 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "intrinsic/collection/matting_laplacian.hpp"
 #include "intrinsic/core/error.hpp"
 
 namespace intrinsic::collection::detail {
-
-namespace {
-// Pixels between the coarse-grid nodes of the iterative solver's preconditioner.
-constexpr int kCoarseSpacing = 16;
-}  // namespace
 
 Eigen::VectorXd channel_vector(const ImageF& image, int channel) {
   Eigen::VectorXd v(static_cast<Eigen::Index>(image.pixel_count()));
@@ -205,7 +201,7 @@ ImageSystem::ImageSystem(const ImageF& radiance, int slot, const CollectionTerms
     coherence.setFromTriplets(triplets.begin(), triplets.end());
     const SparseLower local = base_ + coherence;
     SparseLower mean = local + (pairs_[0] + pairs_[1] + pairs_[2]) / 3.0;
-    preconditioner_ = std::make_unique<TwoLevelPreconditioner>(mean, local, radiance, kCoarseSpacing);
+    preconditioner_ = std::make_unique<TwoLevelPreconditioner>(std::move(mean), local, radiance, options.linear_solver.coarse_spacing);
   }
 }
 

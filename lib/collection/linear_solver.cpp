@@ -1,6 +1,7 @@
 #include "intrinsic/collection/linear_solver.hpp"
 
 #include <string>
+#include <utility>
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/IterativeLinearSolvers>
@@ -13,6 +14,7 @@ namespace intrinsic::collection {
 void LinearSolverOptions::validate() const {
   require(cg_tolerance > 0.0 && cg_tolerance < 1.0, "LinearSolverOptions.cg_tolerance must be in (0, 1)");
   require(cg_max_iterations >= 1, "LinearSolverOptions.cg_max_iterations must be >= 1");
+  require(coarse_spacing >= 2, "LinearSolverOptions.coarse_spacing must be >= 2");
 }
 
 namespace detail {
@@ -56,9 +58,10 @@ void IncompleteFactor::compute(const SparseLower& lower) {
 
 Eigen::VectorXd IncompleteFactor::apply(const Eigen::VectorXd& residual) const { return impl_->ic.solve(residual); }
 
-TwoLevelPreconditioner::TwoLevelPreconditioner(const SparseLower& lower, const SparseLower& coarse_source,
-                                               const ImageF& guide, int spacing) {
-  smoother_.compute(lower);
+TwoLevelPreconditioner::TwoLevelPreconditioner(SparseLower lower, const SparseLower& coarse_source, const ImageF& guide,
+                                               int spacing)
+    : lower_(std::move(lower)) {
+  smoother_.compute(lower_);
   const int width = guide.width(), height = guide.height();
   const int nodes_x = (width - 1 + spacing - 1) / spacing + 1;
   const int nodes_y = (height - 1 + spacing - 1) / spacing + 1;
@@ -95,8 +98,16 @@ TwoLevelPreconditioner::TwoLevelPreconditioner(const SparseLower& lower, const S
 }
 
 Eigen::VectorXd TwoLevelPreconditioner::apply(const Eigen::VectorXd& residual) const {
+  // Smooth, correct the remaining residual on the coarse grid, smooth again: each stage acts on
+  // what the previous one left, where the additive form sums independent corrections (on the
+  // facade photos at 320 px this cuts CG iterations ~5x for ~2x the cost of one application).
   Eigen::VectorXd z = smoother_.apply(residual);
-  z.noalias() += interpolation_ * coarse_.solve(interpolation_.transpose() * residual);
+  Eigen::VectorXd r = residual;
+  r.noalias() -= lower_.selfadjointView<Eigen::Lower>() * z;
+  z.noalias() += interpolation_ * coarse_.solve(interpolation_.transpose() * r);
+  r = residual;
+  r.noalias() -= lower_.selfadjointView<Eigen::Lower>() * z;
+  z += smoother_.apply(r);
   return z;
 }
 

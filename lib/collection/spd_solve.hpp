@@ -48,19 +48,21 @@ class IncompleteFactor {
   std::unique_ptr<Impl> impl_;
 };
 
-// The preconditioner of the iterative solver for an image's system: incomplete Cholesky plus a
-// coarse-grid correction, M⁻¹r = IC⁻¹r + P (PᵀA'P)⁻¹ Pᵀr (additive two-level). The coarse space
-// is the matting prior's own local model: per node of a grid every `spacing` pixels, its
-// bilinear hat function times 1 and times each guide channel (S ≈ aᵀI + b locally), which holds
-// the error components incomplete Cholesky leaves (near-null-space of the matting Laplacian,
-// anchored only by the small grey term). A' (`coarse_source`) is A without its long-range pair
-// couplings, which would make the coarse matrix dense; conjugate gradients resolve those.
+// The preconditioner of the iterative solver for an image's system A: incomplete Cholesky S of
+// A (the `lower` given) plus a coarse-grid correction, applied as a symmetric two-level cycle
+// z = S⁻¹r;  z += P (PᵀA'P)⁻¹ Pᵀ(r − Az);  z += S⁻¹(r − Az). The coarse space is the matting
+// prior's own local model: per node of a grid every `spacing` pixels, its bilinear hat function
+// times 1 and times each guide channel (S ≈ aᵀI + b locally), which holds the error components
+// incomplete Cholesky leaves (near-null-space of the matting Laplacian, anchored only by the
+// small grey term). A' (`coarse_source`) is A without its long-range pair couplings, which would
+// make the coarse matrix dense; conjugate gradients resolve those.
 class TwoLevelPreconditioner {
  public:
-  TwoLevelPreconditioner(const SparseLower& lower, const SparseLower& coarse_source, const ImageF& guide, int spacing);
+  TwoLevelPreconditioner(SparseLower lower, const SparseLower& coarse_source, const ImageF& guide, int spacing);
   Eigen::VectorXd apply(const Eigen::VectorXd& residual) const;
 
  private:
+  SparseLower lower_;  // A, for the residuals between the stages
   IncompleteFactor smoother_;
   Eigen::SparseMatrix<double> interpolation_;  // fine x coarse
   CholeskyFactor coarse_;

@@ -26,6 +26,7 @@ struct LinearSolverOptions {
   std::size_t direct_max_pixels = 50'000;
   double cg_tolerance = 1e-5;  // on the relative residual |b − Ax| / |b|
   int cg_max_iterations = 2000;
+  int coarse_spacing = 16;  // pixels between the coarse-grid nodes of the CG preconditioner
 
   void validate() const;  // throws InvalidArgument naming the bad field
   bool direct(std::size_t pixels) const {
