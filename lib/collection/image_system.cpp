@@ -254,7 +254,13 @@ Eigen::VectorXd ImageSystem::solve(int channel, bool with_coherence, const Eigen
 ImageF ImageSystem::solve_initial() {
   ImageF illumination(width_, height_, 3);
   const Eigen::VectorXd rhs = options_.grayscale_weight * grey_;
-  for (int c = 0; c < 3; ++c) set_channel(illumination, c, solve(c, false, rhs, grey_));
+  // The channels differ only in their pair ratios, so each channel's solution is a close start
+  // for the next one's conjugate gradients (the first starts from the grey target).
+  Eigen::VectorXd s = grey_;
+  for (int c = 0; c < 3; ++c) {
+    s = solve(c, false, rhs, s);
+    set_channel(illumination, c, s);
+  }
   return illumination;
 }
 
