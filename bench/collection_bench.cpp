@@ -120,7 +120,7 @@ int main(int argc, char** argv) {
                                              {"--max-size", "640"}, {"--threads", "2"}, {"--footprint", "1"},
                                              {"--encoding", "srgb"}, {"--out", ""},
                                              {"--solver", "auto"}, {"--compare-solvers", "0"},
-                                             {"--cg-tolerance", "1e-5"}, {"--coarse-spacing", "16"}, {"--baselines", "1"}};
+                                             {"--cg-tolerance", "1e-5"}, {"--coarse-spacing", "8"}, {"--baselines", "1"}};
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!args.contains(argv[i])) {
       std::fprintf(stderr, "unknown option %s\n", argv[i]);

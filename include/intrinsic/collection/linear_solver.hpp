@@ -12,7 +12,7 @@ namespace intrinsic::collection {
 //   kConjugateGradient  conjugate gradients with one preconditioner per image, built once
 //                       from the channel-averaged matrix: incomplete Cholesky plus a coarse-grid
 //                       correction in the matting prior's local affine model (a direct factor
-//                       every 16 pixels); warm-started from the previous sweep. At photo
+//                       every coarse_spacing pixels); warm-started from the previous sweep. At photo
 //                       resolutions an exact factor fills in: the 5x5-stencil matting Laplacian
 //                       alone gives ~50M entries (~400 MB, ~3·10^10 flops) at 640x480, and the
 //                       long-range pair couplings add more, too much to keep three per photo
@@ -26,7 +26,9 @@ struct LinearSolverOptions {
   std::size_t direct_max_pixels = 50'000;
   double cg_tolerance = 1e-5;  // on the relative residual |b − Ax| / |b|
   int cg_max_iterations = 2000;
-  int coarse_spacing = 16;  // pixels between the coarse-grid nodes of the CG preconditioner
+  // Pixels between the coarse-grid nodes of the CG preconditioner (facade, 2 photos at 640 px:
+  // 16 → 2113 CG iterations, 8 → 1533, 6 → 1350 for the same time, 4 → 1153 but a slower set-up).
+  int coarse_spacing = 8;
 
   void validate() const;  // throws InvalidArgument naming the bad field
   bool direct(std::size_t pixels) const {
