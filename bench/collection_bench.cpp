@@ -5,6 +5,7 @@
 //   bench_collection [--data DIR] [--set facade|synth] [--decompose N] [--max-size 640]
 //                    [--threads 2] [--footprint R] [--encoding srgb|gamma2.2] [--out DIR]
 //                    [--solver auto|cholmod|cg] [--compare-solvers 0|1]
+//                    [--cg-tolerance 1e-5] [--coarse-spacing 8] [--baselines 0|1]
 //
 // facade: ../shared/data/synth-facade (path-traced, real-COLMAP sparse model in sparse/0); the
 //   first N of its ground-truth views are decomposed, every photo is used for the ratios.
@@ -18,6 +19,8 @@
 // --compare-solvers 1: solves the illumination systems of the same points and pairs again with
 //   CHOLMOD and with preconditioned CG, and prints the time of each, the peak memory after each
 //   and the largest difference between the two illuminations (relative to the largest value).
+// --cg-tolerance, --coarse-spacing: LinearSolverOptions of the collection method, to measure
+//   their effect; --baselines 0 leaves out the single-image solver and Color Retinex rows.
 #include <sys/resource.h>
 
 #include <chrono>
