@@ -2,16 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "intrinsic/collection/matting_laplacian.hpp"
 #include "intrinsic/core/error.hpp"
 
 namespace intrinsic::collection::detail {
-
-namespace {
-// Pixels between the coarse-grid nodes of the iterative solver's preconditioner.
-constexpr int kCoarseSpacing = 16;
-}  // namespace
 
 Eigen::VectorXd channel_vector(const ImageF& image, int channel) {
   Eigen::VectorXd v(static_cast<Eigen::Index>(image.pixel_count()));
@@ -205,7 +201,7 @@ ImageSystem::ImageSystem(const ImageF& radiance, int slot, const CollectionTerms
     coherence.setFromTriplets(triplets.begin(), triplets.end());
     const SparseLower local = base_ + coherence;
     SparseLower mean = local + (pairs_[0] + pairs_[1] + pairs_[2]) / 3.0;
-    preconditioner_ = std::make_unique<TwoLevelPreconditioner>(mean, local, radiance, kCoarseSpacing);
+    preconditioner_ = std::make_unique<TwoLevelPreconditioner>(std::move(mean), local, radiance, options.linear_solver.coarse_spacing);
   }
 }
 
@@ -258,7 +254,13 @@ Eigen::VectorXd ImageSystem::solve(int channel, bool with_coherence, const Eigen
 ImageF ImageSystem::solve_initial() {
   ImageF illumination(width_, height_, 3);
   const Eigen::VectorXd rhs = options_.grayscale_weight * grey_;
-  for (int c = 0; c < 3; ++c) set_channel(illumination, c, solve(c, false, rhs, grey_));
+  // The channels differ only in their pair ratios, so each channel's solution is a close start
+  // for the next one's conjugate gradients (the first starts from the grey target).
+  Eigen::VectorXd s = grey_;
+  for (int c = 0; c < 3; ++c) {
+    s = solve(c, false, rhs, s);
+    set_channel(illumination, c, s);
+  }
   return illumination;
 }
 
