@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/eval/decomposition_errors.hpp"
 #include "intrinsic/io/image_io.hpp"
@@ -114,16 +115,6 @@ bool set_option(const std::string& key, const std::string& value, solver::Intrin
   return true;
 }
 
-std::vector<std::string> split(const std::string& text) {
-  std::vector<std::string> parts;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const std::size_t comma = std::min(text.find(',', start), text.size());
-    if (comma > start) parts.push_back(text.substr(start, comma - start));
-    start = comma + 1;
-  }
-  return parts;
-}
 
 }  // namespace
 
@@ -137,8 +128,8 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--data" && i + 1 < argc) data = argv[++i];
-    else if (arg == "--sets" && i + 1 < argc) sets = split(argv[++i]);
-    else if (arg == "--methods" && i + 1 < argc) methods = split(argv[++i]);
+    else if (arg == "--sets" && i + 1 < argc) sets = split_commas(argv[++i]);
+    else if (arg == "--methods" && i + 1 < argc) methods = split_commas(argv[++i]);
     else if (arg == "--threads" && i + 1 < argc) set_thread_count(std::atoi(argv[++i]));
     else if (arg == "--verbose") verbose = true;
     else if (arg == "--split" && i + 1 < argc) subset = argv[++i];

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/core/pyramid.hpp"
 #include "intrinsic/io/image_io.hpp"
@@ -27,16 +28,6 @@ double median(std::vector<double> values) {
   return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
-std::vector<std::string> split(const std::string& text) {
-  std::vector<std::string> parts;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const std::size_t comma = std::min(text.find(',', start), text.size());
-    if (comma > start) parts.push_back(text.substr(start, comma - start));
-    start = comma + 1;
-  }
-  return parts;
-}
 
 struct Run {
   double median_ms = 0.0;
@@ -71,8 +62,8 @@ int main(int argc, char** argv) {
     const std::string arg = argv[i];
     if (arg == "--data" && i + 1 < argc) data = argv[++i];
     else if (arg == "--frames" && i + 1 < argc) frame_count = std::atoi(argv[++i]);
-    else if (arg == "--sizes" && i + 1 < argc) sizes = split(argv[++i]);
-    else if (arg == "--threads" && i + 1 < argc) threads = split(argv[++i]);
+    else if (arg == "--sizes" && i + 1 < argc) sizes = split_commas(argv[++i]);
+    else if (arg == "--threads" && i + 1 < argc) threads = split_commas(argv[++i]);
     else if (arg == "--schedules") schedules = true;
     else {
       std::fprintf(stderr, "bench_intrinsic_speed: unknown argument %s\n", arg.c_str());

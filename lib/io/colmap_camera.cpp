@@ -111,4 +111,14 @@ PinholeCamera ColmapCamera::pinhole() const {
   return camera;
 }
 
+ColmapCamera ColmapCamera::from_pinhole(std::uint32_t id, const PinholeCamera& camera) {
+  ColmapCamera colmap;
+  colmap.id = id;
+  colmap.model = ColmapCameraModel::kPinhole;
+  colmap.width = camera.width;
+  colmap.height = camera.height;
+  colmap.params = {camera.fx, camera.fy, camera.cx + kColmapPixelOffset, camera.cy + kColmapPixelOffset};
+  return colmap;
+}
+
 }  // namespace intrinsic::io

@@ -103,13 +103,7 @@ io::ColmapModel make_colmap_model(const Scene& scene, const PinholeCamera& camer
   });
 
   io::ColmapModel model;
-  io::ColmapCamera colmap_camera;
-  colmap_camera.id = 1;
-  colmap_camera.model = io::ColmapCameraModel::kPinhole;
-  colmap_camera.width = camera.width;
-  colmap_camera.height = camera.height;
-  colmap_camera.params = {camera.fx, camera.fy, camera.cx + io::kColmapPixelOffset, camera.cy + io::kColmapPixelOffset};
-  model.cameras[1] = colmap_camera;
+  model.cameras[1] = io::ColmapCamera::from_pinhole(1, camera);
   for (int view = 0; view < n; ++view) {
     io::ColmapImage image;
     image.id = static_cast<std::uint32_t>(view + 1);

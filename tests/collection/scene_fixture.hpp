@@ -219,13 +219,7 @@ inline RenderedCollection render_collection(const CollectionSpec& spec) {
 inline io::ColmapModel colmap_model(const RenderedCollection& rendered) {
   io::ColmapModel model;
   const PinholeCamera& camera = rendered.photos.front().camera;
-  io::ColmapCamera colmap_camera;
-  colmap_camera.id = 1;
-  colmap_camera.model = io::ColmapCameraModel::kPinhole;
-  colmap_camera.width = camera.width;
-  colmap_camera.height = camera.height;
-  colmap_camera.params = {camera.fx, camera.fy, camera.cx + io::kColmapPixelOffset, camera.cy + io::kColmapPixelOffset};
-  model.cameras[1] = colmap_camera;
+  model.cameras[1] = io::ColmapCamera::from_pinhole(1, camera);
   for (const CollectionPhoto& photo : rendered.photos) {
     io::ColmapImage image;
     image.id = photo.image_id;

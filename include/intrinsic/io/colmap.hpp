@@ -53,6 +53,8 @@ struct ColmapCamera {
   bool has_distortion() const;  // a distortion parameter is non-zero
   // The same camera without distortion, in this library's pixel convention.
   PinholeCamera pinhole() const;
+  // A PINHOLE camera in COLMAP's pixel convention from one in this library's (pinhole()'s inverse).
+  static ColmapCamera from_pinhole(std::uint32_t id, const PinholeCamera& camera);
 };
 
 struct ColmapPoint2D {
