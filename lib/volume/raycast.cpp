@@ -1,8 +1,11 @@
 #include "intrinsic/volume/raycast.hpp"
 
+#include <array>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 
@@ -13,10 +16,11 @@
 namespace intrinsic::volume {
 namespace {
 
-// Per pixel, the camera-z interval where a ray can meet the surface: the union of the
-// projections of each block's surface band, the box around its voxels with |tsdf| < 1 (observed
-// and not truncated; a first crossing lies inside such a box). Rays start there rather than at
-// the camera, mostly a few centimetres before their hit.
+// Per pixel, the camera-z interval where a ray can meet the surface. A hit lies in a surface
+// cell: 8 observed voxel centres around it with both signs among them (the trilinear field
+// has no other zeros). Each block's surface cells are boxed per octant (4x4x4 cells), and the
+// boxes' projections rasterised; rays start at the nearest box over their pixel, mostly less
+// than a voxel before their hit.
 class RangeImage {
  public:
   template <typename T>
@@ -25,18 +29,21 @@ class RangeImage {
       : width_(camera.width),
         near_(static_cast<std::size_t>(camera.width) * camera.height, std::numeric_limits<float>::infinity()),
         far_(near_.size(), 0.0f) {
-    // The blocks' projected bounding rectangles, then rasterised by bands of rows, each band by
+    // The boxes' projected bounding rectangles, then rasterised by bands of rows, each band by
     // one task, so that no two tasks write the same pixel.
-    std::vector<Footprint> footprints(static_cast<std::size_t>(volume.block_count()));
+    std::vector<Footprint> footprints(static_cast<std::size_t>(volume.block_count()) * kOctants);
     parallel_for(volume.block_count(), [&](std::int64_t first, std::int64_t last) {
       for (std::int64_t b = first; b < last; ++b) {
-        Eigen::Vector3i low, high;
-        if (!surface_band(view, b, low, high)) continue;
-        const Eigen::Vector3i voxel = volume.block_coordinates(b) * kBlockSide + low;
-        // Voxel centres of the band, widened by half a voxel on each side.
-        footprints[static_cast<std::size_t>(b)] =
-            project(voxel.cast<float>() * volume.voxel_size(), (high - low + Eigen::Vector3i::Ones()).cast<float>() * volume.voxel_size(),
-                    camera, camera_from_world, options);
+        const std::array<CellBox, kOctants> boxes = surface_cells(view, volume, b);
+        for (int o = 0; o < kOctants; ++o) {
+          const CellBox& box = boxes[static_cast<std::size_t>(o)];
+          if (box.high.x() < 0) continue;
+          // Cell (x, y, z) spans the voxel centres (x, y, z) + 0.5 to + 1.5.
+          const Eigen::Vector3f low = (volume.block_coordinates(b) * kBlockSide + box.low).cast<float>().array() + 0.5f;
+          footprints[static_cast<std::size_t>(b * kOctants + o)] =
+              project(low * volume.voxel_size(), (box.high - box.low + Eigen::Vector3i::Ones()).cast<float>() * volume.voxel_size(),
+                      camera, camera_from_world, options);
+        }
       }
     });
     constexpr int kBand = 16;
@@ -60,34 +67,95 @@ class RangeImage {
         1);
   }
 
-  // The interval for pixel (x, y); empty (near > far) when no block projects there.
+  // The interval for pixel (x, y); empty (near > far) when no box projects there.
   std::pair<float, float> range(int x, int y) const {
     const auto i = static_cast<std::size_t>(y) * width_ + static_cast<std::size_t>(x);
     return {near_[i], far_[i]};
   }
 
  private:
+  static constexpr int kBoxSide = 4;  // cells per side of a box
+  static constexpr int kBoxesPerSide = kBlockSide / kBoxSide;
+  static constexpr int kOctants = kBoxesPerSide * kBoxesPerSide * kBoxesPerSide;
+  static constexpr int kPadded = kBlockSide + 1;  // a block's voxels and the first layer of its + neighbours
+
   struct Footprint {
     int x0 = 0, x1 = -1, y0 = 0, y1 = -1;  // pixel rectangle, empty when x0 > x1
     float z_min = 0.0f, z_max = 0.0f;
   };
+  // Cells by their first (lowest) corner in block-local coordinates; empty when high.x() < 0.
+  struct CellBox {
+    Eigen::Vector3i low = Eigen::Vector3i::Constant(kBlockSide);
+    Eigen::Vector3i high = Eigen::Vector3i::Constant(-1);
+  };
 
-  // The local voxel box [low, high] of a block's voxels with |tsdf| < 1; false if there are none.
+  // The boxes of block b's surface cells, one per octant (octant bit a set = upper half on axis a).
+  // The cells on the block's + faces have corners in the neighbouring blocks.
   template <typename T>
-  static bool surface_band(const detail::GridView<T>& view, std::int64_t block, Eigen::Vector3i& low,
-                           Eigen::Vector3i& high) {
-    low = Eigen::Vector3i::Constant(kBlockSide);
-    high = Eigen::Vector3i::Constant(-1);
-    const T* tsdf = view.tsdf + block * kBlockVoxels;
-    const T limit = detail::encode<T>(1.0f);
-    for (int i = 0; i < kBlockVoxels; ++i) {
-      const T v = tsdf[i];
-      if (v == detail::kUnobserved<T> || v >= limit || v <= -limit) continue;
-      const Eigen::Vector3i local(i & 7, (i >> 3) & 7, i >> 6);
-      low = low.cwiseMin(local);
-      high = high.cwiseMax(local);
-    }
-    return high.x() >= 0;
+  static std::array<CellBox, kOctants> surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume,
+                                                     std::int64_t b) {
+    std::array<std::int64_t, 8> blocks{};  // this block and its + neighbours, by corner_offset
+    for (int c = 0; c < 8; ++c)
+      blocks[static_cast<std::size_t>(c)] =
+          c == 0 ? b : volume.find_block(volume.block_coordinates(b) + detail::corner_offset(c));
+    // Voxel class: bit 0 observed with tsdf > 0, bit 1 observed with tsdf <= 0.
+    auto classify = [&](std::size_t i) -> std::uint8_t {
+      return detail::observed(view, i) ? (view.tsdf[i] > T{} ? 1 : 2) : 0;
+    };
+    // Bit x of row (y, z): the class bits of voxel (x, y, z).
+    std::array<std::uint16_t, kPadded * kPadded> positive{}, negative{};
+    // This block's rows, 8 voxels at a time: one class byte each, their bits gathered by a
+    // multiplication (bit i of the top byte collects byte i's low bit).
+    constexpr std::uint64_t kLowBits = 0x0101010101010101ull, kGather = 0x0102040810204080ull;
+    for (int z = 0; z < kBlockSide; ++z)
+      for (int y = 0; y < kBlockSide; ++y) {
+        std::array<std::uint8_t, kBlockSide> classes;
+        const auto first = static_cast<std::size_t>(b * kBlockVoxels + (y + z * kBlockSide) * kBlockSide);
+        for (int x = 0; x < kBlockSide; ++x) classes[static_cast<std::size_t>(x)] = classify(first + static_cast<std::size_t>(x));
+        std::uint64_t packed;
+        std::memcpy(&packed, classes.data(), sizeof packed);
+        positive[static_cast<std::size_t>(z * kPadded + y)] = static_cast<std::uint16_t>(((packed & kLowBits) * kGather) >> 56);
+        negative[static_cast<std::size_t>(z * kPadded + y)] = static_cast<std::uint16_t>((((packed >> 1) & kLowBits) * kGather) >> 56);
+      }
+    // The first layer of the + neighbours: x = 8 of every row, and the rows y = 8 and z = 8.
+    auto add_neighbour_voxel = [&](int x, int y, int z) {
+      const std::int64_t block = blocks[static_cast<std::size_t>((x >> 3) | ((y >> 3) << 1) | ((z >> 3) << 2))];
+      if (block < 0) return;
+      const std::uint8_t c = classify(static_cast<std::size_t>(block * kBlockVoxels + TsdfVolume::local_index({x, y, z})));
+      positive[static_cast<std::size_t>(z * kPadded + y)] |= static_cast<std::uint16_t>((c & 1u) << x);
+      negative[static_cast<std::size_t>(z * kPadded + y)] |= static_cast<std::uint16_t>((c >> 1) << x);
+    };
+    for (int z = 0; z < kPadded; ++z)
+      for (int y = 0; y < kPadded; ++y) {
+        if (y < kBlockSide && z < kBlockSide) {
+          add_neighbour_voxel(kBlockSide, y, z);
+          continue;
+        }
+        for (int x = 0; x < kPadded; ++x) add_neighbour_voxel(x, y, z);
+      }
+    std::array<CellBox, kOctants> boxes;
+    for (int z = 0; z < kBlockSide; ++z)
+      for (int y = 0; y < kBlockSide; ++y) {
+        // The 4 rows holding the corners of the cells (·, y, z); a cell's corners are bits x, x+1.
+        unsigned all_observed = 0xFF, any_positive = 0, any_negative = 0;
+        for (int r = 0; r < 4; ++r) {
+          const auto row = static_cast<std::size_t>((z + (r >> 1)) * kPadded + y + (r & 1));
+          const unsigned pos = positive[row], neg = negative[row], obs = pos | neg;
+          all_observed &= obs & (obs >> 1);
+          any_positive |= pos | (pos >> 1);
+          any_negative |= neg | (neg >> 1);
+        }
+        const unsigned cells = all_observed & any_positive & any_negative & 0xFFu;
+        for (int part = 0; part < kBoxesPerSide; ++part) {
+          const unsigned bits = (cells >> (kBoxSide * part)) & ((1u << kBoxSide) - 1u);
+          if (!bits) continue;
+          CellBox& box = boxes[static_cast<std::size_t>(part + kBoxesPerSide * (y / kBoxSide + kBoxesPerSide * (z / kBoxSide)))];
+          const int x_low = kBoxSide * part + std::countr_zero(bits), x_high = kBoxSide * part + 31 - std::countl_zero(bits);
+          box.low = box.low.cwiseMin(Eigen::Vector3i(x_low, y, z));
+          box.high = box.high.cwiseMax(Eigen::Vector3i(x_high, y, z));
+        }
+      }
+    return boxes;
   }
 
   // The footprint of the box [origin, origin + size] (metres, world).
@@ -133,73 +201,121 @@ class RangeImage {
   std::vector<float> near_, far_;
 };
 
-struct Ray {
+// One pixel's ray, marched a step at a time. Each step's voxel load depends on the previous
+// step's value, so a lone ray waits on memory at every step; a thread keeps several rays in
+// flight and advances them in turn, letting their loads overlap.
+struct RayMarch {
   Eigen::Vector3f origin;     // in voxel units
   Eigen::Vector3f direction;  // in voxel units per metre of camera z
+  float z = 0.0f, z_end = 0.0f;
+  float voxel_step = 0.0f;  // camera z per voxel along the ray
+  float previous_z = 0.0f, previous_tsdf = 0.0f;
+  bool have_previous = false;
+  float tsdf = 0.0f;  // at z, once the march has crossed the surface
+  int x = 0, y = 0;
 };
 
-// Marches one ray; on a hit fills z (camera depth) and the cell at the surface point.
+enum class Step { kMarching, kCrossed, kMissed };
+
+// Advances the march by one sample: past an unallocated block, by a voxel through unobserved
+// ones, else by a fraction of the TSDF distance; stops at the first + to - crossing.
 template <typename T>
-bool march(const detail::GridView<T>& view, detail::BlockCache& cache, const Ray& ray, float z_begin,
-           float z_end, float truncation_voxels, float step_fraction, float& z_hit, detail::Cell& cell) {
-  const float voxel_step = 1.0f / ray.direction.norm();  // camera z per voxel along the ray
-  float z = z_begin, previous_z = 0.0f, previous_tsdf = 0.0f;
-  bool have_previous = false;
-  while (z <= z_end) {
-    const Eigen::Vector3f q = ray.origin + z * ray.direction;
-    const Eigen::Vector3i voxel = detail::floor_vector(q);
-    const Eigen::Vector3i block = TsdfVolume::block_of(voxel);
-    const std::int64_t block_index = cache.find(*view.hash, block);
-    if (block_index < 0) {
-      // Skip to where the ray leaves this unallocated block.
-      float exit = std::numeric_limits<float>::infinity();
-      for (int a = 0; a < 3; ++a) {
-        if (ray.direction[a] == 0.0f) continue;
-        const float face = static_cast<float>((block[a] + (ray.direction[a] > 0.0f ? 1 : 0)) * kBlockSide);
-        exit = std::min(exit, (face - q[a]) / ray.direction[a]);
-      }
-      z += std::max(exit, 0.0f) + 1e-3f * voxel_step;
-      have_previous = false;
-      continue;
+Step advance(const detail::GridView<T>& view, detail::BlockCache& cache, RayMarch& m, float truncation_voxels,
+             float step_fraction) {
+  if (!(m.z <= m.z_end)) return Step::kMissed;
+  const Eigen::Vector3f q = m.origin + m.z * m.direction;
+  const Eigen::Vector3i voxel = detail::floor_vector(q);
+  const Eigen::Vector3i block = TsdfVolume::block_of(voxel);
+  const std::int64_t block_index = cache.find(*view.hash, block);
+  if (block_index < 0) {
+    // Skip to where the ray leaves this unallocated block.
+    float exit = std::numeric_limits<float>::infinity();
+    for (int a = 0; a < 3; ++a) {
+      if (m.direction[a] == 0.0f) continue;
+      const float face = static_cast<float>((block[a] + (m.direction[a] > 0.0f ? 1 : 0)) * kBlockSide);
+      exit = std::min(exit, (face - q[a]) / m.direction[a]);
     }
-    const auto i = static_cast<std::size_t>(block_index * kBlockVoxels + TsdfVolume::local_index(voxel));
-    if (!detail::observed(view, i)) {
-      z += voxel_step;
-      have_previous = false;
-      continue;
-    }
-    const float tsdf = detail::decode(view.tsdf[i]);
-    if (tsdf <= 0.0f) {
-      if (!have_previous) return false;  // entered behind a surface: seen from its back
-      // A crossing between previous_z and z: a secant estimate from the nearest-voxel values,
-      // then Newton steps along the ray on the trilinear field until it is within 1% of a
-      // voxel of zero.
-      float zc = previous_z + (z - previous_z) * previous_tsdf / (previous_tsdf - tsdf);
-      if (!detail::gather_cell(view, cache, ray.origin + zc * ray.direction, cell)) return false;
-      for (int iteration = 0;; ++iteration) {
-        const float f = detail::interpolate(cell);
-        if (std::abs(f) * truncation_voxels < 0.01f) break;
-        const float slope = detail::interpolant_gradient(cell).dot(ray.direction);
-        if (!(slope < 0.0f) || iteration == 3) return false;
-        zc -= f / slope;
-        if (!(zc > previous_z - voxel_step && zc < z + voxel_step)) return false;
-        // Still inside the same cell: only the position within it changes.
-        const Eigen::Vector3f fraction =
-            (ray.origin + zc * ray.direction).array() - 0.5f - cell.first.cast<float>().array();
-        if ((fraction.array() >= 0.0f).all() && (fraction.array() <= 1.0f).all())
-          cell.fraction = fraction;
-        else if (!detail::gather_cell(view, cache, ray.origin + zc * ray.direction, cell))
-          return false;
-      }
+    m.z += std::max(exit, 0.0f) + 1e-3f * m.voxel_step;
+    m.have_previous = false;
+    return Step::kMarching;
+  }
+  const auto i = static_cast<std::size_t>(block_index * kBlockVoxels + TsdfVolume::local_index(voxel));
+  if (!detail::observed(view, i)) {
+    m.z += m.voxel_step;
+    m.have_previous = false;
+    return Step::kMarching;
+  }
+  const float tsdf = detail::decode(view.tsdf[i]);
+  if (tsdf <= 0.0f) {
+    if (!m.have_previous) return Step::kMissed;  // entered behind a surface: seen from its back
+    m.tsdf = tsdf;
+    return Step::kCrossed;
+  }
+  m.previous_z = m.z;
+  m.previous_tsdf = tsdf;
+  m.have_previous = true;
+  m.z += std::max(1.0f, step_fraction * tsdf * truncation_voxels) * m.voxel_step;
+  return Step::kMarching;
+}
+
+// The surface point of a crossing between previous_z and z: a secant estimate from the
+// nearest-voxel values, then Newton steps along the ray on the trilinear field until it is
+// within 1% of a voxel of zero. Newton can leave the bracket where the ray grazes the surface;
+// the trilinear field is then bisected on it instead. Fills z (camera depth) and the cell at the
+// surface point.
+template <typename T>
+bool refine(const detail::GridView<T>& view, detail::BlockCache& cache, const RayMarch& m, float truncation_voxels,
+            float& z_hit, detail::Cell& cell) {
+  const float tolerance = 0.01f / truncation_voxels;  // 1% of a voxel, in TSDF units
+  auto value_at = [&](float z, float& f) {
+    if (!detail::gather_cell(view, cache, m.origin + z * m.direction, cell)) return false;
+    f = detail::interpolate(cell);
+    return true;
+  };
+  float zc = m.previous_z + (m.z - m.previous_z) * m.previous_tsdf / (m.previous_tsdf - m.tsdf);
+  float f = 0.0f;
+  if (!value_at(zc, f)) return false;
+  for (int iteration = 0; iteration < 4; ++iteration) {
+    if (std::abs(f) < tolerance) {
       z_hit = zc;
       return true;
     }
-    previous_z = z;
-    previous_tsdf = tsdf;
-    have_previous = true;
-    z += std::max(1.0f, step_fraction * tsdf * truncation_voxels) * voxel_step;
+    const float slope = detail::interpolant_gradient(cell).dot(m.direction);
+    if (!(slope < 0.0f)) break;
+    zc -= f / slope;
+    if (!(zc > m.previous_z - m.voxel_step && zc < m.z + m.voxel_step)) break;
+    // Still inside the same cell: only the position within it changes.
+    const Eigen::Vector3f fraction = (m.origin + zc * m.direction).array() - 0.5f - cell.first.cast<float>().array();
+    if ((fraction.array() >= 0.0f).all() && (fraction.array() <= 1.0f).all()) {
+      cell.fraction = fraction;
+      f = detail::interpolate(cell);
+    } else if (!value_at(zc, f)) {
+      return false;
+    }
   }
-  return false;
+  // The nearest-voxel samples bracket the crossing; the trilinear field may cross up to two
+  // voxels away from them, so the bracket's ends move out until the field's signs bracket it.
+  float front = m.previous_z, back = m.z;
+  for (int moves = 0;; ++moves, back += m.voxel_step) {
+    if (!value_at(back, f)) return false;
+    if (f <= 0.0f) break;
+    if (moves == 2) return false;
+    front = back;
+  }
+  for (int moves = 0;; ++moves, front -= m.voxel_step) {
+    if (!value_at(front, f)) return false;
+    if (f > 0.0f) break;
+    if (moves == 2) return false;
+    back = front;
+  }
+  while (back - front > 0.01f * m.voxel_step) {
+    zc = 0.5f * (front + back);
+    if (!value_at(zc, f)) return false;
+    if (std::abs(f) < tolerance) break;
+    (f > 0.0f ? front : back) = zc;
+  }
+  z_hit = zc;
+  return true;
 }
 
 template <typename T>
@@ -209,49 +325,80 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
   const RangeImage ranges(view, volume, camera, world_from_camera.inverse(), options);
   const float inv_voxel = 1.0f / volume.voxel_size();
   const Eigen::Matrix3f rotation = world_from_camera.linear();
-  const Ray base{world_from_camera.translation() * inv_voxel, Eigen::Vector3f::Zero()};
+  const Eigen::Vector3f origin = world_from_camera.translation() * inv_voxel;
   const float truncation_voxels = volume.options().truncation * inv_voxel;
+  const float max_step_voxels = std::max(1.0f, options.step_fraction * truncation_voxels);
+  // Measured on 640x480 frames: 4 rays in flight per thread.
+  constexpr int kRaysInFlight = 8;
   return parallel_reduce(
       camera.height, std::int64_t{0},
       [&](std::int64_t first, std::int64_t last) {
-        detail::BlockCache cache;
+        std::array<RayMarch, kRaysInFlight> rays;
+        std::array<detail::BlockCache, kRaysInFlight> caches;
         detail::Cell cell;
         std::int64_t hits = 0;
-        for (auto y = static_cast<int>(first); y < last; ++y)
-          for (int x = 0; x < camera.width; ++x) {
-            // Every output pixel is written, hit or not, so buffers can be reused uncleared.
-            float* depth = &out.depth(x, y);
-            Eigen::Map<Eigen::Vector3f> vertex(out.vertices.pixel(x, y)), normal(out.normals.pixel(x, y));
-            *depth = 0.0f;
-            vertex.setZero();
-            normal.setZero();
+        const std::int64_t pixel_end = last * camera.width;
+        std::int64_t next_pixel = first * camera.width;
+        // Starts the next pixel with a non-empty range on `ray`; false when none is left. Every
+        // output pixel is written, hit or not, so buffers can be reused uncleared.
+        auto start = [&](RayMarch& ray) {
+          while (next_pixel < pixel_end) {
+            const auto x = static_cast<int>(next_pixel % camera.width), y = static_cast<int>(next_pixel / camera.width);
+            ++next_pixel;
+            out.depth(x, y) = 0.0f;
+            Eigen::Map<Eigen::Vector3f>(out.vertices.pixel(x, y)).setZero();
+            Eigen::Map<Eigen::Vector3f>(out.normals.pixel(x, y)).setZero();
             if (attributes) {
               Eigen::Map<Eigen::Vector3f>(out.log_reflectance.pixel(x, y)).setZero();
               out.reflectance_weight(x, y) = 0.0f;
               out.stroke_id(x, y) = 0;
             }
-            auto [z_begin, z_end] = ranges.range(x, y);
-            z_begin = std::max(z_begin, options.min_depth);
-            z_end = std::min(z_end, options.max_depth);
-            if (!(z_begin <= z_end)) continue;
-            Ray ray = base;
+            const auto [z_near, z_far] = ranges.range(x, y);
+            if (!(z_near <= z_far)) continue;
+            ray.origin = origin;
             ray.direction = rotation * camera.ray(static_cast<float>(x), static_cast<float>(y)) * inv_voxel;
-            float z = 0.0f;
-            if (!march(view, cache, ray, z_begin, z_end, truncation_voxels, options.step_fraction, z, cell)) continue;
-            const Eigen::Vector3f gradient = detail::interpolant_gradient(cell);
-            const float norm = gradient.norm();
-            if (!(norm > 1e-6f)) continue;
-            ++hits;
-            *depth = z;
-            vertex = (ray.origin + z * ray.direction) * volume.voxel_size();
-            normal = gradient / norm;
-            if (attributes) {
-              VoxelSample sample;
-              detail::interpolate_attributes(view, cell, sample);
-              Eigen::Map<Eigen::Vector3f>(out.log_reflectance.pixel(x, y)) = sample.log_reflectance;
-              out.reflectance_weight(x, y) = sample.reflectance_weight;
-              out.stroke_id(x, y) = sample.stroke_id;
-            }
+            ray.voxel_step = 1.0f / ray.direction.norm();
+            // Start a voxel before the nearest surface cell; end a step past the farthest, where
+            // a sample behind it can still land.
+            ray.z = std::max(z_near - ray.voxel_step, options.min_depth);
+            ray.z_end = std::min(z_far + (1.0f + max_step_voxels) * ray.voxel_step, options.max_depth);
+            if (!(ray.z <= ray.z_end)) continue;
+            ray.have_previous = false;
+            ray.x = x;
+            ray.y = y;
+            return true;
+          }
+          return false;
+        };
+        auto finish = [&](const RayMarch& ray, detail::BlockCache& cache) {
+          float z = 0.0f;
+          if (!refine(view, cache, ray, truncation_voxels, z, cell)) return;
+          const Eigen::Vector3f gradient = detail::interpolant_gradient(cell);
+          const float norm = gradient.norm();
+          if (!(norm > 1e-6f)) return;
+          ++hits;
+          out.depth(ray.x, ray.y) = z;
+          Eigen::Map<Eigen::Vector3f>(out.vertices.pixel(ray.x, ray.y)) =
+              (ray.origin + z * ray.direction) * volume.voxel_size();
+          Eigen::Map<Eigen::Vector3f>(out.normals.pixel(ray.x, ray.y)) = gradient / norm;
+          if (attributes) {
+            VoxelSample sample;
+            detail::interpolate_attributes(view, cell, sample);
+            Eigen::Map<Eigen::Vector3f>(out.log_reflectance.pixel(ray.x, ray.y)) = sample.log_reflectance;
+            out.reflectance_weight(ray.x, ray.y) = sample.reflectance_weight;
+            out.stroke_id(ray.x, ray.y) = sample.stroke_id;
+          }
+        };
+        std::array<bool, kRaysInFlight> live{};
+        int live_count = 0;
+        for (int r = 0; r < kRaysInFlight; ++r) live_count += (live[r] = start(rays[r]));
+        while (live_count > 0)
+          for (int r = 0; r < kRaysInFlight; ++r) {
+            if (!live[r]) continue;
+            const Step result = advance(view, caches[r], rays[r], truncation_voxels, options.step_fraction);
+            if (result == Step::kMarching) continue;
+            if (result == Step::kCrossed) finish(rays[r], caches[r]);
+            if (!(live[r] = start(rays[r]))) --live_count;
           }
         return hits;
       },

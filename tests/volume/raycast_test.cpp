@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -111,6 +112,64 @@ TEST(Raycast, DepthOfANovelViewMatchesTheExactDepth) {
 TEST(Raycast, FloatStorageGivesTheSameSurface) {
   const TsdfVolume volume = fused_corner(VolumeOptions{.tsdf_precision = TsdfPrecision::kFloat32});
   expect_matches_exact(volume, corner_views()[1]);
+}
+
+// The first + to - crossing of the trilinear field along the pixel's ray, found by stepping a
+// tenth of a voxel from min_depth (every sample interpolated from 8 observed voxels) and
+// bisecting; 0 when the ray meets none or first meets the field behind a surface.
+float reference_depth(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3f& pose, int x, int y,
+                      const RaycastOptions& options) {
+  const Eigen::Vector3f ray = camera.ray(static_cast<float>(x), static_cast<float>(y));
+  const float step = 0.1f * volume.voxel_size() / ray.norm();  // camera z per tenth of a voxel
+  auto tsdf_at = [&](float z) { return volume.sample(pose * (z * ray)); };
+  std::optional<float> previous;
+  for (float z = options.min_depth; z <= options.max_depth; z += step) {
+    const std::optional<VoxelSample> s = tsdf_at(z);
+    if (!s) {
+      previous.reset();
+      continue;
+    }
+    if (s->tsdf <= 0.0f) {
+      if (!previous) return 0.0f;
+      float front = z - step, back = z;
+      for (int i = 0; i < 30; ++i) {
+        const float middle = 0.5f * (front + back);
+        const std::optional<VoxelSample> m = tsdf_at(middle);
+        (m && m->tsdf > 0.0f ? front : back) = middle;
+      }
+      return 0.5f * (front + back);
+    }
+    previous = s->tsdf;
+  }
+  return 0.0f;
+}
+
+TEST(Raycast, FindsTheFirstCrossingThatADenseMarchFinds) {
+  // The ray-cast starts each ray just before the nearest surface cell over its pixel and steps
+  // by the TSDF; a dense march from the near plane is the reference that nothing is skipped.
+  // Compared away from silhouettes and grazing views (there the field around the rim has
+  // unobserved corners, and whether a ray ends at the rim or goes on to the wall behind is a
+  // matter of policy, not of skipping).
+  const AnalyticScene scene = corner_scene();
+  const TsdfVolume volume = fused_corner();
+  const PinholeCamera camera = test::small_camera();
+  const RaycastOptions options;
+  for (const Rigid3f& pose : {corner_views()[0], test::look_at({0.6f, -0.9f, 1.1f}, {-0.35f, 0.3f, 0.25f})}) {
+    const RaycastResult cast = raycast(volume, camera, pose, options);
+    ImageF depth, vertices, normals;
+    scene.render_maps(camera, pose, depth, vertices, normals);
+    int compared = 0, disagreements = 0;
+    for (const auto& [x, y] : comparable_pixels(depth, normals, camera, pose)) {
+      if (x % 5 != 0 || y % 5 != 0) continue;
+      const float expected = reference_depth(volume, camera, pose, x, y, options);
+      const float found = cast.depth(x, y);
+      ++compared;
+      if ((expected > 0.0f) != (found > 0.0f) || std::abs(found - expected) > 0.02f * volume.voxel_size())
+        ++disagreements;
+    }
+    ASSERT_GT(compared, 1000);
+    EXPECT_EQ(disagreements, 0) << " of " << compared;
+  }
 }
 
 TEST(Raycast, RangeLimitsTheSearch) {
