@@ -61,17 +61,6 @@ struct System {
   double squared_residuals = 0.0;
   std::int64_t inliers = 0, outliers = 0, unmatched = 0, valid = 0;
 
-  void add(const Eigen::Vector3f& point, const Eigen::Vector3f& model_point, const Eigen::Vector3f& model_normal) {
-    const float r = model_normal.dot(point - model_point);
-    const Eigen::Vector3f c = point.cross(model_normal);
-    const double j[6] = {c.x(), c.y(), c.z(), model_normal.x(), model_normal.y(), model_normal.z()};
-    for (int a = 0, k = 0; a < 6; ++a) {
-      for (int b = a; b < 6; ++b, ++k) jtj[k] += j[a] * j[b];
-      jtr[a] += j[a] * r;
-    }
-    squared_residuals += static_cast<double>(r) * r;
-    ++inliers;
-  }
   System& operator+=(const System& o) {
     for (int k = 0; k < 21; ++k) jtj[k] += o.jtj[k];
     for (int k = 0; k < 6; ++k) jtr[k] += o.jtr[k];
@@ -84,10 +73,54 @@ struct System {
   }
 };
 
+// One image row's inlier sums in single precision — the Jacobian padded to 8 entries so that
+// the outer products vectorise — folded into a System after the row, so that single-precision
+// rounding accumulates over one row's terms only. Without normal equations (statistics only)
+// it sums just the residuals.
+class RowSums {
+ public:
+  explicit RowSums(bool normal_equations) : normal_equations_(normal_equations) {}
+
+  void add(const Eigen::Vector3f& point, const Eigen::Vector3f& model_point, const Eigen::Vector3f& model_normal) {
+    const float r = model_normal.dot(point - model_point);
+    squared_ += r * r;
+    ++count_;
+    if (!normal_equations_) return;
+    Eigen::Matrix<float, 8, 1> j;
+    j << point.cross(model_normal), model_normal, 0.0f, 0.0f;
+    jtj_.noalias() += j * j.transpose();
+    jtr_.noalias() += j * r;
+  }
+
+  void fold_into(System& system) {
+    if (normal_equations_) {
+      for (int a = 0, k = 0; a < 6; ++a) {
+        for (int b = a; b < 6; ++b, ++k) system.jtj[k] += jtj_(a, b);
+        system.jtr[a] += jtr_(a);
+      }
+      jtj_.setZero();
+      jtr_.setZero();
+    }
+    system.squared_residuals += squared_;
+    system.inliers += count_;
+    squared_ = 0.0f;
+    count_ = 0;
+  }
+
+ private:
+  bool normal_equations_;
+  Eigen::Matrix<float, 8, 8> jtj_ = Eigen::Matrix<float, 8, 8>::Zero();
+  Eigen::Matrix<float, 8, 1> jtr_ = Eigen::Matrix<float, 8, 1>::Zero();
+  float squared_ = 0.0f;
+  std::int64_t count_ = 0;
+};
+
 // Associates every usable source pixel of a pyramid level at the pose (rotation, translation)
-// and accumulates the inliers; with a mask, marks the rejected pixels as foreground.
+// and accumulates the inliers (their normal equations unless only the statistics are wanted);
+// with a mask, marks the rejected pixels as foreground.
 System accumulate(const detail::SourcePyramid& source, int level, const Model& model, const Thresholds& limits,
-                  const Eigen::Matrix3f& rotation, const Eigen::Vector3f& translation, ImageU8* mask) {
+                  const Eigen::Matrix3f& rotation, const Eigen::Vector3f& translation, bool normal_equations,
+                  ImageU8* mask) {
   const ImageF& depth = source.depth(level);
   const PinholeCamera& camera = source.camera(level);
   const float inv_fx = 1.0f / camera.fx, inv_fy = 1.0f / camera.fy;
@@ -96,6 +129,7 @@ System accumulate(const detail::SourcePyramid& source, int level, const Model& m
       depth.height(), System{},
       [&](std::int64_t first, std::int64_t last) {
         System part;
+        RowSums row_sums(normal_equations);
         Eigen::Vector3f model_point, model_normal;
         for (auto y = static_cast<int>(first); y < last; ++y) {
           const float* row = depth.row(y);
@@ -118,10 +152,11 @@ System accumulate(const detail::SourcePyramid& source, int level, const Model& m
                 if (mask) (*mask)(x, y) = kForeground;
                 break;
               case Pair::kInlier:
-                part.add(point, model_point, model_normal);
+                row_sums.add(point, model_point, model_normal);
                 break;
             }
           }
+          row_sums.fold_into(part);
         }
         return part;
       },
@@ -226,7 +261,7 @@ IcpSummary IcpTracker::track(const ImageF& depth, const PinholeCamera& camera, c
   for (int level = source.levels() - 1; level >= 0 && finite; --level) {
     for (int i = 0; i < options_.iterations[static_cast<std::size_t>(level)]; ++i) {
       const Rigid3f current = pose.cast<float>();
-      const System system = accumulate(source, level, model, limits, current.linear(), current.translation(), nullptr);
+      const System system = accumulate(source, level, model, limits, current.linear(), current.translation(), true, nullptr);
       if (system.inliers < 6) break;
       Eigen::Matrix<double, 6, 1> step;
       ++summary.iterations;
@@ -245,7 +280,7 @@ IcpSummary IcpTracker::track(const ImageF& depth, const PinholeCamera& camera, c
   const Rigid3f estimate = pose.cast<float>();
   summary.outlier_mask = ImageU8(depth.width(), depth.height(), 1, kBackground);
   const System final_system =
-      accumulate(source, 0, model, limits, estimate.linear(), estimate.translation(), &summary.outlier_mask);
+      accumulate(source, 0, model, limits, estimate.linear(), estimate.translation(), false, &summary.outlier_mask);
   summary.valid_pixels = final_system.valid;
   summary.inliers = final_system.inliers;
   summary.outliers = final_system.outliers;
@@ -270,7 +305,7 @@ IcpSummary IcpTracker::track(const ImageF& depth, const PinholeCamera& camera, c
     // The foreground at the pose returned instead.
     summary.outlier_mask.fill(kBackground);
     accumulate(source, 0, model, limits, initial_world_from_camera.linear(), initial_world_from_camera.translation(),
-               &summary.outlier_mask);
+               false, &summary.outlier_mask);
   }
   summary.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return summary;
