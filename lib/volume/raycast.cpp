@@ -19,16 +19,16 @@ namespace {
 // Per pixel, the camera-z interval where a ray can meet the surface. A hit lies in a surface
 // cell: 8 observed voxel centres around it with both signs among them (the trilinear field
 // has no other zeros). Each block's surface cells are boxed per octant (4x4x4 cells), and the
-// boxes' projections rasterised; rays start at the nearest box over their pixel, mostly less
-// than a voxel before their hit.
+// boxes' projections rasterised with the depth where each pixel's ray enters the box; rays start
+// at the nearest entry over their pixel.
 class RangeImage {
  public:
   template <typename T>
   RangeImage(const detail::GridView<T>& view, const TsdfVolume& volume, const PinholeCamera& camera,
              const Rigid3f& camera_from_world, const RaycastOptions& options)
       : width_(camera.width),
-        near_(static_cast<std::size_t>(camera.width) * camera.height, std::numeric_limits<float>::infinity()),
-        far_(near_.size(), 0.0f) {
+        inverse_near_(static_cast<std::size_t>(camera.width) * camera.height, 0.0f),
+        far_(inverse_near_.size(), 0.0f) {
     // The boxes' projected bounding rectangles, then rasterised by bands of rows, each band by
     // one task, so that no two tasks write the same pixel.
     std::vector<Footprint> footprints(static_cast<std::size_t>(volume.block_count()) * kOctants);
@@ -55,10 +55,18 @@ class RangeImage {
           for (const Footprint& f : footprints) {
             if (f.x0 > f.x1 || f.y1 < y_begin || f.y0 >= y_end) continue;
             for (int y = std::max(f.y0, y_begin); y <= std::min(f.y1, y_end - 1); ++y) {
-              float* near = &near_[static_cast<std::size_t>(y) * width_];
+              float* inverse_near = &inverse_near_[static_cast<std::size_t>(y) * width_];
               float* far = &far_[static_cast<std::size_t>(y) * width_];
+              const float fy = static_cast<float>(y);
+              const std::array<float, 3> row_offset = {f.face_y[0] * fy + f.face_1[0], f.face_y[1] * fy + f.face_1[1],
+                                                       f.face_y[2] * fy + f.face_1[2]};
               for (int x = f.x0; x <= f.x1; ++x) {
-                near[x] = std::min(near[x], f.z_min);
+                const float fx = static_cast<float>(x);
+                const float w = std::min(std::min(f.face_x[0] * fx + row_offset[0], f.face_x[1] * fx + row_offset[1]),
+                                         f.face_x[2] * fx + row_offset[2]);
+                // In inverse depths: the entry is no nearer than the box's nearest corner.
+                const float inverse_entry = std::min(f.inverse_z_min, w > 0.0f ? w : kInfinity);
+                inverse_near[x] = std::max(inverse_near[x], inverse_entry);
                 far[x] = std::max(far[x], f.z_max);
               }
             }
@@ -70,7 +78,7 @@ class RangeImage {
   // The interval for pixel (x, y); empty (near > far) when no box projects there.
   std::pair<float, float> range(int x, int y) const {
     const auto i = static_cast<std::size_t>(y) * width_ + static_cast<std::size_t>(x);
-    return {near_[i], far_[i]};
+    return {1.0f / inverse_near_[i], far_[i]};
   }
 
  private:
@@ -82,6 +90,12 @@ class RangeImage {
   struct Footprint {
     int x0 = 0, x1 = -1, y0 = 0, y1 = -1;  // pixel rectangle, empty when x0 > x1
     float z_min = 0.0f, z_max = 0.0f;
+    float inverse_z_min = 0.0f;  // 1 / z_min, +inf when the box reaches the camera plane
+    // Where the ray of pixel (x, y) enters the box (slab method): at the deepest of its hits
+    // with the box's camera-facing face planes. The inverse depth of a plane hit is affine in
+    // the pixel, face_x[a] x + face_y[a] y + face_1[a] for axis a (+inf where the camera lies
+    // between the axis' faces), so the entry depth is 1 / the minimum over the axes.
+    std::array<float, 3> face_x{}, face_y{}, face_1{};
   };
   // Cells by their first (lowest) corner in block-local coordinates; empty when high.x() < 0.
   struct CellBox {
@@ -182,6 +196,19 @@ class RangeImage {
     if (z_max < options.min_depth || z_min > options.max_depth) return f;
     f.z_min = z_min;
     f.z_max = z_max;
+    f.inverse_z_min = z_min > 0.0f ? 1.0f / z_min : kInfinity;
+    const Eigen::Vector3f centre = camera_from_world.inverse().translation();
+    const Eigen::Vector3f ray_0 = camera.ray(0.0f, 0.0f), ray_x = camera.ray(1.0f, 0.0f) - ray_0,
+                          ray_y = camera.ray(0.0f, 1.0f) - ray_0;
+    for (int a = 0; a < 3; ++a) {
+      f.face_1[static_cast<std::size_t>(a)] = kInfinity;
+      if (straddles || (centre[a] >= origin[a] && centre[a] <= origin[a] + size[a])) continue;
+      const float face = centre[a] < origin[a] ? origin[a] : origin[a] + size[a];
+      const Eigen::Vector3f normal = camera_from_world.linear().col(a) / (face - centre[a]);
+      f.face_x[static_cast<std::size_t>(a)] = normal.dot(ray_x);
+      f.face_y[static_cast<std::size_t>(a)] = normal.dot(ray_y);
+      f.face_1[static_cast<std::size_t>(a)] = normal.dot(ray_0);
+    }
     if (straddles) {  // covers whatever it may: the whole image
       f.x0 = 0;
       f.x1 = camera.width - 1;
@@ -198,7 +225,8 @@ class RangeImage {
   }
 
   int width_;
-  std::vector<float> near_, far_;
+  static constexpr float kInfinity = std::numeric_limits<float>::infinity();
+  std::vector<float> inverse_near_, far_;  // the near end kept as 1 / depth (0: none)
 };
 
 // One pixel's ray, marched a step at a time. Each step's voxel load depends on the previous
