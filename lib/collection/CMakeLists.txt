@@ -2,6 +2,7 @@ intrinsic_add_module(NAME collection
   SOURCES
     ambient_occlusion.cpp
     coherent_decomposition.cpp
+    grid_stencil.cpp
     collection_loader.cpp
     illumination_solver.cpp
     image_system.cpp

@@ -115,19 +115,14 @@ IlluminationResult solve_illumination(const PhotoCollection& collection, std::sp
   summary.init_seconds = seconds_since(start);
   summary.energy.push_back(total_energy(collection, terms, systems, result.illumination, options));
 
-  // Block Gauss–Seidel: one photo at a time with the latest values of the others; its three
-  // channels are independent.
+  // Block Gauss–Seidel: one photo at a time with the latest values of the others (the photo's
+  // solve uses the threads itself).
   for (int sweep = 0; sweep < options.sweeps; ++sweep) {
     start = Clock::now();
     const std::string stage = "sweep " + std::to_string(sweep + 1);
     report(stage, 0);
     for (std::size_t k = 0; k < images; ++k) {
-      const auto channels = [&](std::int64_t first, std::int64_t last) {
-        for (std::int64_t c = first; c < last; ++c) systems[k]->solve_sweep(static_cast<int>(c), result.illumination);
-      };
-      // Threads pay off for photo-sized systems only; tiny ones would spend more waking them.
-      if (result.illumination[k].pixel_count() >= kParallelPixels) parallel_for(3, channels, 1);
-      else channels(0, 3);
+      systems[k]->solve_sweep(result.illumination);
       report(stage, k + 1);
     }
     summary.sweep_seconds.push_back(seconds_since(start));

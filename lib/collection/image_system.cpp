@@ -6,6 +6,7 @@
 
 #include "intrinsic/collection/matting_laplacian.hpp"
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/core/parallel.hpp"
 
 namespace intrinsic::collection::detail {
 
@@ -99,6 +100,13 @@ SparseLower base_matrix(const ImageF& radiance, const IlluminationOptions& optio
   return base;
 }
 
+GridStencil<double> base_stencil(const ImageF& radiance, const IlluminationOptions& options) {
+  GridStencil<double> base = matting_laplacian_stencil(radiance, options.epsilon);
+  base.scale(options.smoothness_weight);
+  base.add_to_diagonal(options.grayscale_weight);
+  return base;
+}
+
 Eigen::VectorXd grey_target(const ImageF& radiance) {
   Eigen::VectorXd grey(static_cast<Eigen::Index>(radiance.pixel_count()));
   for (std::size_t i = 0; i < radiance.pixel_count(); ++i) {
@@ -156,6 +164,21 @@ double coherence_energy(const CollectionTerms& terms, std::span<const ImageF> il
   return energy;
 }
 
+namespace {
+
+// Threads pay off for photo-sized systems only; tiny ones would spend more waking them.
+constexpr std::size_t kParallelPixels = 16384;
+
+Eigen::VectorXd interleaved(const ImageF& image) {
+  return Eigen::Map<const Eigen::VectorXf>(image.data(), static_cast<Eigen::Index>(image.size())).cast<double>();
+}
+
+void set_interleaved(ImageF& image, const Eigen::VectorXd& values) {
+  Eigen::Map<Eigen::VectorXf>(image.data(), static_cast<Eigen::Index>(image.size())) = values.cast<float>();
+}
+
+}  // namespace
+
 ImageSystem::ImageSystem(const ImageF& radiance, int slot, const CollectionTerms& terms, const IlluminationOptions& options)
     : terms_(terms),
       options_(options),
@@ -163,9 +186,9 @@ ImageSystem::ImageSystem(const ImageF& radiance, int slot, const CollectionTerms
       width_(radiance.width()),
       height_(radiance.height()),
       direct_(options.linear_solver.direct(radiance.pixel_count())),
-      base_(base_matrix(radiance, options)),
+      base_(base_stencil(radiance, options)),
       grey_(grey_target(radiance)) {
-  const Eigen::Index n = base_.rows();
+  const Eigen::Index n = static_cast<Eigen::Index>(radiance.pixel_count());
   const std::vector<Footprint>& footprints = terms.footprints[slot];
   std::vector<Eigen::Triplet<double>> triplets;
   for (int c = 0; c < 3; ++c) {
@@ -174,6 +197,7 @@ ImageSystem::ImageSystem(const ImageF& radiance, int slot, const CollectionTerms
     pairs_[c].resize(n, n);
     pairs_[c].setFromTriplets(triplets.begin(), triplets.end());
   }
+  pair_rows_ = SymmetricRows<double, 3>({&pairs_[0], &pairs_[1], &pairs_[2]});
   for (std::size_t p = 0; p < terms.coherence.size(); ++p)
     for (std::size_t k = 0; k < terms.coherence[p].size(); ++k)
       if (terms.coherence[p][k].slot == slot) links_.push_back({static_cast<int>(p), static_cast<int>(k)});
@@ -199,9 +223,9 @@ ImageSystem::ImageSystem(const ImageF& radiance, int slot, const CollectionTerms
     }
     SparseLower coherence(n, n);
     coherence.setFromTriplets(triplets.begin(), triplets.end());
-    const SparseLower local = base_ + coherence;
-    SparseLower mean = local + (pairs_[0] + pairs_[1] + pairs_[2]) / 3.0;
-    preconditioner_ = std::make_unique<TwoLevelPreconditioner>(std::move(mean), local, radiance, options.linear_solver.coarse_spacing);
+    const SparseLower pairs = (pairs_[0] + pairs_[1] + pairs_[2]) / 3.0;
+    preconditioner_ = std::make_unique<TwoLevelPreconditioner>(base_, coherence, pairs, radiance,
+                                                               options.linear_solver.coarse_spacing);
   }
 }
 
@@ -212,91 +236,110 @@ const Footprint& ImageSystem::link_footprint(const Link& link) const {
   return terms_.footprints[slot_][self.point];
 }
 
-void ImageSystem::multiply(int channel, bool with_coherence, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-  multiply_lower(base_, x, y);
-  y.noalias() += pairs_[channel].selfadjointView<Eigen::Lower>() * x;
+void ImageSystem::multiply(bool with_coherence, const double* x, double* y) const {
+  base_.multiply<3>(x, y, false);
+  pair_rows_.multiply_add<3>(x, y);
   if (!with_coherence) return;
   for (std::size_t l = 0; l < links_.size(); ++l) {
     const Footprint& f = link_footprint(links_[l]);
-    double dot = 0.0;
-    for (const int pixel : f.pixels) dot += x[pixel];
-    const double scale = coherence_weight_[channel][static_cast<Eigen::Index>(l)] * f.weight * f.weight * dot;
-    for (const int pixel : f.pixels) y[pixel] += scale;
+    std::array<double, 3> dot{};
+    for (const int pixel : f.pixels)
+      for (int c = 0; c < 3; ++c) dot[c] += x[pixel * 3 + c];
+    for (int c = 0; c < 3; ++c) {
+      const double scale = coherence_weight_[c][static_cast<Eigen::Index>(l)] * f.weight * f.weight * dot[c];
+      for (const int pixel : f.pixels) y[pixel * 3 + c] += scale;
+    }
   }
 }
 
-Eigen::VectorXd ImageSystem::solve(int channel, bool with_coherence, const Eigen::VectorXd& rhs, const Eigen::VectorXd& guess) {
+Eigen::VectorXd ImageSystem::solve_direct(int channel, bool with_coherence, const Eigen::VectorXd& rhs) {
+  auto& factor = factors_[channel];
+  if (!factor) factor = std::make_unique<CholeskyFactor>();
+  if (!with_coherence || !factor_has_coherence_[channel]) {
+    // The coherence blocks are always in the pattern (zero weight in the initialisation), so
+    // the symbolic analysis of the first factorisation serves both.
+    std::vector<Eigen::Triplet<double>> triplets;
+    for (std::size_t l = 0; l < links_.size(); ++l)
+      add_difference_triplets(link_footprint(links_[l]), 1.0, nullptr, 0.0,
+                              with_coherence ? coherence_weight_[channel][static_cast<Eigen::Index>(l)] : 0.0, triplets);
+    SparseLower coherence(pairs_[channel].rows(), pairs_[channel].cols());
+    coherence.setFromTriplets(triplets.begin(), triplets.end());
+    factor->factorize(base_.to_sparse_lower() + pairs_[channel] + coherence);
+    factor_has_coherence_[channel] = with_coherence;
+  }
+  return factor->solve(rhs);
+}
+
+Eigen::VectorXd ImageSystem::solve(bool with_coherence, const Eigen::VectorXd& rhs, const Eigen::VectorXd& guess) {
   if (direct_) {
-    auto& factor = factors_[channel];
-    if (!factor) factor = std::make_unique<CholeskyFactor>();
-    if (!with_coherence || !factor_has_coherence_[channel]) {
-      // The coherence blocks are always in the pattern (zero weight in the initialisation), so
-      // the symbolic analysis of the first factorisation serves both.
-      std::vector<Eigen::Triplet<double>> triplets;
-      for (std::size_t l = 0; l < links_.size(); ++l)
-        add_difference_triplets(link_footprint(links_[l]), 1.0, nullptr, 0.0,
-                                with_coherence ? coherence_weight_[channel][static_cast<Eigen::Index>(l)] : 0.0, triplets);
-      SparseLower coherence(base_.rows(), base_.cols());
-      coherence.setFromTriplets(triplets.begin(), triplets.end());
-      factor->factorize(base_ + pairs_[channel] + coherence);
-      factor_has_coherence_[channel] = with_coherence;
-    }
-    return factor->solve(rhs);
+    Eigen::VectorXd x(rhs.size());
+    const Eigen::Index n = rhs.size() / 3;
+    const auto channels = [&](std::int64_t first, std::int64_t last) {
+      for (std::int64_t c = first; c < last; ++c) {
+        const Eigen::VectorXd s =
+            solve_direct(static_cast<int>(c), with_coherence, Eigen::Map<const Eigen::VectorXd, 0, Eigen::InnerStride<3>>(rhs.data() + c, n));
+        Eigen::Map<Eigen::VectorXd, 0, Eigen::InnerStride<3>>(x.data() + c, n) = s;
+      }
+    };
+    if (static_cast<std::size_t>(n) >= kParallelPixels) parallel_for(3, channels, 1);
+    else channels(0, 3);
+    return x;
   }
   Eigen::VectorXd x = guess;
-  cg_iterations_ += conjugate_gradient(
-      [&](const Eigen::VectorXd& in, Eigen::VectorXd& out) { multiply(channel, with_coherence, in, out); },
-      [&](const Eigen::VectorXd& r) { return preconditioner_->apply(r); }, rhs, x, options_.linear_solver.cg_tolerance,
+  cg_iterations_ += conjugate_gradient<3>(
+      [&](const double* in, double* out) { multiply(with_coherence, in, out); },
+      [&](const double* r, double* z) { preconditioner_->apply<3>(r, z); }, rhs, x, options_.linear_solver.cg_tolerance,
       options_.linear_solver.cg_max_iterations);
   return x;
 }
 
 ImageF ImageSystem::solve_initial() {
   ImageF illumination(width_, height_, 3);
-  const Eigen::VectorXd rhs = options_.grayscale_weight * grey_;
-  // The channels differ only in their pair ratios, so each channel's solution is a close start
-  // for the next one's conjugate gradients (the first starts from the grey target).
-  Eigen::VectorXd s = grey_;
-  for (int c = 0; c < 3; ++c) {
-    s = solve(c, false, rhs, s);
-    set_channel(illumination, c, s);
-  }
+  Eigen::VectorXd rhs(3 * grey_.size()), guess(3 * grey_.size());
+  for (Eigen::Index i = 0; i < grey_.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      rhs[3 * i + c] = options_.grayscale_weight * grey_[i];
+      guess[3 * i + c] = grey_[i];
+    }
+  set_interleaved(illumination, solve(false, rhs, guess));
   return illumination;
 }
 
-Eigen::VectorXd ImageSystem::coherence_rhs(int channel, const std::vector<ImageF>& illumination) const {
+Eigen::VectorXd ImageSystem::coherence_rhs(const std::vector<ImageF>& illumination) const {
   // Eq. 16 differentiated: w_coh I_m(p) Σ_{n≠m} I_n(p) S_n(p), spread over the footprint.
-  Eigen::VectorXd rhs = options_.grayscale_weight * grey_;
+  Eigen::VectorXd rhs(3 * grey_.size());
+  for (Eigen::Index i = 0; i < grey_.size(); ++i)
+    for (int c = 0; c < 3; ++c) rhs[3 * i + c] = options_.grayscale_weight * grey_[i];
   for (const Link& link : links_) {
     const CoherencePoint& point = terms_.coherence[link.point];
-    double sum = 0.0;
-    for (std::size_t k = 0; k < point.size(); ++k)
-      if (static_cast<int>(k) != link.observation)
-        sum += point[k].radiance[channel] *
-               terms_.footprints[point[k].slot][point[k].point].sample(illumination[point[k].slot], channel);
     const Footprint& f = link_footprint(link);
-    const double value = options_.coherence_weight * point[link.observation].radiance[channel] * sum * f.weight;
-    for (const int pixel : f.pixels) rhs[pixel] += value;
+    for (int channel = 0; channel < 3; ++channel) {
+      double sum = 0.0;
+      for (std::size_t k = 0; k < point.size(); ++k)
+        if (static_cast<int>(k) != link.observation)
+          sum += point[k].radiance[channel] *
+                 terms_.footprints[point[k].slot][point[k].point].sample(illumination[point[k].slot], channel);
+      const double value = options_.coherence_weight * point[link.observation].radiance[channel] * sum * f.weight;
+      for (const int pixel : f.pixels) rhs[3 * pixel + channel] += value;
+    }
   }
   return rhs;
 }
 
-void ImageSystem::solve_sweep(int channel, std::vector<ImageF>& illumination) {
-  const Eigen::VectorXd rhs = coherence_rhs(channel, illumination);
-  const Eigen::VectorXd guess = channel_vector(illumination[slot_], channel);
-  set_channel(illumination[slot_], channel, solve(channel, true, rhs, guess));
+void ImageSystem::solve_sweep(std::vector<ImageF>& illumination) {
+  const Eigen::VectorXd rhs = coherence_rhs(illumination);
+  set_interleaved(illumination[slot_], solve(true, rhs, interleaved(illumination[slot_])));
 }
 
 double ImageSystem::single_image_energy(const ImageF& illumination) const {
-  double energy = 0.0;
-  Eigen::VectorXd y;
-  for (int c = 0; c < 3; ++c) {
-    const Eigen::VectorXd s = channel_vector(illumination, c);
-    multiply(c, false, s, y);
-    // sᵀ(w_s M + w_g Id + P)s − 2 w_g gᵀs + w_g gᵀg
-    energy += s.dot(y) - 2.0 * options_.grayscale_weight * grey_.dot(s) + options_.grayscale_weight * grey_.squaredNorm();
-  }
-  return energy;
+  const Eigen::VectorXd s = interleaved(illumination);
+  Eigen::VectorXd y(s.size());
+  multiply(false, s.data(), y.data());
+  // Per channel sᵀ(w_s M + w_g Id + P)s − 2 w_g gᵀs + w_g gᵀg.
+  double energy = s.dot(y);
+  for (Eigen::Index i = 0; i < grey_.size(); ++i)
+    for (int c = 0; c < 3; ++c) energy -= 2.0 * options_.grayscale_weight * grey_[i] * s[3 * i + c];
+  return energy + 3.0 * options_.grayscale_weight * grey_.squaredNorm();
 }
 
 }  // namespace intrinsic::collection::detail

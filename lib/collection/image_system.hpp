@@ -51,6 +51,8 @@ CollectionTerms build_terms(const PhotoCollection& collection, std::span<const i
 
 // w_smooth M + w_gray Id (lower triangle), the channel-independent part of a photo's matrix.
 SparseLower base_matrix(const ImageF& radiance, const IlluminationOptions& options);
+// The same as a stencil.
+GridStencil<double> base_stencil(const ImageF& radiance, const IlluminationOptions& options);
 // The eq. 12 target per pixel: the mean of the radiance channels.
 Eigen::VectorXd grey_target(const ImageF& radiance);
 // Adds w_pair · eq. 8 of channel c as lower-triangle triplets, pixel indices shifted by `offset`.
@@ -69,6 +71,9 @@ double coherence_energy(const CollectionTerms& terms, std::span<const ImageF> il
 
 // The linear system of one decomposed photo (Sec. 5.4). Its matrix per channel, with and
 // without the coherence diagonal, is fixed at construction; solves only change right-hand sides.
+// The three channels' systems share the smoothness and grey terms and differ in the pair ratios
+// and coherence weights; they are solved together (values interleaved per pixel, see
+// spd_solve.hpp), so that the shared matrix and preconditioner are read once for all three.
 class ImageSystem {
  public:
   ImageSystem(const ImageF& radiance, int slot, const CollectionTerms& terms, const IlluminationOptions& options);
@@ -78,8 +83,8 @@ class ImageSystem {
 
   // The single-image initialisation (pairs, smoothness, grey terms), all channels.
   ImageF solve_initial();
-  // Eq. 16 Gauss–Seidel update of one channel of illumination[slot] with the other photos fixed.
-  void solve_sweep(int channel, std::vector<ImageF>& illumination);
+  // Eq. 16 Gauss–Seidel update of illumination[slot], all channels, with the other photos fixed.
+  void solve_sweep(std::vector<ImageF>& illumination);
   // The single-image terms' energy of an illumination of this photo.
   double single_image_energy(const ImageF& illumination) const;
 
@@ -87,9 +92,11 @@ class ImageSystem {
   long cg_iterations() const { return cg_iterations_; }
 
  private:
-  Eigen::VectorXd coherence_rhs(int channel, const std::vector<ImageF>& illumination) const;
-  void multiply(int channel, bool with_coherence, const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
-  Eigen::VectorXd solve(int channel, bool with_coherence, const Eigen::VectorXd& rhs, const Eigen::VectorXd& guess);
+  // Right-hand sides and products on the three channels, interleaved.
+  Eigen::VectorXd coherence_rhs(const std::vector<ImageF>& illumination) const;
+  void multiply(bool with_coherence, const double* x, double* y) const;
+  Eigen::VectorXd solve(bool with_coherence, const Eigen::VectorXd& rhs, const Eigen::VectorXd& guess);
+  Eigen::VectorXd solve_direct(int channel, bool with_coherence, const Eigen::VectorXd& rhs);
 
   struct Link {
     int point = 0;        // index into CollectionTerms::coherence
@@ -102,9 +109,10 @@ class ImageSystem {
   int slot_;
   int width_, height_;
   bool direct_;
-  SparseLower base_;
+  GridStencil<double> base_;  // w_smooth M + w_gray Id
   Eigen::VectorXd grey_;
   std::array<SparseLower, 3> pairs_;  // w_pair · eq. 8, lower
+  SymmetricRows<double, 3> pair_rows_;
   std::vector<Link> links_;
   std::array<Eigen::VectorXd, 3> coherence_weight_;  // w_coh Σ_{n≠m} I_n², per link
   std::array<std::unique_ptr<CholeskyFactor>, 3> factors_;  // direct: the sweep matrices

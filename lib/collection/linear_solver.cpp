@@ -1,5 +1,8 @@
 #include "intrinsic/collection/linear_solver.hpp"
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <string>
 #include <utility>
 
@@ -7,6 +10,7 @@
 #include <Eigen/IterativeLinearSolvers>
 
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/core/parallel.hpp"
 #include "spd_solve.hpp"
 
 namespace intrinsic::collection {
@@ -43,40 +47,180 @@ void CholeskyFactor::factorize(const SparseLower& lower) {
 }
 
 Eigen::VectorXd CholeskyFactor::solve(const Eigen::VectorXd& rhs) const { return impl_->llt.solve(rhs); }
-
-struct IncompleteFactor::Impl {
-  Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>> ic;
-};
-
-IncompleteFactor::IncompleteFactor() : impl_(std::make_unique<Impl>()) {}
-IncompleteFactor::~IncompleteFactor() = default;
+Eigen::MatrixXd CholeskyFactor::solve(const Eigen::MatrixXd& rhs) const { return impl_->llt.solve(rhs); }
 
 void IncompleteFactor::compute(const SparseLower& lower) {
-  impl_->ic.compute(lower);
-  if (impl_->ic.info() != Eigen::Success) throw Error("incomplete Cholesky failed");
+  Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>> ic;
+  ic.compute(lower);
+  if (ic.info() != Eigen::Success) throw Error("incomplete Cholesky failed");
+  // Eigen applies S L⁻ᵀ L⁻¹ S (S its diagonal scaling) = (L'L'ᵀ)⁻¹ with L' = S⁻¹L.
+  // The conversions sort each row's and each column's entries: the diagonal comes last in a
+  // row of L and first in a column.
+  Eigen::SparseMatrix<double, Eigen::RowMajor> by_rows = ic.matrixL();
+  const Eigen::Index n = lower.rows();
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(by_rows, i); it; ++it)
+      it.valueRef() /= ic.scalingS()[i];
+  const Eigen::SparseMatrix<double> by_columns = by_rows;
+  inverse_diagonal_.resize(static_cast<std::size_t>(n));
+  const auto copy = [n](const auto& matrix, bool diagonal_first, std::vector<int>& start, std::vector<int>& index,
+                        std::vector<float>& value, std::vector<float>* inverse_diagonal) {
+    start.assign(1, 0);
+    index.clear();
+    value.clear();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const int first = matrix.outerIndexPtr()[i], last = matrix.outerIndexPtr()[i + 1];
+      const int diagonal = diagonal_first ? first : last - 1;
+      if (last == first || matrix.innerIndexPtr()[diagonal] != i) throw Error("incomplete Cholesky: missing diagonal");
+      if (inverse_diagonal)
+        (*inverse_diagonal)[static_cast<std::size_t>(i)] = static_cast<float>(1.0 / matrix.valuePtr()[diagonal]);
+      for (int e = first; e < last; ++e)
+        if (e != diagonal) {
+          index.push_back(matrix.innerIndexPtr()[e]);
+          value.push_back(static_cast<float>(matrix.valuePtr()[e]));
+        }
+      start.push_back(static_cast<int>(index.size()));
+    }
+  };
+  copy(by_rows, false, row_start_, row_index_, row_value_, &inverse_diagonal_);
+  copy(by_columns, true, column_start_, column_index_, column_value_, nullptr);
 }
 
-Eigen::VectorXd IncompleteFactor::apply(const Eigen::VectorXd& residual) const { return impl_->ic.solve(residual); }
+template <int K>
+void IncompleteFactor::solve(const double* b, double* x) const {
+  const int n = static_cast<int>(inverse_diagonal_.size());
+  for (int i = 0; i < n; ++i) {  // L y = b
+    std::array<double, K> sum;
+    for (int k = 0; k < K; ++k) sum[k] = b[i * K + k];
+    for (int e = row_start_[i]; e < row_start_[i + 1]; ++e) {
+      const double v = row_value_[e];
+      const double* xj = x + static_cast<std::ptrdiff_t>(row_index_[e]) * K;
+      for (int k = 0; k < K; ++k) sum[k] -= v * xj[k];
+    }
+    for (int k = 0; k < K; ++k) x[i * K + k] = sum[k] * inverse_diagonal_[i];
+  }
+  for (int i = n - 1; i >= 0; --i) {  // Lᵀ x = y
+    std::array<double, K> sum;
+    for (int k = 0; k < K; ++k) sum[k] = x[i * K + k];
+    for (int e = column_start_[i]; e < column_start_[i + 1]; ++e) {
+      const double v = column_value_[e];
+      const double* xj = x + static_cast<std::ptrdiff_t>(column_index_[e]) * K;
+      for (int k = 0; k < K; ++k) sum[k] -= v * xj[k];
+    }
+    for (int k = 0; k < K; ++k) x[i * K + k] = sum[k] * inverse_diagonal_[i];
+  }
+}
 
-TwoLevelPreconditioner::TwoLevelPreconditioner(SparseLower lower, const SparseLower& coarse_source, const ImageF& guide,
-                                               int spacing)
-    : lower_(std::move(lower)) {
-  smoother_.compute(lower_);
-  const int width = guide.width(), height = guide.height();
-  const int nodes_x = (width - 1 + spacing - 1) / spacing + 1;
-  const int nodes_y = (height - 1 + spacing - 1) / spacing + 1;
+template void IncompleteFactor::solve<1>(const double*, double*) const;
+template void IncompleteFactor::solve<3>(const double*, double*) const;
+
+template <typename Scalar, int V>
+SymmetricRows<Scalar, V>::SymmetricRows(const std::array<const SparseLower*, V>& lowers) {
+  std::array<Eigen::SparseMatrix<double, Eigen::RowMajor>, V> full;
+  for (int v = 0; v < V; ++v) {
+    full[v] = lowers[v]->template selfadjointView<Eigen::Lower>();
+    full[v].makeCompressed();
+    const bool same =
+        full[v].nonZeros() == full[0].nonZeros() &&
+        std::equal(full[v].outerIndexPtr(), full[v].outerIndexPtr() + full[v].rows() + 1, full[0].outerIndexPtr()) &&
+        std::equal(full[v].innerIndexPtr(), full[v].innerIndexPtr() + full[v].nonZeros(), full[0].innerIndexPtr());
+    if (!same) throw Error("SymmetricRows: the matrices' patterns differ");
+  }
+  start_.assign(1, 0);
+  for (Eigen::Index i = 0; i < full[0].rows(); ++i) {
+    const int first = full[0].outerIndexPtr()[i], last = full[0].outerIndexPtr()[i + 1];
+    if (first == last) continue;
+    rows_.push_back(static_cast<int>(i));
+    for (int e = first; e < last; ++e) {
+      index_.push_back(full[0].innerIndexPtr()[e]);
+      for (int v = 0; v < V; ++v) value_.push_back(static_cast<Scalar>(full[v].valuePtr()[e]));
+    }
+    start_.push_back(static_cast<int>(index_.size()));
+  }
+}
+
+template <typename Scalar, int V>
+template <int K>
+void SymmetricRows<Scalar, V>::multiply_add(const double* x, double* y) const {
+  static_assert(V == 1 || V == K, "one matrix for all channels, or one per channel");
+  constexpr std::int64_t kRows = 2048;
+  parallel_for(
+      static_cast<std::int64_t>(rows_.size()),
+      [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t r = first; r < last; ++r) {
+          std::array<double, K> sum{};
+          for (int e = start_[r]; e < start_[r + 1]; ++e) {
+            const double* xj = x + static_cast<std::ptrdiff_t>(index_[e]) * K;
+            for (int k = 0; k < K; ++k) sum[k] += static_cast<double>(value_[e * V + (V == 1 ? 0 : k)]) * xj[k];
+          }
+          double* yi = y + static_cast<std::ptrdiff_t>(rows_[r]) * K;
+          for (int k = 0; k < K; ++k) yi[k] += sum[k];
+        }
+      },
+      kRows);
+}
+
+template class SymmetricRows<double, 3>;
+template class SymmetricRows<float, 1>;
+template void SymmetricRows<double, 3>::multiply_add<3>(const double*, double*) const;
+template void SymmetricRows<float, 1>::multiply_add<1>(const double*, double*) const;
+template void SymmetricRows<float, 1>::multiply_add<3>(const double*, double*) const;
+
+namespace {
+
+// Rows and columns [begin, begin + size) of a lower triangle (Eigen's sparse block assignment
+// is quadratic here).
+SparseLower principal_block(const SparseLower& lower, Eigen::Index begin, Eigen::Index size) {
+  std::vector<Eigen::Triplet<double>> entries;
+  for (Eigen::Index column = begin; column < begin + size; ++column)
+    for (SparseLower::InnerIterator it(lower, column); it; ++it)
+      if (it.row() < begin + size) entries.emplace_back(it.row() - begin, column - begin, it.value());
+  SparseLower block(size, size);
+  block.setFromTriplets(entries.begin(), entries.end());
+  return block;
+}
+
+}  // namespace
+
+TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stencil, const SparseLower& coherence,
+                                               const SparseLower& pairs, const ImageF& guide, int spacing)
+    : width_(guide.width()),
+      height_(guide.height()),
+      spacing_(spacing),
+      nodes_x_((guide.width() - 1 + spacing - 1) / spacing + 1),
+      nodes_y_((guide.height() - 1 + spacing - 1) / spacing + 1),
+      stencil_(stencil),
+      guide_(guide.values().begin(), guide.values().end()) {
+  const SparseLower irregular = coherence + pairs;
+  couplings_ = SymmetricRows<float, 1>({&irregular});
+  const SparseLower local = stencil.to_sparse_lower() + coherence;
+  {
+    const SparseLower mean = local + pairs;
+    split_ = static_cast<Eigen::Index>(height_ / 2) * width_;
+    const Eigen::Index n = mean.rows();
+    const std::array<std::pair<Eigen::Index, Eigen::Index>, 2> halves{{{0, split_}, {split_, n - split_}}};
+    parallel_for(
+        2,
+        [&](std::int64_t first, std::int64_t last) {
+          for (std::int64_t h = first; h < last; ++h) {
+            const auto [begin, size] = halves[static_cast<std::size_t>(h)];
+            smoother_[static_cast<std::size_t>(h)].compute(principal_block(mean, begin, size));
+          }
+        },
+        1);
+  }
   // Per node: the hat function, and the hat times each guide channel.
   std::vector<Eigen::Triplet<double>> weights;
-  weights.reserve(static_cast<std::size_t>(width) * height * 16);
-  for (int y = 0; y < height; ++y)
-    for (int x = 0; x < width; ++x) {
+  weights.reserve(static_cast<std::size_t>(width_) * height_ * 16);
+  for (int y = 0; y < height_; ++y)
+    for (int x = 0; x < width_; ++x) {
       const int i = x / spacing, j = y / spacing;
       const double fx = static_cast<double>(x - i * spacing) / spacing, fy = static_cast<double>(y - j * spacing) / spacing;
-      const int row = x + y * width;
+      const int row = x + y * width_;
       const float* colour = guide.pixel(x, y);
       const auto add = [&](int ni, int nj, double w) {
         if (w <= 0.0) return;
-        const int node = std::min(ni, nodes_x - 1) + std::min(nj, nodes_y - 1) * nodes_x;
+        const int node = ni + nj * nodes_x_;
         weights.emplace_back(row, 4 * node, w);
         for (int c = 0; c < 3; ++c) weights.emplace_back(row, 4 * node + 1 + c, w * colour[c]);
       };
@@ -85,11 +229,12 @@ TwoLevelPreconditioner::TwoLevelPreconditioner(SparseLower lower, const SparseLo
       add(i, j + 1, (1 - fx) * fy);
       add(i + 1, j + 1, fx * fy);
     }
-  interpolation_.resize(static_cast<Eigen::Index>(width) * height, 4 * static_cast<Eigen::Index>(nodes_x) * nodes_y);
-  interpolation_.setFromTriplets(weights.begin(), weights.end());
-  const Eigen::SparseMatrix<double> full = coarse_source.selfadjointView<Eigen::Lower>();
-  const Eigen::SparseMatrix<double> product = full * interpolation_;
-  Eigen::SparseMatrix<double> coarse = interpolation_.transpose() * product;
+  Eigen::SparseMatrix<double> interpolation(static_cast<Eigen::Index>(width_) * height_,
+                                            4 * static_cast<Eigen::Index>(nodes_x_) * nodes_y_);
+  interpolation.setFromTriplets(weights.begin(), weights.end());
+  const Eigen::SparseMatrix<double> full = local.selfadjointView<Eigen::Lower>();
+  const Eigen::SparseMatrix<double> product = full * interpolation;
+  Eigen::SparseMatrix<double> coarse = interpolation.transpose() * product;
   // A node whose pixels are all black has dependent columns; a tiny ridge keeps the coarse
   // matrix definite without changing the correction elsewhere.
   const double ridge = 1e-9 * coarse.diagonal().cwiseAbs().maxCoeff();
@@ -97,53 +242,193 @@ TwoLevelPreconditioner::TwoLevelPreconditioner(SparseLower lower, const SparseLo
   coarse_.factorize(coarse.triangularView<Eigen::Lower>());
 }
 
-Eigen::VectorXd TwoLevelPreconditioner::apply(const Eigen::VectorXd& residual) const {
+template <int K>
+void TwoLevelPreconditioner::residual(const double* r, const double* z, double* out) const {
+  stencil_.multiply<K>(z, out, false);
+  couplings_.multiply_add<K>(z, out);
+  const std::int64_t size = static_cast<std::int64_t>(width_) * height_ * K;
+  for (std::int64_t i = 0; i < size; ++i) out[i] = r[i] - out[i];
+}
+
+template <int K>
+void TwoLevelPreconditioner::coarse_correct(const double* residual, double* z) const {
+  // Πᵀ residual, gathered per row of nodes (each pixel row feeds the two node rows around it).
+  coarse_work_.setZero(4 * static_cast<Eigen::Index>(nodes_x_) * nodes_y_, K);
+  const double step = 1.0 / spacing_;
+  parallel_for(
+      nodes_y_,
+      [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t nj = first; nj < last; ++nj) {
+          const int y0 = std::max<int>(0, static_cast<int>(nj - 1) * spacing_ + 1);
+          const int y1 = std::min<int>(height_, static_cast<int>(nj + 1) * spacing_);
+          for (int y = y0; y < y1; ++y) {
+            const int j = y / spacing_;
+            const double fy = (y - j * spacing_) * step;
+            const double wy = j == nj ? 1.0 - fy : fy;
+            const int node_row = static_cast<int>(nj) * nodes_x_;
+            for (int x = 0; x < width_; ++x) {
+              const int i = x / spacing_;
+              const double fx = (x - i * spacing_) * step;
+              const std::int64_t pixel = x + static_cast<std::int64_t>(y) * width_;
+              const float* colour = guide_.data() + pixel * 3;
+              const double* res = residual + pixel * K;
+              for (int side = 0; side < 2; ++side) {
+                const double w = wy * (side == 0 ? 1.0 - fx : fx);
+                if (w == 0.0) continue;
+                for (int k = 0; k < K; ++k) {
+                  const double wr = w * res[k];
+                  double* e = coarse_work_.col(k).data() + 4 * (node_row + i + side);
+                  e[0] += wr;
+                  for (int c = 0; c < 3; ++c) e[1 + c] += wr * colour[c];
+                }
+              }
+            }
+          }
+        }
+      },
+      1);
+  coarse_work_ = coarse_.solve(coarse_work_);
+  // z += Π e, per pixel row.
+  parallel_for(
+      height_,
+      [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t y = first; y < last; ++y) {
+          const int j = static_cast<int>(y) / spacing_;
+          const double fy = (static_cast<int>(y) - j * spacing_) * step;
+          for (int x = 0; x < width_; ++x) {
+            const int i = x / spacing_;
+            const double fx = (x - i * spacing_) * step;
+            const std::int64_t pixel = x + y * width_;
+            const float* colour = guide_.data() + pixel * 3;
+            const std::array<std::pair<int, double>, 4> nodes{{{i + j * nodes_x_, (1 - fx) * (1 - fy)},
+                                                               {i + 1 + j * nodes_x_, fx * (1 - fy)},
+                                                               {i + (j + 1) * nodes_x_, (1 - fx) * fy},
+                                                               {i + 1 + (j + 1) * nodes_x_, fx * fy}}};
+            for (int k = 0; k < K; ++k) {
+              double sum = 0.0;
+              for (const auto& [node, w] : nodes) {
+                if (w == 0.0) continue;
+                const double* e = coarse_work_.col(k).data() + 4 * node;
+                sum += w * (e[0] + colour[0] * e[1] + colour[1] * e[2] + colour[2] * e[3]);
+              }
+              z[pixel * K + k] += sum;
+            }
+          }
+        }
+      },
+      16);
+}
+
+template <int K>
+void TwoLevelPreconditioner::apply(const double* r, double* z) const {
   // Smooth, correct the remaining residual on the coarse grid, smooth again: each stage acts on
   // what the previous one left, where the additive form sums independent corrections (on the
   // facade photos at 320 px this cuts CG iterations ~5x for ~2x the cost of one application).
-  Eigen::VectorXd z = smoother_.apply(residual);
-  Eigen::VectorXd r = residual;
-  r.noalias() -= lower_.selfadjointView<Eigen::Lower>() * z;
-  z.noalias() += interpolation_ * coarse_.solve(interpolation_.transpose() * r);
-  r = residual;
-  r.noalias() -= lower_.selfadjointView<Eigen::Lower>() * z;
-  z += smoother_.apply(r);
-  return z;
+  const std::int64_t size = static_cast<std::int64_t>(width_) * height_ * K;
+  work_.resize(static_cast<std::size_t>(size));
+  const auto smooth = [&](const double* in, double* out) {
+    parallel_for(
+        2,
+        [&](std::int64_t first, std::int64_t last) {
+          for (std::int64_t h = first; h < last; ++h) {
+            const std::int64_t offset = h == 0 ? 0 : split_ * K;
+            smoother_[static_cast<std::size_t>(h)].solve<K>(in + offset, out + offset);
+          }
+        },
+        1);
+  };
+  smooth(r, z);
+  residual<K>(r, z, work_.data());
+  coarse_correct<K>(work_.data(), z);
+  residual<K>(r, z, work_.data());
+  smooth(work_.data(), work_.data());
+  for (std::int64_t i = 0; i < size; ++i) z[i] += work_[static_cast<std::size_t>(i)];
 }
+
+template void TwoLevelPreconditioner::apply<1>(const double*, double*) const;
+template void TwoLevelPreconditioner::apply<3>(const double*, double*) const;
 
 void multiply_lower(const SparseLower& lower, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
   y.noalias() = lower.selfadjointView<Eigen::Lower>() * x;
 }
 
-int conjugate_gradient(const Multiply& multiply, const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& preconditioner, const Eigen::VectorXd& b,
-                       Eigen::VectorXd& x, double tolerance, int max_iterations) {
-  const double b_norm = b.norm();
-  if (b_norm == 0.0) {
-    x.setZero();
-    return 0;
-  }
-  Eigen::VectorXd r(b.size()), ap(b.size());
-  multiply(x, ap);
+template <int K>
+long conjugate_gradient(const BlockOperator& multiply, const BlockOperator& preconditioner, const Eigen::VectorXd& b,
+                        Eigen::VectorXd& x, double tolerance, int max_iterations) {
+  const Eigen::Index size = b.size();
+  using Values = std::array<double, K>;
+  // Per-channel dot products of interleaved vectors.
+  const auto dot = [size](const Eigen::VectorXd& u, const Eigen::VectorXd& v) {
+    Values sum{};
+    for (Eigen::Index i = 0; i < size; i += K)
+      for (int k = 0; k < K; ++k) sum[k] += u[i + k] * v[i + k];
+    return sum;
+  };
+  Eigen::VectorXd r(size), ap(size), z(size), p(size);
+  multiply(x.data(), ap.data());
   r = b - ap;
-  const double threshold = tolerance * b_norm;
-  if (r.norm() <= threshold) return 0;
-  Eigen::VectorXd z = preconditioner(r);
-  Eigen::VectorXd p = z;
-  double rz = r.dot(z);
+  std::array<bool, K> done{};
+  Values threshold;
+  const Values b_square = dot(b, b);
+  Values r_square = dot(r, r);
+  for (int k = 0; k < K; ++k) {
+    threshold[k] = tolerance * std::sqrt(b_square[k]);
+    if (b_square[k] == 0.0) {
+      for (Eigen::Index i = k; i < size; i += K) x[i] = 0.0;
+      r_square[k] = 0.0;
+    }
+  }
+  const auto update_done = [&] {
+    bool all = true;
+    for (int k = 0; k < K; ++k) {
+      if (!done[k] && r_square[k] <= threshold[k] * threshold[k]) {
+        done[k] = true;
+        // A finished system's residual is zeroed so that the shared products leave it alone.
+        for (Eigen::Index i = k; i < size; i += K) r[i] = 0.0;
+      }
+      all = all && done[k];
+    }
+    return all;
+  };
+  if (update_done()) return 0;
+  preconditioner(r.data(), z.data());
+  p = z;
+  Values rz = dot(r, z);
+  long iterations = 0;
   for (int iteration = 1; iteration <= max_iterations; ++iteration) {
-    multiply(p, ap);
-    const double alpha = rz / p.dot(ap);
-    x += alpha * p;
-    r -= alpha * ap;
-    if (r.norm() <= threshold) return iteration;
-    z = preconditioner(r);
-    const double rz_next = r.dot(z);
-    p = z + (rz_next / rz) * p;
+    multiply(p.data(), ap.data());
+    const Values pap = dot(p, ap);
+    Values alpha{};
+    for (int k = 0; k < K; ++k)
+      if (!done[k]) {
+        alpha[k] = rz[k] / pap[k];
+        ++iterations;
+      }
+    r_square = Values{};
+    for (Eigen::Index i = 0; i < size; i += K)
+      for (int k = 0; k < K; ++k) {
+        x[i + k] += alpha[k] * p[i + k];
+        r[i + k] -= alpha[k] * ap[i + k];
+        r_square[k] += r[i + k] * r[i + k];
+      }
+    if (update_done()) return iterations;
+    preconditioner(r.data(), z.data());
+    const Values rz_next = dot(r, z);
+    Values beta{};
+    for (int k = 0; k < K; ++k)
+      if (!done[k]) beta[k] = rz_next[k] / rz[k];
+    for (Eigen::Index i = 0; i < size; i += K)
+      for (int k = 0; k < K; ++k) p[i + k] = z[i + k] + beta[k] * p[i + k];
     rz = rz_next;
   }
   throw Error("conjugate gradients did not reach the relative residual " + std::to_string(tolerance) + " in " +
-              std::to_string(max_iterations) + " iterations (" + std::to_string(b.size()) + " unknowns)");
+              std::to_string(max_iterations) + " iterations (" + std::to_string(size / K) + " unknowns)");
 }
+
+template long conjugate_gradient<1>(const BlockOperator&, const BlockOperator&, const Eigen::VectorXd&, Eigen::VectorXd&,
+                                    double, int);
+template long conjugate_gradient<3>(const BlockOperator&, const BlockOperator&, const Eigen::VectorXd&, Eigen::VectorXd&,
+                                    double, int);
 
 SpdSolver::SpdSolver(SparseLower lower, const LinearSolverOptions& options)
     : lower_(std::move(lower)), options_(options), is_direct_(options.direct(static_cast<std::size_t>(lower_.rows()))) {
@@ -156,9 +441,13 @@ void SpdSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
     x = direct_.solve(b);
     return;
   }
-  cg_iterations_ += conjugate_gradient([&](const Eigen::VectorXd& in, Eigen::VectorXd& out) { multiply_lower(lower_, in, out); },
-                                       [&](const Eigen::VectorXd& r) { return preconditioner_.apply(r); }, b, x,
-                                       options_.cg_tolerance, options_.cg_max_iterations);
+  cg_iterations_ += conjugate_gradient<1>(
+      [&](const double* in, double* out) {
+        const Eigen::Map<const Eigen::VectorXd> v(in, lower_.rows());
+        Eigen::Map<Eigen::VectorXd>(out, lower_.rows()).noalias() = lower_.selfadjointView<Eigen::Lower>() * v;
+      },
+      [&](const double* r, double* z) { preconditioner_.solve<1>(r, z); }, b, x, options_.cg_tolerance,
+      options_.cg_max_iterations);
 }
 
 }  // namespace detail

@@ -1,11 +1,14 @@
 #pragma once
 
+#include <array>
 #include <functional>
 #include <memory>
+#include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
+#include "grid_stencil.hpp"
 #include "intrinsic/collection/linear_solver.hpp"
 #include "intrinsic/core/image.hpp"
 
@@ -13,6 +16,9 @@ namespace intrinsic::collection::detail {
 
 // Symmetric positive-definite sparse matrices are stored as their lower triangle.
 using SparseLower = Eigen::SparseMatrix<double>;
+
+// Vectors of K channels over n pixels are Eigen::VectorXd of size n·K, interleaved: value
+// (pixel i, channel c) at [i·K + c], so that every matrix entry read serves all K channels.
 
 // An exact sparse Cholesky factor (CHOLMOD supernodal). The symbolic analysis of the first
 // matrix is kept: later matrices with the same pattern are factorised numerically only.
@@ -25,56 +31,105 @@ class CholeskyFactor {
 
   void factorize(const SparseLower& lower);
   Eigen::VectorXd solve(const Eigen::VectorXd& rhs) const;
+  Eigen::MatrixXd solve(const Eigen::MatrixXd& rhs) const;  // one right-hand side per column
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
-// An incomplete Cholesky factor (Eigen's, with Lin–Moré diagonal shifts) in the natural pixel
-// order, which on image grids preconditions far better than a fill-reducing order.
+// An incomplete Cholesky factor L Lᵀ ≈ A (Eigen's Lin–Moré factorisation, whose diagonal
+// scaling is folded into L) in the natural pixel order, which on image grids preconditions far
+// better than a fill-reducing order. L is kept in single precision by rows and by columns, so
+// that both triangular solves read it sequentially: it only preconditions, and half the bytes
+// is half the time of these memory-bound solves.
 class IncompleteFactor {
  public:
-  IncompleteFactor();
-  ~IncompleteFactor();
-  IncompleteFactor(const IncompleteFactor&) = delete;
-  IncompleteFactor& operator=(const IncompleteFactor&) = delete;
-
   void compute(const SparseLower& lower);
-  Eigen::VectorXd apply(const Eigen::VectorXd& residual) const;
+  // x = (L Lᵀ)⁻¹ b for K interleaved channels; x may be b.
+  template <int K>
+  void solve(const double* b, double* x) const;
+  Eigen::Index size() const { return static_cast<Eigen::Index>(inverse_diagonal_.size()); }
 
  private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  std::vector<int> row_start_, row_index_;  // strictly lower L by rows
+  std::vector<float> row_value_;
+  std::vector<int> column_start_, column_index_;  // strictly lower L by columns (rows of Lᵀ)
+  std::vector<float> column_value_;
+  std::vector<float> inverse_diagonal_;
 };
 
-// The preconditioner of the iterative solver for an image's system A: incomplete Cholesky S of
-// A (the `lower` given) plus a coarse-grid correction, applied as a symmetric two-level cycle
-// z = S⁻¹r;  z += P (PᵀA'P)⁻¹ Pᵀ(r − Az);  z += S⁻¹(r − Az). The coarse space is the matting
-// prior's own local model: per node of a grid every `spacing` pixels, its bilinear hat function
-// times 1 and times each guide channel (S ≈ aᵀI + b locally), which holds the error components
-// incomplete Cholesky leaves (near-null-space of the matting Laplacian, anchored only by the
-// small grey term). A' (`coarse_source`) is A without its long-range pair couplings, which would
-// make the coarse matrix dense; conjugate gradients resolve those.
+// A sparse symmetric matrix by full rows (both triangles), listing only the rows with entries:
+// the long-range pair and coherence couplings, which touch the few pixels near the points.
+// V value sets share one pattern: V = 1 applies one matrix to every channel, V = K applies
+// matrix c to channel c.
+template <typename Scalar, int V>
+class SymmetricRows {
+ public:
+  SymmetricRows() = default;
+  // The lower triangles of V matrices with one sparsity pattern.
+  explicit SymmetricRows(const std::array<const SparseLower*, V>& lowers);
+  // y += A x.
+  template <int K>
+  void multiply_add(const double* x, double* y) const;
+
+ private:
+  std::vector<int> rows_;   // the rows with entries
+  std::vector<int> start_;  // rows_.size() + 1
+  std::vector<int> index_;
+  std::vector<Scalar> value_;  // V per entry
+};
+
+// The preconditioner of the iterative solver for an image's system A = B + C + P (B the
+// stencil part: matting Laplacian and grey term, C the coherence and P the pair couplings,
+// each averaged over the channels): incomplete Cholesky S of A plus a coarse-grid correction,
+// applied as a symmetric two-level cycle
+//   z = S⁻¹r;  z += Π (ΠᵀA'Π)⁻¹ Πᵀ(r − Az);  z += S⁻¹(r − Az).
+// The coarse space is the matting prior's own local model: per node of a grid every `spacing`
+// pixels, its bilinear hat function times 1 and times each guide channel (S ≈ aᵀI + b
+// locally), which holds the error components incomplete Cholesky leaves (near-null-space of
+// the matting Laplacian, anchored only by the small grey term). A' = B + C, without the
+// long-range pair couplings, which would make the coarse matrix dense; conjugate gradients
+// resolve those. S is factorised separately on the top and the bottom half of the image (the
+// couplings between the halves are left to the coarse grid and CG), so that its triangular
+// solves, the sequential part of the cycle, run on two threads. Everything but the coarse
+// factor is in single precision. One application at a time (work buffers are shared).
 class TwoLevelPreconditioner {
  public:
-  TwoLevelPreconditioner(SparseLower lower, const SparseLower& coarse_source, const ImageF& guide, int spacing);
-  Eigen::VectorXd apply(const Eigen::VectorXd& residual) const;
+  TwoLevelPreconditioner(const GridStencil<double>& stencil, const SparseLower& coherence, const SparseLower& pairs,
+                         const ImageF& guide, int spacing);
+  // z = M⁻¹ r for K interleaved channels (K = 1 or 3).
+  template <int K>
+  void apply(const double* r, double* z) const;
 
  private:
-  SparseLower lower_;  // A, for the residuals between the stages
-  IncompleteFactor smoother_;
-  Eigen::SparseMatrix<double> interpolation_;  // fine x coarse
+  template <int K>
+  void residual(const double* r, const double* z, double* out) const;  // out = r − A z
+  template <int K>
+  void coarse_correct(const double* residual, double* z) const;  // z += Π Ac⁻¹ Πᵀ residual
+
+  int width_, height_, spacing_, nodes_x_, nodes_y_;
+  GridStencil<float> stencil_;
+  SymmetricRows<float, 1> couplings_;  // C + P
+  std::vector<float> guide_;           // 3 per pixel
+  std::array<IncompleteFactor, 2> smoother_;
+  Eigen::Index split_ = 0;  // first pixel of the bottom half
   CholeskyFactor coarse_;
+  mutable std::vector<double> work_;
+  mutable Eigen::MatrixXd coarse_work_;
 };
 
-// y = A x.
-using Multiply = std::function<void(const Eigen::VectorXd& x, Eigen::VectorXd& y)>;
+// Applies a linear operator to n·K interleaved values: out = Op(in).
+using BlockOperator = std::function<void(const double* in, double* out)>;
 
-// Preconditioned conjugate gradients from the initial `x` until |b − Ax| <= tolerance·|b|.
-// Returns the iterations taken; throws Error when max_iterations pass without convergence.
-int conjugate_gradient(const Multiply& multiply, const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& preconditioner, const Eigen::VectorXd& b,
-                       Eigen::VectorXd& x, double tolerance, int max_iterations);
+// Preconditioned conjugate gradients on K independent systems A_c x_c = b_c (one per
+// interleaved channel, A and the preconditioner acting on each channel separately), run in
+// lockstep so that each application serves all K; from the initial `x`, system c stops when
+// |b_c − A x_c| <= tolerance·|b_c|. Returns the iterations summed over the systems; throws Error
+// when max_iterations pass without convergence.
+template <int K>
+long conjugate_gradient(const BlockOperator& multiply, const BlockOperator& preconditioner, const Eigen::VectorXd& b,
+                        Eigen::VectorXd& x, double tolerance, int max_iterations);
 
 // One fixed matrix solved for several right-hand sides, with the solver the options pick for its
 // size: factorised once (CHOLMOD) or preconditioned once (incomplete Cholesky, then CG).

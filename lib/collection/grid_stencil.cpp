@@ -1,0 +1,106 @@
+#include "grid_stencil.hpp"
+
+#include <algorithm>
+
+#include "intrinsic/core/parallel.hpp"
+
+namespace intrinsic::collection::detail {
+
+template <typename Scalar>
+GridStencil<Scalar>::GridStencil(int width, int height) : width_(width), height_(height) {
+  for (auto& v : values_) v.assign(static_cast<std::size_t>(width) * height, Scalar(0));
+}
+
+template <typename Scalar>
+void GridStencil<Scalar>::scale(Scalar factor) {
+  for (auto& slot : values_)
+    for (Scalar& v : slot) v *= factor;
+}
+
+template <typename Scalar>
+void GridStencil<Scalar>::add_to_diagonal(Scalar value) {
+  for (Scalar& v : values_[0]) v += value;
+}
+
+template <typename Scalar>
+template <int K>
+void GridStencil<Scalar>::multiply_rows(const double* x, double* y, int row_begin, int row_end, bool accumulate) const {
+  const std::int64_t w = width_;
+  std::array<std::int64_t, kSlots> offset;
+  std::array<const Scalar*, kSlots> c;
+  for (int s = 0; s < kSlots; ++s) {
+    offset[s] = dy_of(s) * w + dx_of(s);
+    c[s] = values_[s].data();
+  }
+  // One output pixel at a time, its 25 couplings summed in registers: coefficient(s, i) couples
+  // i with i + offset(s), coefficient(s, i − offset(s)) couples i with i − offset(s).
+  const auto pixel = [&](std::int64_t i, auto valid) {
+    std::array<double, K> sum;
+    for (int k = 0; k < K; ++k) sum[k] = accumulate ? y[i * K + k] : 0.0;
+    for (int s = 0; s < kSlots; ++s) {
+      if (valid(s, 1)) {
+        const double v = c[s][i];
+        const double* in = x + (i + offset[s]) * K;
+        for (int k = 0; k < K; ++k) sum[k] += v * in[k];
+      }
+      if (s != 0 && valid(s, -1)) {
+        const double v = c[s][i - offset[s]];
+        const double* in = x + (i - offset[s]) * K;
+        for (int k = 0; k < K; ++k) sum[k] += v * in[k];
+      }
+    }
+    for (int k = 0; k < K; ++k) y[i * K + k] = sum[k];
+  };
+  for (int row = row_begin; row < row_end; ++row) {
+    const std::int64_t first = row * w;
+    int column = 0;
+    const auto checked = [&](int s, int sign) {
+      const int nx = column + sign * dx_of(s), ny = row + sign * dy_of(s);
+      return nx >= 0 && nx < width_ && ny >= 0 && ny < height_;
+    };
+    const bool interior_row = row >= 2 && row + 2 < height_;
+    for (; column < std::min(2, width_); ++column) pixel(first + column, checked);
+    if (interior_row)
+      for (; column + 2 < width_; ++column) pixel(first + column, [](int, int) { return true; });
+    for (; column < width_; ++column) pixel(first + column, checked);
+  }
+}
+
+template <typename Scalar>
+template <int K>
+void GridStencil<Scalar>::multiply(const double* x, double* y, bool accumulate) const {
+  constexpr int kRows = 16;
+  parallel_for(
+      height_,
+      [&](std::int64_t first, std::int64_t last) {
+        multiply_rows<K>(x, y, static_cast<int>(first), static_cast<int>(last), accumulate);
+      },
+      kRows);
+}
+
+template <typename Scalar>
+Eigen::SparseMatrix<double> GridStencil<Scalar>::to_sparse_lower() const {
+  const std::int64_t n = pixels();
+  Eigen::SparseMatrix<double> lower(n, n);
+  lower.reserve(Eigen::VectorXi::Constant(n, kSlots));
+  for (int y = 0; y < height_; ++y)
+    for (int x = 0; x < width_; ++x) {
+      const std::int64_t column = x + static_cast<std::int64_t>(y) * width_;
+      for (int s = 0; s < kSlots; ++s) {
+        const int dy = dy_of(s), dx = dx_of(s);
+        if (x + dx < 0 || x + dx >= width_ || y + dy >= height_) continue;
+        lower.insert(column + dx + static_cast<std::int64_t>(dy) * width_, column) = values_[s][column];
+      }
+    }
+  lower.makeCompressed();
+  return lower;
+}
+
+template class GridStencil<double>;
+template class GridStencil<float>;
+template void GridStencil<double>::multiply<1>(const double*, double*, bool) const;
+template void GridStencil<double>::multiply<3>(const double*, double*, bool) const;
+template void GridStencil<float>::multiply<1>(const double*, double*, bool) const;
+template void GridStencil<float>::multiply<3>(const double*, double*, bool) const;
+
+}  // namespace intrinsic::collection::detail
