@@ -26,17 +26,20 @@ namespace detail {
 struct CholeskyFactor::Impl {
   Eigen::CholmodSupernodalLLT<SparseLower, Eigen::Lower> llt;
   bool analysed = false;
+  bool nested_dissection = false;
 };
 
-CholeskyFactor::CholeskyFactor() : impl_(std::make_unique<Impl>()) {}
+CholeskyFactor::CholeskyFactor(Ordering ordering) : impl_(std::make_unique<Impl>()) {
+  impl_->nested_dissection = ordering == Ordering::kNestedDissection;
+}
 CholeskyFactor::~CholeskyFactor() = default;
 
 void CholeskyFactor::factorize(const SparseLower& lower) {
   if (!impl_->analysed) {
-    // AMD alone: CHOLMOD's default also tries METIS, whose set-up dominates on the small and
-    // mid-sized systems solved directly here.
+    // One ordering: CHOLMOD's default tries AMD and METIS, whose set-up dominates on the small
+    // and mid-sized systems solved directly here.
     impl_->llt.cholmod().nmethods = 1;
-    impl_->llt.cholmod().method[0].ordering = CHOLMOD_AMD;
+    impl_->llt.cholmod().method[0].ordering = impl_->nested_dissection ? CHOLMOD_NESDIS : CHOLMOD_AMD;
     impl_->llt.cholmod().postorder = 1;
     impl_->llt.analyzePattern(lower);
     impl_->analysed = true;

@@ -24,7 +24,11 @@ using SparseLower = Eigen::SparseMatrix<double>;
 // matrix is kept: later matrices with the same pattern are factorised numerically only.
 class CholeskyFactor {
  public:
-  CholeskyFactor();
+  // AMD suits the photos' systems with long-range pair couplings; CHOLMOD's nested dissection
+  // fills the preconditioner's coarse-grid matrix (a wide 2-D stencil) less: on a 640x480 photo
+  // 5.9M entries in L against AMD's 6.5M, 2.5·10⁹ flops against 3.2·10⁹.
+  enum class Ordering { kAmd, kNestedDissection };
+  explicit CholeskyFactor(Ordering ordering = Ordering::kAmd);
   ~CholeskyFactor();
   CholeskyFactor(const CholeskyFactor&) = delete;
   CholeskyFactor& operator=(const CholeskyFactor&) = delete;
@@ -114,7 +118,7 @@ class TwoLevelPreconditioner {
   std::vector<float> guide_;           // 3 per pixel
   std::array<IncompleteFactor, 2> smoother_;
   Eigen::Index split_ = 0;  // first pixel of the bottom half
-  CholeskyFactor coarse_;
+  CholeskyFactor coarse_{CholeskyFactor::Ordering::kNestedDissection};
   mutable std::vector<double> work_;
   mutable Eigen::MatrixXd coarse_work_;
 };
