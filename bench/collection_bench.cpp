@@ -5,7 +5,8 @@
 //   bench_collection [--data DIR] [--set facade|synth] [--decompose N] [--max-size 640]
 //                    [--threads 2] [--footprint R] [--encoding srgb|gamma2.2] [--out DIR]
 //                    [--solver auto|cholmod|cg] [--compare-solvers 0|1]
-//                    [--cg-tolerance 1e-5] [--coarse-spacing 8] [--baselines 0|1]
+//                    [--cg-tolerance 1e-5] [--sweep-cg-tolerance 1e-4] [--coarse-spacing 8]
+//                    [--baselines 0|1]
 //
 // facade: ../shared/data/synth-facade (path-traced, real-COLMAP sparse model in sparse/0); the
 //   first N of its ground-truth views are decomposed, every photo is used for the ratios.
@@ -19,7 +20,7 @@
 // --compare-solvers 1: solves the illumination systems of the same points and pairs again with
 //   CHOLMOD and with preconditioned CG, and prints the time of each, the peak memory after each
 //   and the largest difference between the two illuminations (relative to the largest value).
-// --cg-tolerance, --coarse-spacing: LinearSolverOptions of the collection method, to measure
+// --cg-tolerance, --sweep-cg-tolerance, --coarse-spacing: LinearSolverOptions of the collection method, to measure
 //   their effect; --baselines 0 leaves out the single-image solver and Color Retinex rows.
 #include <sys/resource.h>
 
@@ -123,7 +124,8 @@ int main(int argc, char** argv) {
                                              {"--max-size", "640"}, {"--threads", "2"}, {"--footprint", "1"},
                                              {"--encoding", "srgb"}, {"--out", ""},
                                              {"--solver", "auto"}, {"--compare-solvers", "0"},
-                                             {"--cg-tolerance", "1e-5"}, {"--coarse-spacing", "8"}, {"--baselines", "1"}};
+                                             {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-4"},
+                                             {"--coarse-spacing", "8"}, {"--baselines", "1"}};
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!args.contains(argv[i])) {
       std::fprintf(stderr, "unknown option %s\n", argv[i]);
@@ -171,6 +173,7 @@ int main(int argc, char** argv) {
       {"cg", collection::LinearSolverKind::kConjugateGradient}};
   options.illumination.linear_solver.kind = kinds.at(args["--solver"]);
   options.illumination.linear_solver.cg_tolerance = std::stod(args["--cg-tolerance"]);
+  options.illumination.linear_solver.sweep_cg_tolerance = std::stod(args["--sweep-cg-tolerance"]);
   options.illumination.linear_solver.coarse_spacing = std::stoi(args["--coarse-spacing"]);
 
   std::printf("load average before: %s\n", load_average().c_str());
