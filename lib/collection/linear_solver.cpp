@@ -170,22 +170,6 @@ template void SymmetricRows<double, 3>::multiply_add<3>(const double*, double*) 
 template void SymmetricRows<float, 1>::multiply_add<1>(const double*, double*) const;
 template void SymmetricRows<float, 1>::multiply_add<3>(const double*, double*) const;
 
-namespace {
-
-// Rows and columns [begin, begin + size) of a lower triangle (Eigen's sparse block assignment
-// is quadratic here).
-SparseLower principal_block(const SparseLower& lower, Eigen::Index begin, Eigen::Index size) {
-  std::vector<Eigen::Triplet<double>> entries;
-  for (Eigen::Index column = begin; column < begin + size; ++column)
-    for (SparseLower::InnerIterator it(lower, column); it; ++it)
-      if (it.row() < begin + size) entries.emplace_back(it.row() - begin, column - begin, it.value());
-  SparseLower block(size, size);
-  block.setFromTriplets(entries.begin(), entries.end());
-  return block;
-}
-
-}  // namespace
-
 TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stencil, const SparseLower& coherence,
                                                const SparseLower& pairs, const ImageF& guide, int spacing)
     : width_(guide.width()),
@@ -198,21 +182,7 @@ TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stenci
   const SparseLower irregular = coherence + pairs;
   couplings_ = SymmetricRows<float, 1>({&irregular});
   const SparseLower local = stencil.to_sparse_lower() + coherence;
-  {
-    const SparseLower mean = local + pairs;
-    split_ = static_cast<Eigen::Index>(height_ / 2) * width_;
-    const Eigen::Index n = mean.rows();
-    const std::array<std::pair<Eigen::Index, Eigen::Index>, 2> halves{{{0, split_}, {split_, n - split_}}};
-    parallel_for(
-        2,
-        [&](std::int64_t first, std::int64_t last) {
-          for (std::int64_t h = first; h < last; ++h) {
-            const auto [begin, size] = halves[static_cast<std::size_t>(h)];
-            smoother_[static_cast<std::size_t>(h)].compute(principal_block(mean, begin, size));
-          }
-        },
-        1);
-  }
+  smoother_.compute(local + pairs);
   // Per node: the hat function, and the hat times each guide channel.
   std::vector<Eigen::Triplet<double>> weights;
   weights.reserve(static_cast<std::size_t>(width_) * height_ * 16);
@@ -330,22 +300,11 @@ void TwoLevelPreconditioner::apply(const double* r, double* z) const {
   // facade photos at 320 px this cuts CG iterations ~5x for ~2x the cost of one application).
   const std::int64_t size = static_cast<std::int64_t>(width_) * height_ * K;
   work_.resize(static_cast<std::size_t>(size));
-  const auto smooth = [&](const double* in, double* out) {
-    parallel_for(
-        2,
-        [&](std::int64_t first, std::int64_t last) {
-          for (std::int64_t h = first; h < last; ++h) {
-            const std::int64_t offset = h == 0 ? 0 : split_ * K;
-            smoother_[static_cast<std::size_t>(h)].solve<K>(in + offset, out + offset);
-          }
-        },
-        1);
-  };
-  smooth(r, z);
+  smoother_.solve<K>(r, z);
   residual<K>(r, z, work_.data());
   coarse_correct<K>(work_.data(), z);
   residual<K>(r, z, work_.data());
-  smooth(work_.data(), work_.data());
+  smoother_.solve<K>(work_.data(), work_.data());
   for (std::int64_t i = 0; i < size; ++i) z[i] += work_[static_cast<std::size_t>(i)];
 }
 

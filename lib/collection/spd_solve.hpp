@@ -53,7 +53,6 @@ class IncompleteFactor {
   // x = (L Lᵀ)⁻¹ b for K interleaved channels; x may be b.
   template <int K>
   void solve(const double* b, double* x) const;
-  Eigen::Index size() const { return static_cast<Eigen::Index>(inverse_diagonal_.size()); }
 
  private:
   std::vector<int> row_start_, row_index_;  // strictly lower L by rows
@@ -94,10 +93,10 @@ class SymmetricRows {
 // locally), which holds the error components incomplete Cholesky leaves (near-null-space of
 // the matting Laplacian, anchored only by the small grey term). A' = B + C, without the
 // long-range pair couplings, which would make the coarse matrix dense; conjugate gradients
-// resolve those. S is factorised separately on the top and the bottom half of the image (the
-// couplings between the halves are left to the coarse grid and CG), so that its triangular
-// solves, the sequential part of the cycle, run on two threads. Everything but the coarse
-// factor is in single precision. One application at a time (work buffers are shared).
+// resolve those. Everything but the coarse factor is in single precision. One application at a
+// time (work buffers are shared). (Factorising S separately on the two image halves, so that its
+// triangular solves run on two threads, was measured and dropped: on the facade photos at
+// 640 px it took 2.5x the CG iterations, 4927 against 1528 for 3 photos.)
 class TwoLevelPreconditioner {
  public:
   TwoLevelPreconditioner(const GridStencil<double>& stencil, const SparseLower& coherence, const SparseLower& pairs,
@@ -116,8 +115,7 @@ class TwoLevelPreconditioner {
   GridStencil<float> stencil_;
   SymmetricRows<float, 1> couplings_;  // C + P
   std::vector<float> guide_;           // 3 per pixel
-  std::array<IncompleteFactor, 2> smoother_;
-  Eigen::Index split_ = 0;  // first pixel of the bottom half
+  IncompleteFactor smoother_;
   CholeskyFactor coarse_{CholeskyFactor::Ordering::kNestedDissection};
   mutable std::vector<double> work_;
   mutable Eigen::MatrixXd coarse_work_;

@@ -26,9 +26,9 @@ struct LinearSolverOptions {
   std::size_t direct_max_pixels = 50'000;
   double cg_tolerance = 1e-5;  // on the relative residual |b − Ax| / |b|
   // The same for the block Gauss–Seidel sweeps' solves, warm-started from the previous sweep:
-  // each is one step of an outer iteration whose own change is far larger (facade, 2 and 10
-  // photos at 640 px: the energies after every sweep agree to 6 digits with 1e-5, for 30%
-  // fewer CG iterations; bench/RESULTS.md).
+  // each is one step of an outer iteration whose own change is far larger (facade at 640 px:
+  // LMSE and spread unchanged, the energies after the sweeps within 4·10⁻⁶ relative of 1e-5's,
+  // for ~25% fewer CG iterations; bench/RESULTS.md).
   double sweep_cg_tolerance = 1e-4;
   int cg_max_iterations = 2000;
   // Pixels between the coarse-grid nodes of the CG preconditioner (facade, 2 photos at 640 px,
