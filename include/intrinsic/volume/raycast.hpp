@@ -43,10 +43,11 @@ struct RaycastResult {
   std::string brief() const;
 };
 
-// Marches every pixel's ray through the allocated blocks, from the nearest block the ray can
-// meet, with steps of the TSDF distance, and finds the first + to - crossing of the trilinear
-// field (refined by Newton steps along the ray). Normals are the normalised gradient of the
-// trilinear interpolant at the surface point.
+// Marches every pixel's ray through the allocated blocks, from just before the nearest surface
+// cell it can meet (8 observed voxel centres with both signs), with steps of the TSDF distance,
+// and finds the first + to - crossing of the trilinear field (refined by Newton steps along
+// the ray, or bisection where they leave the bracket). Normals are the normalised gradient of
+// the trilinear interpolant at the surface point.
 RaycastResult raycast(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3f& world_from_camera,
                       const RaycastOptions& options = {});
 // The same into `out`, reusing its images where they have the right size.
