@@ -84,7 +84,7 @@ void band_blocks(const Frame& frame, const Rigid3f& world_from_camera, const Vol
       traverse_cells(origin + near * ray, origin + far * ray, [&](const Eigen::Vector3i& block) {
         if (!BlockHash::in_range(block)) return;
         const std::uint64_t key = BlockHash::pack(block);
-        std::uint64_t& slot = recent[(key ^ (key >> 21) ^ (key >> 42)) & 255];
+        std::uint64_t& slot = recent[(key * 0x9E3779B97F4A7C15ull) >> 56];  // Fibonacci hashing: top 8 bits
         if (slot == key) return;
         slot = key;
         keys.push_back(key);
