@@ -90,29 +90,32 @@ void IncompleteFactor::compute(const SparseLower& lower) {
   copy(by_columns, true, column_start_, column_index_, column_value_, nullptr);
 }
 
+namespace {
+
+// Row i of a triangular substitution with K values per unknown:
+// x_i = (rhs_i - sum_e value_e x_index_e) * inverse_diagonal (the diagonal stored apart).
+template <int K>
+inline void substitute_row(int i, const double* rhs, const std::vector<int>& start, const std::vector<int>& index,
+                           const std::vector<float>& value, float inverse_diagonal, double* x) {
+  std::array<double, K> sum;
+  for (int k = 0; k < K; ++k) sum[k] = rhs[i * K + k];
+  for (int e = start[static_cast<std::size_t>(i)]; e < start[static_cast<std::size_t>(i) + 1]; ++e) {
+    const double v = value[static_cast<std::size_t>(e)];
+    const double* xj = x + static_cast<std::ptrdiff_t>(index[static_cast<std::size_t>(e)]) * K;
+    for (int k = 0; k < K; ++k) sum[k] -= v * xj[k];
+  }
+  for (int k = 0; k < K; ++k) x[i * K + k] = sum[k] * inverse_diagonal;
+}
+
+}  // namespace
+
 template <int K>
 void IncompleteFactor::solve(const double* b, double* x) const {
   const int n = static_cast<int>(inverse_diagonal_.size());
-  for (int i = 0; i < n; ++i) {  // L y = b
-    std::array<double, K> sum;
-    for (int k = 0; k < K; ++k) sum[k] = b[i * K + k];
-    for (int e = row_start_[i]; e < row_start_[i + 1]; ++e) {
-      const double v = row_value_[e];
-      const double* xj = x + static_cast<std::ptrdiff_t>(row_index_[e]) * K;
-      for (int k = 0; k < K; ++k) sum[k] -= v * xj[k];
-    }
-    for (int k = 0; k < K; ++k) x[i * K + k] = sum[k] * inverse_diagonal_[i];
-  }
-  for (int i = n - 1; i >= 0; --i) {  // Lᵀ x = y
-    std::array<double, K> sum;
-    for (int k = 0; k < K; ++k) sum[k] = x[i * K + k];
-    for (int e = column_start_[i]; e < column_start_[i + 1]; ++e) {
-      const double v = column_value_[e];
-      const double* xj = x + static_cast<std::ptrdiff_t>(column_index_[e]) * K;
-      for (int k = 0; k < K; ++k) sum[k] -= v * xj[k];
-    }
-    for (int k = 0; k < K; ++k) x[i * K + k] = sum[k] * inverse_diagonal_[i];
-  }
+  for (int i = 0; i < n; ++i)  // L y = b
+    substitute_row<K>(i, b, row_start_, row_index_, row_value_, inverse_diagonal_[static_cast<std::size_t>(i)], x);
+  for (int i = n - 1; i >= 0; --i)  // Lᵀ x = y
+    substitute_row<K>(i, x, column_start_, column_index_, column_value_, inverse_diagonal_[static_cast<std::size_t>(i)], x);
 }
 
 template void IncompleteFactor::solve<1>(const double*, double*) const;

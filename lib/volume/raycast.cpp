@@ -31,18 +31,19 @@ class RangeImage {
         far_(inverse_near_.size(), 0.0f) {
     // The boxes' projected bounding rectangles, then rasterised by bands of rows, each band by
     // one task, so that no two tasks write the same pixel.
-    std::vector<Footprint> footprints(static_cast<std::size_t>(volume.block_count()) * kOctants);
+    const ViewGeometry geometry(camera, camera_from_world);
+    std::vector<Footprint> footprints(static_cast<std::size_t>(volume.block_count()) * kBoxesPerBlock);
     parallel_for(volume.block_count(), [&](std::int64_t first, std::int64_t last) {
       for (std::int64_t b = first; b < last; ++b) {
-        const std::array<CellBox, kOctants> boxes = surface_cells(view, volume, b);
-        for (int o = 0; o < kOctants; ++o) {
+        const std::array<CellBox, kBoxesPerBlock> boxes = surface_cells(view, volume, b);
+        for (int o = 0; o < kBoxesPerBlock; ++o) {
           const CellBox& box = boxes[static_cast<std::size_t>(o)];
           if (box.high.x() < 0) continue;
           // Cell (x, y, z) spans the voxel centres (x, y, z) + 0.5 to + 1.5.
           const Eigen::Vector3f low = (volume.block_coordinates(b) * kBlockSide + box.low).cast<float>().array() + 0.5f;
-          footprints[static_cast<std::size_t>(b * kOctants + o)] =
+          footprints[static_cast<std::size_t>(b * kBoxesPerBlock + o)] =
               project(low * volume.voxel_size(), (box.high - box.low + Eigen::Vector3i::Ones()).cast<float>() * volume.voxel_size(),
-                      camera, camera_from_world, options);
+                      geometry, camera, options);
         }
       }
     });
@@ -84,7 +85,7 @@ class RangeImage {
  private:
   static constexpr int kBoxSide = 4;  // cells per side of a box
   static constexpr int kBoxesPerSide = kBlockSide / kBoxSide;
-  static constexpr int kOctants = kBoxesPerSide * kBoxesPerSide * kBoxesPerSide;
+  static constexpr int kBoxesPerBlock = kBoxesPerSide * kBoxesPerSide * kBoxesPerSide;
   static constexpr int kPadded = kBlockSide + 1;  // a block's voxels and the first layer of its + neighbours
 
   struct Footprint {
@@ -103,10 +104,11 @@ class RangeImage {
     Eigen::Vector3i high = Eigen::Vector3i::Constant(-1);
   };
 
-  // The boxes of block b's surface cells, one per octant (octant bit a set = upper half on axis a).
+  // The boxes of block b's surface cells, one per kBoxSide^3 part of the block (part index
+  // x + kBoxesPerSide (y + kBoxesPerSide z) over the parts' positions).
   // The cells on the block's + faces have corners in the neighbouring blocks.
   template <typename T>
-  static std::array<CellBox, kOctants> surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume,
+  static std::array<CellBox, kBoxesPerBlock> surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume,
                                                      std::int64_t b) {
     std::array<std::int64_t, 8> blocks{};  // this block and its + neighbours, by corner_offset
     for (int c = 0; c < 8; ++c)
@@ -147,7 +149,7 @@ class RangeImage {
         }
         for (int x = 0; x < kPadded; ++x) add_neighbour_voxel(x, y, z);
       }
-    std::array<CellBox, kOctants> boxes;
+    std::array<CellBox, kBoxesPerBlock> boxes;
     for (int z = 0; z < kBlockSide; ++z)
       for (int y = 0; y < kBlockSide; ++y) {
         // The 4 rows holding the corners of the cells (·, y, z); a cell's corners are bits x, x+1.
@@ -172,9 +174,23 @@ class RangeImage {
     return boxes;
   }
 
+  // What project() needs of the view, the same for every box.
+  struct ViewGeometry {
+    ViewGeometry(const PinholeCamera& camera, const Rigid3f& camera_from_world)
+        : camera_from_world(camera_from_world),
+          centre(camera_from_world.inverse().translation()),
+          ray_0(camera.ray(0.0f, 0.0f)),
+          ray_x(camera.ray(1.0f, 0.0f) - ray_0),
+          ray_y(camera.ray(0.0f, 1.0f) - ray_0) {}
+    Rigid3f camera_from_world;
+    Eigen::Vector3f centre;              // of the camera, world
+    Eigen::Vector3f ray_0, ray_x, ray_y;  // camera.ray(x, y) = ray_0 + x ray_x + y ray_y
+  };
+
   // The footprint of the box [origin, origin + size] (metres, world).
-  static Footprint project(const Eigen::Vector3f& origin, const Eigen::Vector3f& size, const PinholeCamera& camera,
-                           const Rigid3f& camera_from_world, const RaycastOptions& options) {
+  static Footprint project(const Eigen::Vector3f& origin, const Eigen::Vector3f& size, const ViewGeometry& view,
+                           const PinholeCamera& camera, const RaycastOptions& options) {
+    const Rigid3f& camera_from_world = view.camera_from_world;
     Footprint f;
     float z_min = std::numeric_limits<float>::infinity(), z_max = -z_min;
     float u_min = z_min, u_max = -z_min, v_min = z_min, v_max = -z_min;
@@ -197,17 +213,15 @@ class RangeImage {
     f.z_min = z_min;
     f.z_max = z_max;
     f.inverse_z_min = z_min > 0.0f ? 1.0f / z_min : kInfinity;
-    const Eigen::Vector3f centre = camera_from_world.inverse().translation();
-    const Eigen::Vector3f ray_0 = camera.ray(0.0f, 0.0f), ray_x = camera.ray(1.0f, 0.0f) - ray_0,
-                          ray_y = camera.ray(0.0f, 1.0f) - ray_0;
+    const Eigen::Vector3f& centre = view.centre;
     for (int a = 0; a < 3; ++a) {
       f.face_1[static_cast<std::size_t>(a)] = kInfinity;
       if (straddles || (centre[a] >= origin[a] && centre[a] <= origin[a] + size[a])) continue;
       const float face = centre[a] < origin[a] ? origin[a] : origin[a] + size[a];
       const Eigen::Vector3f normal = camera_from_world.linear().col(a) / (face - centre[a]);
-      f.face_x[static_cast<std::size_t>(a)] = normal.dot(ray_x);
-      f.face_y[static_cast<std::size_t>(a)] = normal.dot(ray_y);
-      f.face_1[static_cast<std::size_t>(a)] = normal.dot(ray_0);
+      f.face_x[static_cast<std::size_t>(a)] = normal.dot(view.ray_x);
+      f.face_y[static_cast<std::size_t>(a)] = normal.dot(view.ray_y);
+      f.face_1[static_cast<std::size_t>(a)] = normal.dot(view.ray_0);
     }
     if (straddles) {  // covers whatever it may: the whole image
       f.x0 = 0;
@@ -356,7 +370,7 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
   const Eigen::Vector3f origin = world_from_camera.translation() * inv_voxel;
   const float truncation_voxels = volume.options().truncation * inv_voxel;
   const float max_step_voxels = std::max(1.0f, options.step_fraction * truncation_voxels);
-  // Measured on 640x480 frames: 4 rays in flight per thread.
+  // Measured on 640x480 frames: 8 rays in flight per thread (4 was slower than 1, 16 no faster).
   constexpr int kRaysInFlight = 8;
   return parallel_reduce(
       camera.height, std::int64_t{0},
