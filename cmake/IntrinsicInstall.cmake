@@ -23,4 +23,5 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/IntrinsicConfigVersion.cm
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/IntrinsicConfig.cmake ${PROJECT_BINARY_DIR}/IntrinsicConfigVersion.cmake
               ${PROJECT_SOURCE_DIR}/cmake/IntrinsicSparseDeps.cmake
+              ${PROJECT_SOURCE_DIR}/cmake/IntrinsicOpenImageIO.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Intrinsic)
