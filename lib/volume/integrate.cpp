@@ -20,35 +20,51 @@ double elapsed_ms(Clock::time_point since) {
   return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
 }
 
-// Visits every cell of the unit grid that the segment a -> b passes through (Amanatides & Woo).
+// Visits every cell of the unit grid that the segment a -> b passes through (Amanatides & Woo),
+// given the cells `first` and `last` that hold its ends.
 template <typename Visit>
-void traverse_cells(const Eigen::Vector3f& a, const Eigen::Vector3f& b, Visit&& visit) {
-  Eigen::Vector3i cell = detail::floor_vector(a);
-  const Eigen::Vector3i last = detail::floor_vector(b);
+void traverse_cells(const Eigen::Vector3f& a, const Eigen::Vector3f& b, Eigen::Vector3i cell,
+                    const Eigen::Vector3i& last, Visit&& visit) {
   visit(cell);
+  // The segment crosses exactly this many cell faces; with one, it ends in the face neighbour
+  // (the common case for truncation bands about a block long), without the walk's setup.
+  const int crossings = (last - cell).cwiseAbs().sum();
+  if (crossings == 0) return;
+  if (crossings == 1) {
+    visit(last);
+    return;
+  }
+  // Per axis: the step, the segment parameter of the next face crossing and its increment, kept
+  // in scalars (indexing arrays by the axis would keep them in memory).
   const Eigen::Vector3f d = b - a;
-  Eigen::Vector3i step = Eigen::Vector3i::Zero();
-  Eigen::Vector3f t_max = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
-  Eigen::Vector3f t_delta = t_max;
+  int step[3] = {0, 0, 0};
+  float next[3], delta[3];
   for (int i = 0; i < 3; ++i) {
+    next[i] = delta[i] = std::numeric_limits<float>::infinity();
     if (d[i] > 0.0f) {
       step[i] = 1;
-      t_max[i] = (static_cast<float>(cell[i] + 1) - a[i]) / d[i];
-      t_delta[i] = 1.0f / d[i];
+      next[i] = (static_cast<float>(cell[i] + 1) - a[i]) / d[i];
+      delta[i] = 1.0f / d[i];
     } else if (d[i] < 0.0f) {
       step[i] = -1;
-      t_max[i] = (static_cast<float>(cell[i]) - a[i]) / d[i];
-      t_delta[i] = -1.0f / d[i];
+      next[i] = (static_cast<float>(cell[i]) - a[i]) / d[i];
+      delta[i] = -1.0f / d[i];
     }
   }
-  // The segment crosses exactly this many cell faces.
-  const int crossings = (last - cell).cwiseAbs().sum();
+  int x = cell.x(), y = cell.y(), z = cell.z();
+  float next_x = next[0], next_y = next[1], next_z = next[2];
   for (int n = 0; n < crossings; ++n) {
-    int axis = 0;
-    t_max.minCoeff(&axis);
-    cell[axis] += step[axis];
-    t_max[axis] += t_delta[axis];
-    visit(cell);
+    if (next_x <= next_y && next_x <= next_z) {
+      x += step[0];
+      next_x += delta[0];
+    } else if (next_y <= next_z) {
+      y += step[1];
+      next_y += delta[1];
+    } else {
+      z += step[2];
+      next_z += delta[2];
+    }
+    visit(Eigen::Vector3i(x, y, z));
   }
 }
 
@@ -73,22 +89,36 @@ void band_blocks(const Frame& frame, const Rigid3f& world_from_camera, const Vol
   const Eigen::Vector3f origin = world_from_camera.translation() * to_blocks;
   const PinholeCamera& camera = frame.camera;
   const Eigen::Vector3f step_x = rotation.col(0) / camera.fx;  // the ray's change from pixel to pixel
+  Eigen::Vector3i previous_first = Eigen::Vector3i::Zero(), previous_last = Eigen::Vector3i::Constant(-1);
   for (int y = first_row; y < last_row; ++y) {
     const float* row = frame.depth.row(y);
     Eigen::Vector3f ray = rotation * camera.ray(0.0f, static_cast<float>(y));
     for (int x = 0; x < frame.depth.width(); ++x, ray += step_x) {
       const float d = row[x];
       if (!(d >= options.depth_min && d <= options.depth_max)) continue;
-      const float near = std::max(0.0f, d - options.truncation);
-      const float far = d + options.truncation;
-      traverse_cells(origin + near * ray, origin + far * ray, [&](const Eigen::Vector3i& block) {
-        if (!BlockHash::in_range(block)) return;
+      const Eigen::Vector3f a = origin + std::max(0.0f, d - options.truncation) * ray;
+      const Eigen::Vector3f b = origin + (d + options.truncation) * ray;
+      const Eigen::Vector3i first = detail::floor_vector(a), last = detail::floor_vector(b);
+      // A band within the previous pixel's end blocks, or in one of them and its face
+      // neighbour, passes through the same blocks: nothing new.
+      const bool same_ends = first == previous_first && last == previous_last;
+      previous_first = first;
+      previous_last = last;
+      if (same_ends && (last - first).cwiseAbs().sum() <= 1) continue;
+      auto add = [&](const Eigen::Vector3i& block) {
         const std::uint64_t key = BlockHash::pack(block);
         std::uint64_t& slot = recent[(key * 0x9E3779B97F4A7C15ull) >> 56];  // Fibonacci hashing: top 8 bits
         if (slot == key) return;
         slot = key;
         keys.push_back(key);
-      });
+      };
+      // The grid's range is a box: a segment with both ends inside stays inside.
+      if (BlockHash::in_range(first) && BlockHash::in_range(last))
+        traverse_cells(a, b, first, last, add);
+      else
+        traverse_cells(a, b, first, last, [&](const Eigen::Vector3i& block) {
+          if (BlockHash::in_range(block)) add(block);
+        });
     }
   }
 }
@@ -112,6 +142,13 @@ inline float blend_depth(const ImageF& depth, float u, float v, float nearest, f
   const float upper = d00 + fx * (d10 - d00), lower = d01 + fx * (d11 - d01);
   return upper + fy * (lower - upper);
 }
+
+// 1 / (w + 1) for the running averages' weights w: a multiplication instead of a division per voxel.
+constexpr std::array<float, 256> kInverseCount = [] {
+  std::array<float, 256> inverse{};
+  for (int w = 0; w < 256; ++w) inverse[static_cast<std::size_t>(w)] = 1.0f / static_cast<float>(w + 1);
+  return inverse;
+}();
 
 // Updates the voxels of one block; returns how many were updated.
 template <typename T>
@@ -160,8 +197,7 @@ std::int64_t update_block(const Frame& frame, const VolumeOptions& options, cons
         const float observed = std::min(1.0f, sdf * inv_truncation);
         const std::uint8_t w = arrays.weight[i];
         const float fused = w == 0 ? observed
-                                   : (detail::decode(tsdf_channel[i]) * static_cast<float>(w) + observed) /
-                                         static_cast<float>(w + 1);
+                                   : (detail::decode(tsdf_channel[i]) * static_cast<float>(w) + observed) * kInverseCount[w];
         tsdf_channel[i] = detail::encode<T>(fused);
         arrays.weight[i] = std::min<std::uint8_t>(static_cast<std::uint8_t>(w + 1), max_weight);
         ++updated;
@@ -171,7 +207,7 @@ std::int64_t update_block(const Frame& frame, const VolumeOptions& options, cons
           if (value.allFinite()) {
             Eigen::Map<Eigen::Vector3f> stored(arrays.log_reflectance + 3 * i);
             const std::uint8_t rw = arrays.reflectance_weight[i];
-            stored = (stored * static_cast<float>(rw) + value) / static_cast<float>(rw + 1);
+            stored = (stored * static_cast<float>(rw) + value) * kInverseCount[rw];
             arrays.reflectance_weight[i] =
                 std::min<std::uint8_t>(static_cast<std::uint8_t>(rw + 1), max_reflectance_weight);
           }

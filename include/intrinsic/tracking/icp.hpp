@@ -35,8 +35,11 @@ struct IcpOptions {
   float max_translation = 0.2f;
   float max_rotation_deg = 20.0f;
   // A level ends when an update rotates less than this (radians) and moves less than this (m).
-  double convergence_rotation = 1e-5;
-  double convergence_translation = 1e-5;
+  // On the 7-Scenes frames the coarse levels' updates settle at 1e-5..4e-4 (their pixels'
+  // quantisation), so with 1e-5 every level ran all its iterations; 1e-4 ends them there and
+  // leaves the trajectories' error unchanged (bench/RESULTS.md).
+  double convergence_rotation = 1e-4;
+  double convergence_translation = 1e-4;
 
   // Throws InvalidArgument naming the bad field.
   void validate() const;
