@@ -176,9 +176,9 @@ class RangeImage {
 
   // What project() needs of the view, the same for every box.
   struct ViewGeometry {
-    ViewGeometry(const PinholeCamera& camera, const Rigid3f& camera_from_world)
-        : camera_from_world(camera_from_world),
-          centre(camera_from_world.inverse().translation()),
+    ViewGeometry(const PinholeCamera& camera, const Rigid3f& pose)
+        : camera_from_world(pose),
+          centre(pose.inverse().translation()),
           ray_0(camera.ray(0.0f, 0.0f)),
           ray_x(camera.ray(1.0f, 0.0f) - ray_0),
           ray_y(camera.ray(0.0f, 1.0f) - ray_0) {}
