@@ -173,25 +173,33 @@ std::int64_t update_block(const Frame& frame, const VolumeOptions& options, cons
   std::int64_t updated = 0;
   for (int z = 0; z < kBlockSide; ++z)
     for (int y = 0; y < kBlockSide; ++y) {
-      Eigen::Vector3f point = base + static_cast<float>(z) * step_z + static_cast<float>(y) * step_y;
+      const Eigen::Vector3f row_start = base + static_cast<float>(z) * step_z + static_cast<float>(y) * step_y;
       const std::size_t row_index = static_cast<std::size_t>(block_index) * kBlockVoxels +
                                     static_cast<std::size_t>(z * 64 + y * 8);
-      for (int x = 0; x < kBlockSide; ++x, point += step_x) {
-        if (point.z() <= 0.0f) continue;
+      // The row's camera depths and projections first, without branches, so that they vectorise.
+      std::array<float, kBlockSide> depths, us, vs;
+      for (int x = 0; x < kBlockSide; ++x) {
+        const Eigen::Vector3f point = row_start + static_cast<float>(x) * step_x;
         const float inv_z = 1.0f / point.z();
-        const float u = camera.fx * point.x() * inv_z + camera.cx;
-        const float v = camera.fy * point.y() * inv_z + camera.cy;
+        depths[static_cast<std::size_t>(x)] = point.z();
+        us[static_cast<std::size_t>(x)] = camera.fx * point.x() * inv_z + camera.cx;
+        vs[static_cast<std::size_t>(x)] = camera.fy * point.y() * inv_z + camera.cy;
+      }
+      for (int x = 0; x < kBlockSide; ++x) {
+        const float point_z = depths[static_cast<std::size_t>(x)];
+        if (point_z <= 0.0f) continue;
+        const float u = us[static_cast<std::size_t>(x)], v = vs[static_cast<std::size_t>(x)];
         if (!(u > -0.5f && v > -0.5f && u < static_cast<float>(width) - 0.5f && v < static_cast<float>(height) - 0.5f))
           continue;
         const int px = static_cast<int>(u + 0.5f), py = static_cast<int>(v + 0.5f);  // nearest pixel
         const float nearest = depth(px, py);
         if (!(nearest >= options.depth_min && nearest <= options.depth_max)) continue;
-        float sdf = nearest - point.z();
+        float sdf = nearest - point_z;
         // A blended depth lies within blend_limit of the nearest one: only voxels that can end up
         // inside the band need it (elsewhere it changes nothing).
         if (sdf < -options.truncation - blend_limit) continue;
         if (sdf < options.truncation + blend_limit)
-          sdf = blend_depth(depth, u, v, nearest, options.depth_min, options.depth_max, blend_limit) - point.z();
+          sdf = blend_depth(depth, u, v, nearest, options.depth_min, options.depth_max, blend_limit) - point_z;
         if (sdf < -options.truncation) continue;  // hidden behind the observed surface
         const std::size_t i = row_index + static_cast<std::size_t>(x);
         const float observed = std::min(1.0f, sdf * inv_truncation);
