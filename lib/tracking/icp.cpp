@@ -30,12 +30,14 @@ struct Thresholds {
   float min_normal_cosine;
 };
 
-// Pairs a source point, already moved to world coordinates, with the model vertex at its
-// projection into the model view. `normal` (world) may be null where the source has none: the
-// pair is then judged by distance alone and can be an outlier but not an inlier.
+// Pairs a source point with the model vertex at its projection into the model view: `point` in
+// world coordinates, `in_model` the same point in the model camera's. `camera_normal` (source
+// camera frame, turned to world by `rotation` only when the pair gets that far) may be null
+// where the source has none: the pair is then judged by distance alone and can be an outlier but
+// not an inlier.
 Pair associate(const Model& model, const Thresholds& limits, const Eigen::Vector3f& point,
-               const Eigen::Vector3f* normal, Eigen::Vector3f& model_point, Eigen::Vector3f& model_normal) {
-  const Eigen::Vector3f in_model = model.rotation * point + model.translation;
+               const Eigen::Vector3f& in_model, const float* camera_normal, const Eigen::Matrix3f& rotation,
+               Eigen::Vector3f& model_point, Eigen::Vector3f& model_normal) {
   if (in_model.z() <= 0.0f) return Pair::kUnmatched;
   const float inv_z = 1.0f / in_model.z();
   const float u = model.camera.fx * in_model.x() * inv_z + model.camera.cx + 0.5f;
@@ -43,13 +45,15 @@ Pair associate(const Model& model, const Thresholds& limits, const Eigen::Vector
   if (!(u >= 0.0f && v >= 0.0f && u < static_cast<float>(model.camera.width) &&
         v < static_cast<float>(model.camera.height)))
     return Pair::kUnmatched;
-  const int px = static_cast<int>(u), py = static_cast<int>(v);
-  if (model.maps.depth(px, py) <= 0.0f) return Pair::kUnmatched;
-  model_point = Eigen::Map<const Eigen::Vector3f>(model.maps.vertices.pixel(px, py));
-  model_normal = Eigen::Map<const Eigen::Vector3f>(model.maps.normals.pixel(px, py));
+  const auto i = static_cast<std::size_t>(static_cast<int>(v)) * static_cast<std::size_t>(model.camera.width) +
+                 static_cast<std::size_t>(static_cast<int>(u));
+  if (model.maps.depth.data()[i] <= 0.0f) return Pair::kUnmatched;
+  model_point = Eigen::Map<const Eigen::Vector3f>(model.maps.vertices.data() + 3 * i);
+  model_normal = Eigen::Map<const Eigen::Vector3f>(model.maps.normals.data() + 3 * i);
   if ((point - model_point).squaredNorm() > limits.max_distance_squared) return Pair::kOutlier;
-  if (!normal) return Pair::kUnmatched;
-  if (normal->dot(model_normal) < limits.min_normal_cosine) return Pair::kOutlier;
+  if (!camera_normal) return Pair::kUnmatched;
+  const Eigen::Vector3f normal = rotation * Eigen::Map<const Eigen::Vector3f>(camera_normal);
+  if (normal.dot(model_normal) < limits.min_normal_cosine) return Pair::kOutlier;
   return Pair::kInlier;
 }
 
@@ -125,6 +129,9 @@ System accumulate(const detail::SourcePyramid& source, int level, const Model& m
   const PinholeCamera& camera = source.camera(level);
   const float inv_fx = 1.0f / camera.fx, inv_fy = 1.0f / camera.fy;
   const int width = depth.width();
+  // Source camera to model camera in one step, beside source camera to world.
+  const Eigen::Matrix3f model_rotation = model.rotation * rotation;
+  const Eigen::Vector3f model_translation = model.rotation * translation + model.translation;
   return parallel_reduce(
       depth.height(), System{},
       [&](std::int64_t first, std::int64_t last) {
@@ -140,10 +147,9 @@ System accumulate(const detail::SourcePyramid& source, int level, const Model& m
             const Eigen::Vector3f in_camera((static_cast<float>(x) - camera.cx) * inv_fx * d,
                                             (static_cast<float>(y) - camera.cy) * inv_fy * d, d);
             const Eigen::Vector3f point = rotation * in_camera + translation;
-            const float* n = source.normal(level, x, y);
-            Eigen::Vector3f normal;
-            if (n) normal = rotation * Eigen::Map<const Eigen::Vector3f>(n);
-            switch (associate(model, limits, point, n ? &normal : nullptr, model_point, model_normal)) {
+            const Eigen::Vector3f in_model = model_rotation * in_camera + model_translation;
+            switch (associate(model, limits, point, in_model, source.normal(level, x, y), rotation, model_point,
+                              model_normal)) {
               case Pair::kUnmatched:
                 ++part.unmatched;
                 break;
