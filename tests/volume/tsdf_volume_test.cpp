@@ -1,7 +1,9 @@
 #include "intrinsic/volume/tsdf_volume.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -131,6 +133,68 @@ TEST(TsdfVolume, AllocatesOnlyBlocksNearTheSurface) {
   for (std::int64_t b = 0; b < volume.block_count(); ++b) {
     const Eigen::Vector3f centre = (volume.block_coordinates(b).cast<float>().array() + 0.5f) * block;
     EXPECT_LE(scene.distance(centre), volume.options().truncation + half_diagonal);
+  }
+}
+
+// Whether the segment a -> b meets the box [low - margin, low + size + margin]^3 (slab method).
+bool segment_meets_box(const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& low, float size,
+                       float margin) {
+  float enter = 0.0f, leave = 1.0f;
+  for (int i = 0; i < 3; ++i) {
+    const float lo = low[i] - margin, hi = low[i] + size + margin, d = b[i] - a[i];
+    if (d == 0.0f) {
+      if (a[i] < lo || a[i] > hi) return false;
+      continue;
+    }
+    const float t0 = (lo - a[i]) / d, t1 = (hi - a[i]) / d;
+    enter = std::max(enter, std::min(t0, t1));
+    leave = std::min(leave, std::max(t0, t1));
+  }
+  return enter <= leave;
+}
+
+TEST(TsdfVolume, AllocatesTheBlocksThatTheBandsPass) {
+  // A sphere in front of a tilted plane: bands at every angle, and depth edges between them.
+  AnalyticScene scene = tilted_plane();
+  scene.add_sphere({0.05f, -0.1f, 0.15f}, 0.12f);
+  const View view = plane_view();
+  const ImageF depth = scene.render_depth(view.camera, view.pose);
+  TsdfVolume volume;
+  volume.integrate(depth, view.camera, view.pose);
+  const VolumeOptions& options = volume.options();
+  const float block = kBlockSide * options.voxel_size;
+  // Reference: per pixel, the blocks that the band segment [d - truncation, d + truncation] on
+  // its ray meets. A block the segment meets with a margin of 1e-4 block must be allocated; an
+  // allocated block must be met by some segment within that margin.
+  std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>> segments;  // in block units
+  for (int y = 0; y < depth.height(); ++y)
+    for (int x = 0; x < depth.width(); ++x) {
+      const float d = depth(x, y);
+      if (!(d >= options.depth_min && d <= options.depth_max)) continue;
+      const Eigen::Vector3f ray = view.pose.linear() * view.camera.ray(static_cast<float>(x), static_cast<float>(y));
+      segments.emplace_back((view.pose.translation() + (d - options.truncation) * ray) / block,
+                            (view.pose.translation() + (d + options.truncation) * ray) / block);
+    }
+  ASSERT_GT(segments.size(), 1000u);
+  constexpr float kMargin = 1e-4f;
+  std::int64_t required = 0;
+  for (const auto& [a, b] : segments) {
+    const Eigen::Vector3i low = a.cwiseMin(b).array().floor().cast<int>(), high = a.cwiseMax(b).array().floor().cast<int>();
+    for (int z = low.z(); z <= high.z(); ++z)
+      for (int y = low.y(); y <= high.y(); ++y)
+        for (int x = low.x(); x <= high.x(); ++x)
+          if (segment_meets_box(a, b, Eigen::Vector3f(x, y, z), 1.0f, -kMargin)) {
+            ++required;
+            ASSERT_GE(volume.find_block({x, y, z}), 0) << "block " << x << " " << y << " " << z << " not allocated";
+          }
+  }
+  EXPECT_GT(required, static_cast<std::int64_t>(segments.size()));
+  for (std::int64_t k = 0; k < volume.block_count(); ++k) {
+    const Eigen::Vector3f low = volume.block_coordinates(k).cast<float>();
+    bool met = false;
+    for (const auto& [a, b] : segments)
+      if ((met = segment_meets_box(a, b, low, 1.0f, kMargin))) break;
+    EXPECT_TRUE(met) << "block " << volume.block_coordinates(k).transpose() << " allocated but no band meets it";
   }
 }
 
