@@ -37,32 +37,30 @@ void traverse_cells(const Eigen::Vector3f& a, const Eigen::Vector3f& b, Eigen::V
   // Per axis: the step, the segment parameter of the next face crossing and its increment, kept
   // in scalars (indexing arrays by the axis would keep them in memory).
   const Eigen::Vector3f d = b - a;
-  int step[3] = {0, 0, 0};
-  float next[3], delta[3];
-  for (int i = 0; i < 3; ++i) {
-    next[i] = delta[i] = std::numeric_limits<float>::infinity();
-    if (d[i] > 0.0f) {
-      step[i] = 1;
-      next[i] = (static_cast<float>(cell[i] + 1) - a[i]) / d[i];
-      delta[i] = 1.0f / d[i];
-    } else if (d[i] < 0.0f) {
-      step[i] = -1;
-      next[i] = (static_cast<float>(cell[i]) - a[i]) / d[i];
-      delta[i] = -1.0f / d[i];
-    }
-  }
+  struct Axis {
+    int step = 0;
+    float next = std::numeric_limits<float>::infinity(), delta = std::numeric_limits<float>::infinity();
+  };
+  auto axis = [&](int i) {
+    Axis out;
+    if (d[i] > 0.0f)
+      out = {1, (static_cast<float>(cell[i] + 1) - a[i]) / d[i], 1.0f / d[i]};
+    else if (d[i] < 0.0f)
+      out = {-1, (static_cast<float>(cell[i]) - a[i]) / d[i], -1.0f / d[i]};
+    return out;
+  };
+  Axis ax = axis(0), ay = axis(1), az = axis(2);
   int x = cell.x(), y = cell.y(), z = cell.z();
-  float next_x = next[0], next_y = next[1], next_z = next[2];
   for (int n = 0; n < crossings; ++n) {
-    if (next_x <= next_y && next_x <= next_z) {
-      x += step[0];
-      next_x += delta[0];
-    } else if (next_y <= next_z) {
-      y += step[1];
-      next_y += delta[1];
+    if (ax.next <= ay.next && ax.next <= az.next) {
+      x += ax.step;
+      ax.next += ax.delta;
+    } else if (ay.next <= az.next) {
+      y += ay.step;
+      ay.next += ay.delta;
     } else {
-      z += step[2];
-      next_z += delta[2];
+      z += az.step;
+      az.next += az.delta;
     }
     visit(Eigen::Vector3i(x, y, z));
   }
@@ -179,16 +177,18 @@ std::int64_t update_block(const Frame& frame, const VolumeOptions& options, cons
       // The row's camera depths and projections first, without branches, so that they vectorise.
       std::array<float, kBlockSide> depths, us, vs;
       for (int x = 0; x < kBlockSide; ++x) {
+        const auto k = static_cast<std::size_t>(x);
         const Eigen::Vector3f point = row_start + static_cast<float>(x) * step_x;
         const float inv_z = 1.0f / point.z();
-        depths[static_cast<std::size_t>(x)] = point.z();
-        us[static_cast<std::size_t>(x)] = camera.fx * point.x() * inv_z + camera.cx;
-        vs[static_cast<std::size_t>(x)] = camera.fy * point.y() * inv_z + camera.cy;
+        depths[k] = point.z();
+        us[k] = camera.fx * point.x() * inv_z + camera.cx;
+        vs[k] = camera.fy * point.y() * inv_z + camera.cy;
       }
       for (int x = 0; x < kBlockSide; ++x) {
-        const float point_z = depths[static_cast<std::size_t>(x)];
+        const auto k = static_cast<std::size_t>(x);
+        const float point_z = depths[k];
         if (point_z <= 0.0f) continue;
-        const float u = us[static_cast<std::size_t>(x)], v = vs[static_cast<std::size_t>(x)];
+        const float u = us[k], v = vs[k];
         if (!(u > -0.5f && v > -0.5f && u < static_cast<float>(width) - 0.5f && v < static_cast<float>(height) - 0.5f))
           continue;
         const int px = static_cast<int>(u + 0.5f), py = static_cast<int>(v + 0.5f);  // nearest pixel
