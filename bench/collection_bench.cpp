@@ -6,7 +6,8 @@
 //                    [--threads 2] [--footprint R] [--encoding srgb|gamma2.2] [--out DIR]
 //                    [--solver auto|cholmod|cg] [--compare-solvers 0|1]
 //                    [--cg-tolerance 1e-5] [--sweep-cg-tolerance 1e-4] [--coarse-spacing 8]
-//                    [--baselines 0|1]
+//                    [--baselines 0|1] [--grey-target single-image|luminance] [--grey-weight 1e-3]
+//                    [--dense-truth STRIDE]
 //
 // facade: ../shared/data/synth-facade (path-traced, real-COLMAP sparse model in sparse/0); the
 //   first N of its ground-truth views are decomposed, every photo is used for the ratios.
@@ -22,6 +23,12 @@
 //   and the largest difference between the two illuminations (relative to the largest value).
 // --cg-tolerance, --sweep-cg-tolerance, --coarse-spacing: LinearSolverOptions of the collection method, to measure
 //   their effect; --baselines 0 leaves out the single-image solver and Color Retinex rows.
+// --grey-target, --grey-weight: IlluminationOptions::grey_target and grayscale_weight.
+// --dense-truth STRIDE (facade): instead of the COLMAP model, the true cameras (sparse_gt) and
+//   dense points from the rendered depth maps, every STRIDE px (what a perfect dense
+//   reconstruction would give; loaded as fused.ply + .vis through LoadOptions::dense_points).
+// Also prints, over the reliable pairs, how far the estimated ratios and each method's albedo
+// ratios are from the true albedo ratios.
 #include <sys/resource.h>
 
 #include <chrono>
@@ -33,6 +40,8 @@
 #include <algorithm>
 #include <map>
 #include <optional>
+#include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -45,6 +54,7 @@
 #include "intrinsic/io/colmap.hpp"
 #include "intrinsic/io/image_io.hpp"
 #include "intrinsic/io/layers.hpp"
+#include "intrinsic/io/ply.hpp"
 #include "intrinsic/solver/baselines.hpp"
 #include "intrinsic/solver/intrinsic_solver.hpp"
 #include "intrinsic/synth/presets.hpp"
@@ -116,6 +126,97 @@ void compare_solvers(const collection::PhotoCollection& photos, const collection
   std::printf("\nmax |S_pcg - S_cholmod| / max |S_cholmod| = %.3g\n", difference / largest);
 }
 
+// The points a perfect multi-view stereo would give: every `stride`-th pixel of every view's
+// rendered depth map, back-projected with the true camera, seen by the views whose depth map
+// agrees with it within 1% (occlusion by depth test); written as COLMAP's fused.ply and
+// fused.ply.vis (indices into the model's images in file order).
+fs::path write_dense_truth(const fs::path& folder, const io::ColmapModel& model, int stride, const fs::path& out) {
+  const std::vector<std::uint32_t> ids = model.ordered_image_ids();
+  std::vector<ImageF> depth;
+  for (const std::uint32_t id : ids) {
+    const fs::path name = fs::path(model.images.at(id).name).stem();
+    depth.push_back(io::read_depth(folder / "depth" / (name.string() + ".png"), 1000.0));
+  }
+  io::PlyMesh mesh;
+  std::vector<std::vector<std::uint32_t>> vis;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const io::ColmapImage& image = model.images.at(ids[i]);
+    const io::ColmapCamera& cam = model.cameras.at(image.camera_id);
+    const double fx = cam.params[0], fy = cam.params[1], cx = cam.params[2], cy = cam.params[3];
+    const Rigid3d wc = image.world_from_camera();
+    for (int y = stride / 2; y < depth[i].height(); y += stride)
+      for (int x = stride / 2; x < depth[i].width(); x += stride) {
+        const double z = depth[i](x, y, 0);
+        if (!(z > 0)) continue;
+        const Eigen::Vector3d w = wc * Eigen::Vector3d((x - cx) / fx * z, (y - cy) / fy * z, z);
+        std::vector<std::uint32_t> v;
+        for (std::size_t k = 0; k < ids.size(); ++k) {
+          const io::ColmapImage& other = model.images.at(ids[k]);
+          const io::ColmapCamera& oc = model.cameras.at(other.camera_id);
+          const Eigen::Vector3d c = other.camera_from_world * w;
+          if (c.z() <= 0) continue;
+          const int u = static_cast<int>(std::lround(oc.params[0] * c.x() / c.z() + oc.params[2]));
+          const int t = static_cast<int>(std::lround(oc.params[1] * c.y() / c.z() + oc.params[3]));
+          if (u < 0 || t < 0 || u >= depth[k].width() || t >= depth[k].height()) continue;
+          const double d = depth[k](u, t, 0);
+          if (d > 0 && std::abs(d - c.z()) < 0.01 * c.z()) v.push_back(static_cast<std::uint32_t>(k));
+        }
+        if (v.size() < 2) continue;
+        mesh.positions.push_back(w.cast<float>());
+        vis.push_back(std::move(v));
+      }
+  }
+  io::write_ply(out, mesh);
+  std::ofstream f(out.string() + ".vis", std::ios::binary | std::ios::trunc);
+  const std::uint64_t n = vis.size();
+  f.write(reinterpret_cast<const char*>(&n), 8);
+  for (const auto& v : vis) {
+    const std::uint32_t m = static_cast<std::uint32_t>(v.size());
+    f.write(reinterpret_cast<const char*>(&m), 4);
+    f.write(reinterpret_cast<const char*>(v.data()), 4 * m);
+  }
+  if (!f) throw std::runtime_error("cannot write " + out.string() + ".vis");
+  std::printf("dense points from the true depth: %zu (every %d px of %zu views)\n", vis.size(), stride, ids.size());
+  return out;
+}
+
+// |log(A(q)/A(p)) − estimate| per channel over the reliable pairs and the decomposed photos
+// that see both points, against the true albedo A at the points' pixels, sorted; the estimate
+// is the pair's ratio (albedo empty) or the same log ratio of an estimated albedo.
+std::vector<double> pair_ratio_errors(const collection::PhotoCollection& photos,
+                                      std::span<const collection::PairRatio> ratios,
+                                      const std::vector<ImageF>& truth_albedo, const std::vector<ImageF>& albedo) {
+  const std::vector<int> slots = collection::decomposed_slots(photos);
+  std::vector<double> errors;
+  for (const collection::PairRatio& pair : ratios)
+    for (const collection::PointObservation& p : photos.observations[pair.p]) {
+      if (slots[p.photo] < 0) continue;
+      for (const collection::PointObservation& q : photos.observations[pair.q]) {
+        if (q.photo != p.photo) continue;
+        const ImageF& truth = truth_albedo[slots[p.photo]];
+        for (int c = 0; c < 3; ++c) {
+          const double tp = truth.data()[p.pixel * 3 + c], tq = truth.data()[q.pixel * 3 + c];
+          if (tp <= 0.0 || tq <= 0.0) continue;
+          double estimate = pair.log_ratio[c];
+          if (!albedo.empty()) {
+            const ImageF& a = albedo[slots[p.photo]];
+            const double ap = a.data()[p.pixel * 3 + c], aq = a.data()[q.pixel * 3 + c];
+            if (ap <= 0.0 || aq <= 0.0) continue;
+            estimate = std::log(aq / ap);
+          }
+          errors.push_back(std::abs(std::log(tq / tp) - estimate));
+        }
+      }
+    }
+  std::sort(errors.begin(), errors.end());
+  return errors;
+}
+
+void print_pair_ratio_errors(const char* what, const std::vector<double>& errors) {
+  if (errors.empty()) return;
+  std::printf("| %s | %.4f | %.4f | %zu |\n", what, errors[errors.size() / 2], errors[errors.size() * 9 / 10],
+              errors.size());
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -125,7 +226,8 @@ int main(int argc, char** argv) {
                                              {"--encoding", "srgb"}, {"--out", ""},
                                              {"--solver", "auto"}, {"--compare-solvers", "0"},
                                              {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-4"},
-                                             {"--coarse-spacing", "8"}, {"--baselines", "1"}};
+                                             {"--coarse-spacing", "8"}, {"--baselines", "1"}, {"--dense-truth", "0"},
+                                             {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"}};
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!args.contains(argv[i])) {
       std::fprintf(stderr, "unknown option %s\n", argv[i]);
@@ -167,6 +269,9 @@ int main(int argc, char** argv) {
   for (const auto& v : truth_views) load.decompose.push_back(v + ".png");
   collection::CoherentOptions options;
   options.illumination.footprint_radius = std::stoi(args["--footprint"]);
+  options.illumination.grayscale_weight = std::stod(args["--grey-weight"]);
+  options.illumination.grey_target =
+      args["--grey-target"] == "luminance" ? collection::GreyTarget::kLuminance : collection::GreyTarget::kSingleImage;
   const std::map<std::string, collection::LinearSolverKind> kinds = {
       {"auto", collection::LinearSolverKind::kAuto},
       {"cholmod", collection::LinearSolverKind::kCholmod},
@@ -178,7 +283,13 @@ int main(int argc, char** argv) {
 
   std::printf("load average before: %s\n", load_average().c_str());
   const Clock::time_point begin = Clock::now();
+  if (args["--dense-truth"] != "0") model_dir = folder / "sparse_gt";
   const io::ColmapModel model = io::read_colmap_model(model_dir);
+  if (args["--dense-truth"] != "0") {
+    const fs::path dense = fs::temp_directory_path() / "intrinsic-bench-dense-truth";
+    fs::create_directories(dense);
+    load.dense_points = write_dense_truth(folder, model, std::stoi(args["--dense-truth"]), dense / "fused.ply");
+  }
   const collection::PhotoCollection photos = collection::load_photo_collection(model, folder / "images", load);
   const double load_seconds = seconds_since(begin);
   std::string stage_now;
@@ -226,6 +337,14 @@ int main(int argc, char** argv) {
     m.seconds = seconds_since(start);
     methods.push_back(std::move(m));
   }
+
+  // The long-range reflectance ratios that the pairs constrain, against the truth (LMSE, local,
+  // does not see them).
+  std::printf("\n| reliable pairs, |log ratio error| against the true albedo | median | 90th percentile | channel observations |\n");
+  std::printf("|---|---|---|---|\n");
+  print_pair_ratio_errors("estimated ratios (eq. 3)", pair_ratio_errors(photos, result.ratios, truth_albedo, {}));
+  for (const Method& m : methods)
+    print_pair_ratio_errors(m.name.c_str(), pair_ratio_errors(photos, result.ratios, truth_albedo, m.albedo));
 
   // Tracks at the working geometry: where each decomposed (undistorted, resized) photo sees the
   // model's points, the same pixels for every method.

@@ -33,6 +33,7 @@ struct Settings {
   fs::path model, images, output, dense;
   std::string decompose = "all";
   std::string solver = "auto";
+  std::string grey_target = "single-image";
   bool srgb = false;
   bool skip_missing = false;
   bool previews = true;
@@ -87,6 +88,9 @@ collection::PhotoCollection load(Settings& settings, const std::vector<std::stri
       {"cholmod", collection::LinearSolverKind::kCholmod},
       {"cg", collection::LinearSolverKind::kConjugateGradient}};
   settings.options.illumination.linear_solver.kind = kinds.at(settings.solver);
+  settings.options.illumination.grey_target = settings.grey_target == "luminance"
+                                                  ? collection::GreyTarget::kLuminance
+                                                  : collection::GreyTarget::kSingleImage;
   std::cerr << "loading " << settings.model.string() << " and " << settings.images.string() << "\n";
   return collection::load_photo_collection(settings.model, settings.images, settings.load, &summary);
 }
@@ -99,7 +103,10 @@ std::map<std::string, std::string> metadata(const Settings& settings, const std:
           {"encoding", settings.srgb ? "srgb" : "gamma2.2"},
           {"ambient_occlusion", settings.options.ambient_occlusion ? "on" : "off"},
           {"sweeps", std::to_string(settings.options.illumination.sweeps)},
-          {"illumination_normalisation", "scale set by the eq. 12 grey term (illumination ~ mean of RGB)"}};
+          {"grey_target", settings.grey_target},
+          {"illumination_normalisation", settings.grey_target == "luminance"
+                                             ? "scale set by the eq. 12 grey term (illumination ~ mean of RGB)"
+                                             : "scale set by the eq. 12 grey term (median grey reflectance ~ 1)"}};
 }
 
 void write_layers(const fs::path& exr, const ImageF& input, const ImageF& albedo, const ImageF& shading,
@@ -244,6 +251,11 @@ void add_common_options(CLI::App& app, Settings& s) {
   app.add_option("--seed", s.options.pairs.seed, "Seed of the pair sampling")->capture_default_str();
   app.add_option("--solver", s.solver, "Per-image linear solver: auto (CHOLMOD for small photos, else PCG), cholmod, cg")
       ->capture_default_str()->check(CLI::IsMember({"auto", "cholmod", "cg"}));
+  app.add_option("--grey-target", s.grey_target,
+                 "What the eq. 12 grey term pulls unconstrained illumination towards: single-image (the\n"
+                 "single-image solver's shading of the photo) or luminance (the paper's: the mean of RGB, which\n"
+                 "leaves the albedo only chromaticity wherever no 3D point constrains it)")
+      ->capture_default_str()->check(CLI::IsMember({"single-image", "luminance"}));
   app.add_flag("!--no-previews", s.previews, "Do not write the sRGB PNG previews");
 }
 

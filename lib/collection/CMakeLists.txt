@@ -14,6 +14,6 @@ intrinsic_add_module(NAME collection
     point_normals.cpp
     point_resampling.cpp
     reflectance_ratios.cpp
-  DEPENDS core io
+  DEPENDS core io solver
   PUBLIC_LIBS Eigen3::Eigen
   PRIVATE_LIBS IntrinsicDeps::cholmod IntrinsicDeps::flann)

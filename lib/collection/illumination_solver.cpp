@@ -142,7 +142,7 @@ double illumination_energy(const PhotoCollection& collection, std::span<const in
   for (std::size_t k = 0; k < illumination.size(); ++k) {
     const ImageF& radiance = collection.photos[collection.decomposed[k]].radiance;
     const detail::SparseLower base = detail::base_matrix(radiance, options);
-    const Eigen::VectorXd grey = detail::grey_target(radiance);
+    const Eigen::VectorXd grey = detail::grey_target(radiance, options.grey_target);
     for (int c = 0; c < 3; ++c) {
       const Eigen::VectorXd s = detail::channel_vector(illumination[k], c);
       Eigen::VectorXd y;
@@ -171,7 +171,7 @@ std::vector<ImageF> solve_illumination_jointly(const PhotoCollection& collection
   for (std::size_t k = 0; k < images; ++k) {
     const ImageF& radiance = collection.photos[collection.decomposed[k]].radiance;
     bases[k] = detail::base_matrix(radiance, options);
-    greys[k] = detail::grey_target(radiance);
+    greys[k] = detail::grey_target(radiance, options.grey_target);
     illumination[k] = ImageF(radiance.width(), radiance.height(), 3);
   }
   for (int c = 0; c < 3; ++c) {

@@ -7,6 +7,7 @@
 #include "intrinsic/collection/matting_laplacian.hpp"
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/solver/intrinsic_solver.hpp"
 
 namespace intrinsic::collection::detail {
 
@@ -107,13 +108,29 @@ GridStencil<double> base_stencil(const ImageF& radiance, const IlluminationOptio
   return base;
 }
 
-Eigen::VectorXd grey_target(const ImageF& radiance) {
-  Eigen::VectorXd grey(static_cast<Eigen::Index>(radiance.pixel_count()));
-  for (std::size_t i = 0; i < radiance.pixel_count(); ++i) {
+Eigen::VectorXd grey_target(const ImageF& radiance, GreyTarget target) {
+  const Eigen::Index n = static_cast<Eigen::Index>(radiance.pixel_count());
+  Eigen::VectorXd luminance(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
     const float* v = radiance.data() + i * 3;
-    grey[static_cast<Eigen::Index>(i)] = (static_cast<double>(v[0]) + v[1] + v[2]) / 3.0;
+    luminance[i] = (static_cast<double>(v[0]) + v[1] + v[2]) / 3.0;
   }
-  return grey;
+  if (target == GreyTarget::kLuminance) return luminance;
+
+  solver::IntrinsicProblem problem;
+  problem.image = radiance;
+  const ImageF shading = solver::decompose(problem).shading;
+  Eigen::VectorXd grey(n);
+  std::vector<double> reflectance;
+  reflectance.reserve(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    grey[i] = shading.data()[i];
+    if (luminance[i] > 0.0 && grey[i] > 0.0) reflectance.push_back(luminance[i] / grey[i]);
+  }
+  if (reflectance.empty()) return luminance;  // a black photo: nothing to scale by
+  const auto middle = reflectance.begin() + static_cast<std::ptrdiff_t>(reflectance.size() / 2);
+  std::nth_element(reflectance.begin(), middle, reflectance.end());
+  return grey * *middle;
 }
 
 void add_difference_triplets(const Footprint& a, double ca, const Footprint* b, double cb, double weight,
@@ -187,7 +204,7 @@ ImageSystem::ImageSystem(const ImageF& radiance, int slot, const CollectionTerms
       height_(radiance.height()),
       direct_(options.linear_solver.direct(radiance.pixel_count())),
       base_(base_stencil(radiance, options)),
-      grey_(grey_target(radiance)) {
+      grey_(grey_target(radiance, options.grey_target)) {
   const Eigen::Index n = static_cast<Eigen::Index>(radiance.pixel_count());
   const std::vector<Footprint>& footprints = terms.footprints[slot];
   std::vector<Eigen::Triplet<double>> triplets;

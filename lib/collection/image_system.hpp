@@ -53,8 +53,8 @@ CollectionTerms build_terms(const PhotoCollection& collection, std::span<const i
 SparseLower base_matrix(const ImageF& radiance, const IlluminationOptions& options);
 // The same as a stencil.
 GridStencil<double> base_stencil(const ImageF& radiance, const IlluminationOptions& options);
-// The eq. 12 target per pixel: the mean of the radiance channels.
-Eigen::VectorXd grey_target(const ImageF& radiance);
+// The eq. 12 target G per pixel (see GreyTarget).
+Eigen::VectorXd grey_target(const ImageF& radiance, GreyTarget target);
 // Adds w_pair · eq. 8 of channel c as lower-triangle triplets, pixel indices shifted by `offset`.
 void add_pair_triplets(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, int channel,
                        double weight, std::vector<Eigen::Triplet<double>>& triplets, Eigen::Index offset = 0);

@@ -156,6 +156,60 @@ TEST(IlluminationSolver, CoherenceLowersTheSpreadOfAPointsReflectanceAcrossViews
   EXPECT_LT(spread_with, 0.5 * spread_without) << spread_with << " vs " << spread_without;
 }
 
+// Mean over the decomposed photos of the scale-invariant error of log reflectance against the
+// truth: per photo and channel, the mean squared log difference after its mean is removed.
+double reflectance_error(const test::RenderedCollection& rendered, const PhotoCollection& collection,
+                         const std::vector<ImageF>& illumination) {
+  double total = 0.0;
+  for (std::size_t k = 0; k < collection.decomposed.size(); ++k) {
+    const int photo = collection.decomposed[k];
+    const ImageF reflectance = reflectance_from_illumination(collection.photos[photo].radiance, illumination[k]);
+    const ImageF& truth = rendered.true_albedo[photo];
+    for (int c = 0; c < 3; ++c) {
+      double sum = 0.0, square = 0.0;
+      int count = 0;
+      for (std::size_t i = 0; i < truth.pixel_count(); ++i) {
+        const double t = truth.data()[3 * i + c], r = reflectance.data()[3 * i + c];
+        if (t <= 0.0 || r <= 0.0) continue;
+        const double d = std::log(r / t);
+        sum += d;
+        square += d * d;
+        ++count;
+      }
+      total += square / count - (sum / count) * (sum / count);
+    }
+  }
+  return total / (3.0 * static_cast<double>(collection.decomposed.size()));
+}
+
+TEST(IlluminationSolver, TheSingleImageGreyTargetKeepsTheAlbedoOfUnconstrainedPixels) {
+  // Points every 1.5 m on a ground of 1 m patches: most pixels are constrained by no pair. With
+  // the paper's luminance target their illumination is the luminance, so the patches' brightness
+  // lands in the illumination; the single-image target keeps it in the reflectance.
+  CollectionSpec spec;
+  spec.width = 64;
+  spec.height = 48;
+  spec.focal = 54.0f;
+  spec.point_spacing = 1.5;
+  const test::RenderedCollection rendered = render_collection(spec);
+  Problem problem{rendered.collection({0, 2, 5}), {}, {}};
+  problem.points = resample_points(problem.collection).selected;
+  const auto normals = estimate_normals(problem.collection);
+  const auto pairs = sample_candidate_pairs(problem.collection.points, normals, problem.points);
+  problem.ratios = estimate_reflectance_ratios(problem.collection, pairs.pairs).reliable;
+  ASSERT_FALSE(problem.ratios.empty());
+  IlluminationOptions luminance, single_image;
+  luminance.grey_target = GreyTarget::kLuminance;
+  single_image.grey_target = GreyTarget::kSingleImage;
+  const double error_luminance = reflectance_error(
+      rendered, problem.collection,
+      solve_illumination(problem.collection, problem.points, problem.ratios, luminance).illumination);
+  const double error_single_image = reflectance_error(
+      rendered, problem.collection,
+      solve_illumination(problem.collection, problem.points, problem.ratios, single_image).illumination);
+  EXPECT_LT(error_single_image, 0.5 * error_luminance) << error_single_image << " vs " << error_luminance;
+}
+
 TEST(IlluminationSolver, RejectsInvalidOptions) {
   IlluminationOptions options;
   options.grayscale_weight = 0.0;

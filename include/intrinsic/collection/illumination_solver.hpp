@@ -18,15 +18,30 @@ namespace intrinsic::collection {
 // (S_j(p): S over the point's footprint, see footprint_radius)
 //   E = w_pair Σ_j Σ_(p,q) [Q_j^½ S_j(q) − Q_j^-½ S_j(p)]²          (eq. 8-9, per channel)
 //     + w_smooth Σ_j Σ_c S_jcᵀ M_j S_jc                              (eq. 10-11, matting Laplacian)
-//     + w_gray Σ_j Σ_x Σ_c (S_jc(x) − mean_c I_j(x))²                (eq. 12)
+//     + w_gray Σ_j Σ_x Σ_c (S_jc(x) − G_j(x))²                       (eq. 12, G: see GreyTarget)
 //     + w_coh Σ_p Σ_{m<n} Σ_c (I_m(p) S_n(p) − I_n(p) S_m(p))²        (eq. 14)
 // with Q_j(p,q) = I_j(p)/I_j(q) · R(q)/R(p) (eq. 7). Each photo is first solved with its
 // single-image terms only; then block Gauss–Seidel sweeps solve one photo at a time with the
 // others fixed, the coherence term reduced to one term per point and photo (eq. 15-16).
+// What the eq. 12 term pulls each photo's illumination towards, G_j(x) above. It is what decides
+// the pixels that no point constrains, and with a sparse reconstruction that is most of them.
+//   kLuminance    the paper's: the mean of the radiance channels. The matting Laplacian is
+//                 zero on it (it is an affine function of the colour), so unconstrained pixels
+//                 get S = luminance and an albedo of chromaticity alone: every texture lands in
+//                 the illumination.
+//   kSingleImage  the single-image solver's grey shading of the photo (solver::decompose with
+//                 its defaults), scaled so that the median grey reflectance is 1 as with
+//                 kLuminance. Unconstrained pixels follow that decomposition; the pairs and the
+//                 coherence term still decide where they reach. On the rendered facade (3 photos
+//                 at 640 px) it halves the reflectance LMSE of kLuminance and keeps the
+//                 cross-view spread (bench/RESULTS.md).
+enum class GreyTarget { kLuminance, kSingleImage };
+
 struct IlluminationOptions {
   double pairwise_weight = 1.0;
   double smoothness_weight = 1.0;
   double grayscale_weight = 1e-3;
+  GreyTarget grey_target = GreyTarget::kSingleImage;
   double coherence_weight = 10.0;
   double epsilon = 1e-6;  // matting-Laplacian regularisation
   int sweeps = 4;
