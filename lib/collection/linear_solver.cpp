@@ -173,6 +173,121 @@ template void SymmetricRows<double, 3>::multiply_add<3>(const double*, double*) 
 template void SymmetricRows<float, 1>::multiply_add<1>(const double*, double*) const;
 template void SymmetricRows<float, 1>::multiply_add<3>(const double*, double*) const;
 
+namespace {
+
+// The interpolation weights of one pixel: up to four coarse nodes with their hat weights.
+struct PixelNodes {
+  std::array<int, 4> node_x{}, node_y{};
+  std::array<double, 4> weight{};
+  int count = 0;
+};
+
+PixelNodes pixel_nodes(int x, int y, int spacing) {
+  const int i = x / spacing, j = y / spacing;
+  const double fx = static_cast<double>(x - i * spacing) / spacing, fy = static_cast<double>(y - j * spacing) / spacing;
+  PixelNodes nodes;
+  const auto add = [&](int ni, int nj, double w) {
+    if (w <= 0.0) return;  // also keeps the nodes past the last one out
+    nodes.node_x[nodes.count] = ni;
+    nodes.node_y[nodes.count] = nj;
+    nodes.weight[nodes.count++] = w;
+  };
+  add(i, j, (1 - fx) * (1 - fy));
+  add(i + 1, j, fx * (1 - fy));
+  add(i, j + 1, (1 - fx) * fy);
+  add(i + 1, j + 1, fx * fy);
+  return nodes;
+}
+
+}  // namespace
+
+SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const SparseLower& extra, const ImageF& guide,
+                                   int spacing) {
+  const int width = guide.width(), height = guide.height();
+  const int nodes_x = (width - 1 + spacing - 1) / spacing + 1, nodes_y = (height - 1 + spacing - 1) / spacing + 1;
+  const auto model = [&](std::int64_t pixel) {  // (1, guide) at a pixel
+    const float* c = guide.data() + pixel * 3;
+    return Eigen::Vector4d(1.0, c[0], c[1], c[2]);
+  };
+  // The stencil part, node by node: block (a, b) for b within two nodes of a in x and y (a
+  // stencil coupling reaches two pixels, which is at most two nodes away at any spacing).
+  constexpr int kReach = 2, kSide = 2 * kReach + 1;
+  using Block = Eigen::Matrix4d;
+  std::vector<Block> blocks(static_cast<std::size_t>(nodes_x) * nodes_y * kSide * kSide, Block::Zero());
+  const auto block = [&](int ax, int ay, int bx, int by) -> Block& {
+    return blocks[((static_cast<std::size_t>(ax) + static_cast<std::size_t>(ay) * nodes_x) * kSide + (by - ay + kReach)) *
+                      kSide +
+                  (bx - ax + kReach)];
+  };
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const std::int64_t i = x + static_cast<std::int64_t>(y) * width;
+      // Row i of S Π over the 5x5 nodes from node (cx, cy): the neighbours' nodes lie within
+      // two nodes of the pixel's cell (at spacing 1, within two pixels).
+      const int cx = x / spacing - 2, cy = y / spacing - 2;
+      std::array<Eigen::Vector4d, kSide * kSide> row;
+      row.fill(Eigen::Vector4d::Zero());
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+          const int qx = x + dx, qy = y + dy;
+          if (qx < 0 || qy < 0 || qx >= width || qy >= height) continue;
+          const std::int64_t q = qx + static_cast<std::int64_t>(qy) * width;
+          const bool forward = dy > 0 || (dy == 0 && dx >= 0);  // stored at the smaller pixel index
+          const double coupling = forward ? stencil.coefficient(GridStencil<double>::slot_of(dy, dx), i)
+                                          : stencil.coefficient(GridStencil<double>::slot_of(-dy, -dx), q);
+          if (coupling == 0.0) continue;
+          const PixelNodes nodes = pixel_nodes(qx, qy, spacing);
+          const Eigen::Vector4d g = coupling * model(q);
+          for (int n = 0; n < nodes.count; ++n)
+            row[(nodes.node_x[n] - cx) + kSide * (nodes.node_y[n] - cy)] += nodes.weight[n] * g;
+        }
+      const PixelNodes nodes = pixel_nodes(x, y, spacing);
+      const Eigen::Vector4d g = model(i);
+      for (int n = 0; n < nodes.count; ++n) {
+        const Eigen::Vector4d wg = nodes.weight[n] * g;
+        for (int b = 0; b < kSide * kSide; ++b) {
+          if (row[b].isZero()) continue;
+          block(nodes.node_x[n], nodes.node_y[n], cx + b % kSide, cy + b / kSide).noalias() += wg * row[b].transpose();
+        }
+      }
+    }
+  std::vector<Eigen::Triplet<double>> triplets;
+  const auto unknown = [nodes_x](int nx, int ny, int m) { return 4 * (nx + ny * nodes_x) + m; };
+  for (int ay = 0; ay < nodes_y; ++ay)
+    for (int ax = 0; ax < nodes_x; ++ax)
+      for (int by = std::max(0, ay - kReach); by <= std::min(nodes_y - 1, ay + kReach); ++by)
+        for (int bx = std::max(0, ax - kReach); bx <= std::min(nodes_x - 1, ax + kReach); ++bx) {
+          const Block& values = block(ax, ay, bx, by);
+          for (int m = 0; m < 4; ++m)
+            for (int k = 0; k < 4; ++k) {
+              const int r = unknown(ax, ay, m), c = unknown(bx, by, k);
+              if (r >= c && values(m, k) != 0.0) triplets.emplace_back(r, c, values(m, k));
+            }
+        }
+  // The sparse part, entry by entry (both triangles of each off-diagonal entry).
+  const auto add_entry = [&](std::int64_t p, std::int64_t q, double value) {
+    const PixelNodes np = pixel_nodes(static_cast<int>(p % width), static_cast<int>(p / width), spacing);
+    const PixelNodes nq = pixel_nodes(static_cast<int>(q % width), static_cast<int>(q / width), spacing);
+    const Eigen::Vector4d gp = model(p), gq = model(q);
+    for (int a = 0; a < np.count; ++a)
+      for (int b = 0; b < nq.count; ++b)
+        for (int m = 0; m < 4; ++m)
+          for (int k = 0; k < 4; ++k) {
+            const int r = unknown(np.node_x[a], np.node_y[a], m), c = unknown(nq.node_x[b], nq.node_y[b], k);
+            if (r >= c) triplets.emplace_back(r, c, value * np.weight[a] * nq.weight[b] * gp[m] * gq[k]);
+          }
+  };
+  for (Eigen::Index column = 0; column < extra.outerSize(); ++column)
+    for (SparseLower::InnerIterator it(extra, column); it; ++it) {
+      if (it.row() < column) continue;
+      add_entry(it.row(), column, it.value());
+      if (it.row() != column) add_entry(column, it.row(), it.value());
+    }
+  SparseLower coarse(4 * static_cast<Eigen::Index>(nodes_x) * nodes_y, 4 * static_cast<Eigen::Index>(nodes_x) * nodes_y);
+  coarse.setFromTriplets(triplets.begin(), triplets.end());
+  return coarse;
+}
+
 TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stencil, const SparseLower& coherence,
                                                const SparseLower& pairs, const ImageF& guide, int spacing)
     : width_(guide.width()),
@@ -186,37 +301,12 @@ TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stenci
   couplings_ = SymmetricRows<float, 1>({&irregular});
   const SparseLower local = stencil.to_sparse_lower() + coherence;
   smoother_.compute(local + pairs);
-  // Per node: the hat function, and the hat times each guide channel.
-  std::vector<Eigen::Triplet<double>> weights;
-  weights.reserve(static_cast<std::size_t>(width_) * height_ * 16);
-  for (int y = 0; y < height_; ++y)
-    for (int x = 0; x < width_; ++x) {
-      const int i = x / spacing, j = y / spacing;
-      const double fx = static_cast<double>(x - i * spacing) / spacing, fy = static_cast<double>(y - j * spacing) / spacing;
-      const int row = x + y * width_;
-      const float* colour = guide.pixel(x, y);
-      const auto add = [&](int ni, int nj, double w) {
-        if (w <= 0.0) return;
-        const int node = ni + nj * nodes_x_;
-        weights.emplace_back(row, 4 * node, w);
-        for (int c = 0; c < 3; ++c) weights.emplace_back(row, 4 * node + 1 + c, w * colour[c]);
-      };
-      add(i, j, (1 - fx) * (1 - fy));
-      add(i + 1, j, fx * (1 - fy));
-      add(i, j + 1, (1 - fx) * fy);
-      add(i + 1, j + 1, fx * fy);
-    }
-  Eigen::SparseMatrix<double> interpolation(static_cast<Eigen::Index>(width_) * height_,
-                                            4 * static_cast<Eigen::Index>(nodes_x_) * nodes_y_);
-  interpolation.setFromTriplets(weights.begin(), weights.end());
-  const Eigen::SparseMatrix<double> full = local.selfadjointView<Eigen::Lower>();
-  const Eigen::SparseMatrix<double> product = full * interpolation;
-  Eigen::SparseMatrix<double> coarse = interpolation.transpose() * product;
+  SparseLower coarse = galerkin_coarse_matrix(stencil, coherence, guide, spacing);
   // A node whose pixels are all black has dependent columns; a tiny ridge keeps the coarse
   // matrix definite without changing the correction elsewhere.
   const double ridge = 1e-9 * coarse.diagonal().cwiseAbs().maxCoeff();
   for (Eigen::Index i = 0; i < coarse.rows(); ++i) coarse.coeffRef(i, i) += ridge;
-  coarse_.factorize(coarse.triangularView<Eigen::Lower>());
+  coarse_.factorize(coarse);
 }
 
 template <int K>

@@ -97,6 +97,15 @@ class SymmetricRows {
 // time (work buffers are shared). (Factorising S separately on the two image halves, so that its
 // triangular solves run on two threads, was measured and dropped: on the facade photos at
 // 640 px it took 2.5x the CG iterations, 4927 against 1528 for 3 photos.)
+// The Galerkin coarse matrix Πᵀ (S + E) Π (lower triangle) of the two-level preconditioner:
+// S a stencil, E sparse (lower triangle; its couplings may reach farther than the stencil's),
+// Π the interpolation from coarse nodes every `spacing` pixels (bilinear hat weights) times the
+// matting prior's local affine model (1, guide_r, guide_g, guide_b): 4 unknowns per node, node
+// (i, j) at pixel (i·spacing, j·spacing), unknown 4·(i + j·nodes_x) + m. Accumulated per pixel
+// row of S Π, without forming Π.
+SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const SparseLower& extra, const ImageF& guide,
+                                   int spacing);
+
 class TwoLevelPreconditioner {
  public:
   TwoLevelPreconditioner(const GridStencil<double>& stencil, const SparseLower& coherence, const SparseLower& pairs,

@@ -8,6 +8,9 @@ intrinsic_add_test(collection ambient_occlusion_test)
 intrinsic_add_test(collection lighting_transfer_test)
 intrinsic_add_test(collection collection_loader_test)
 intrinsic_add_test(collection coherent_decomposition_test)
+# Tests a piece of the per-image solver that is not public API.
+intrinsic_add_test(collection linear_solver_test)
+target_include_directories(test_collection_linear_solver_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/collection)
 
 # Runs the built tool on files the test writes.
 if(INTRINSIC_BUILD_TOOLS)
