@@ -83,20 +83,6 @@ class SymmetricRows {
   std::vector<Scalar> value_;  // V per entry
 };
 
-// The preconditioner of the iterative solver for an image's system A = B + C + P (B the
-// stencil part: matting Laplacian and grey term, C the coherence and P the pair couplings,
-// each averaged over the channels): incomplete Cholesky S of A plus a coarse-grid correction,
-// applied as a symmetric two-level cycle
-//   z = S⁻¹r;  z += Π (ΠᵀA'Π)⁻¹ Πᵀ(r − Az);  z += S⁻¹(r − Az).
-// The coarse space is the matting prior's own local model: per node of a grid every `spacing`
-// pixels, its bilinear hat function times 1 and times each guide channel (S ≈ aᵀI + b
-// locally), which holds the error components incomplete Cholesky leaves (near-null-space of
-// the matting Laplacian, anchored only by the small grey term). A' = B + C, without the
-// long-range pair couplings, which would make the coarse matrix dense; conjugate gradients
-// resolve those. Everything but the coarse factor is in single precision. One application at a
-// time (work buffers are shared). (Factorising S separately on the two image halves, so that its
-// triangular solves run on two threads, was measured and dropped: on the facade photos at
-// 640 px it took 2.5x the CG iterations, 4927 against 1528 for 3 photos.)
 // The Galerkin coarse matrix Πᵀ (S + E) Π (lower triangle) of the two-level preconditioner:
 // S a stencil, E sparse (lower triangle; its couplings may reach farther than the stencil's),
 // Π the interpolation from coarse nodes every `spacing` pixels (bilinear hat weights) times the
@@ -106,6 +92,21 @@ class SymmetricRows {
 SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const SparseLower& extra, const ImageF& guide,
                                    int spacing);
 
+// The preconditioner of the iterative solver for an image's system A = B + C + P (B the
+// stencil part: matting Laplacian and grey term, C the coherence and P the pair couplings,
+// each averaged over the channels): incomplete Cholesky S of A plus a coarse-grid correction,
+// applied as a symmetric two-level cycle
+//   z = S⁻¹r;  z += Π (ΠᵀA'Π)⁻¹ Πᵀ(r − Az);  z += S⁻¹(r − Az).
+// The coarse space is the matting prior's own local model: per node of a grid every `spacing`
+// pixels, its bilinear hat function times 1 and times each guide channel (S ≈ aᵀI + b
+// locally), which holds the error components incomplete Cholesky leaves (near-null-space of
+// the matting Laplacian, anchored only by the small grey term). A' = B + C, without the
+// long-range pair couplings, which fill in the coarse factor (with them: 2.4x fewer CG
+// iterations on 3 facade photos at 640 px, but a 2.5x slower setup and no faster in all);
+// conjugate gradients resolve those. Everything but the coarse factor is in single precision. One application at a
+// time (work buffers are shared). (Factorising S separately on the two image halves, so that its
+// triangular solves run on two threads, was measured and dropped: on the facade photos at
+// 640 px it took 2.5x the CG iterations, 4927 against 1528 for 3 photos.)
 class TwoLevelPreconditioner {
  public:
   TwoLevelPreconditioner(const GridStencil<double>& stencil, const SparseLower& coherence, const SparseLower& pairs,

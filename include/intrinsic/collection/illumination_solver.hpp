@@ -32,9 +32,10 @@ namespace intrinsic::collection {
 //   kSingleImage  the single-image solver's grey shading of the photo (solver::decompose with
 //                 its defaults), scaled so that the median grey reflectance is 1 as with
 //                 kLuminance. Unconstrained pixels follow that decomposition; the pairs and the
-//                 coherence term still decide where they reach. On the rendered facade (3 photos
-//                 at 640 px) it halves the reflectance LMSE of kLuminance and keeps the
-//                 cross-view spread (bench/RESULTS.md).
+//                 coherence term still decide where they reach. On the rendered facade (10
+//                 photos at 640 px) it halves the LMSE of kLuminance (0.106 to 0.054, the
+//                 single-image solver alone: 0.053) and keeps the cross-view spread at 0.46x the
+//                 single-image solver's (bench/RESULTS.md).
 enum class GreyTarget { kLuminance, kSingleImage };
 
 struct IlluminationOptions {
