@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numeric>
 #include <string>
 #include <utility>
 
@@ -307,6 +308,40 @@ TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stenci
   const double ridge = 1e-9 * coarse.diagonal().cwiseAbs().maxCoeff();
   for (Eigen::Index i = 0; i < coarse.rows(); ++i) coarse.coeffRef(i, i) += ridge;
   coarse_.factorize(coarse);
+  smoother_weight_ = smoother_weight();
+}
+
+double TwoLevelPreconditioner::smoother_weight() const {
+  // The largest eigenvalue of S⁻¹A by power iteration (an estimate from below), from a fixed
+  // pseudo-random start.
+  const std::int64_t n = static_cast<std::int64_t>(width_) * height_;
+  std::vector<double> x(static_cast<std::size_t>(n)), ax(x.size()), y(x.size());
+  std::uint64_t state = 0x9E3779B97F4A7C15ULL;
+  for (double& v : x) {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    v = static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+  }
+  const auto multiply = [&](const std::vector<double>& in, std::vector<double>& out) {
+    stencil_.multiply<1>(in.data(), out.data(), false);
+    couplings_.multiply_add<1>(in.data(), out.data());
+  };
+  constexpr int kIterations = 10;
+  double largest = 0.0;
+  for (int iteration = 0; iteration < kIterations; ++iteration) {
+    multiply(x, ax);
+    smoother_.solve<1>(ax.data(), y.data());
+    const double x_ax = std::inner_product(x.begin(), x.end(), ax.begin(), 0.0);
+    multiply(y, ax);
+    largest = std::inner_product(x.begin(), x.end(), ax.begin(), 0.0) / x_ax;  // (x, S⁻¹Ax)_A / (x, x)_A
+    const double norm = std::sqrt(std::inner_product(y.begin(), y.end(), y.begin(), 0.0));
+    for (std::int64_t i = 0; i < n; ++i) x[static_cast<std::size_t>(i)] = y[static_cast<std::size_t>(i)] / norm;
+  }
+  // The symmetric cycle is positive definite for weights below 2/λ. Estimates up to ~3 were
+  // harmless on the facade photos (damping those cost 15% more CG iterations); an incomplete
+  // factor far below A somewhere (λ ~ 24 on a facade photo with grayscale_weight 0.1) made
+  // the undamped cycle need 4x the iterations of the damped one.
+  constexpr double kUndampedUpTo = 4.0;
+  return largest > kUndampedUpTo ? kUndampedUpTo / largest : 1.0;
 }
 
 template <int K>
@@ -394,11 +429,13 @@ void TwoLevelPreconditioner::apply(const double* r, double* z) const {
   const std::int64_t size = static_cast<std::int64_t>(width_) * height_ * K;
   work_.resize(static_cast<std::size_t>(size));
   smoother_.solve<K>(r, z);
+  if (smoother_weight_ != 1.0)
+    for (std::int64_t i = 0; i < size; ++i) z[i] *= smoother_weight_;
   residual<K>(r, z, work_.data());
   coarse_correct<K>(work_.data(), z);
   residual<K>(r, z, work_.data());
   smoother_.solve<K>(work_.data(), work_.data());
-  for (std::int64_t i = 0; i < size; ++i) z[i] += work_[static_cast<std::size_t>(i)];
+  for (std::int64_t i = 0; i < size; ++i) z[i] += smoother_weight_ * work_[static_cast<std::size_t>(i)];
 }
 
 template void TwoLevelPreconditioner::apply<1>(const double*, double*) const;

@@ -96,7 +96,8 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Spa
 // stencil part: matting Laplacian and grey term, C the coherence and P the pair couplings,
 // each averaged over the channels): incomplete Cholesky S of A plus a coarse-grid correction,
 // applied as a symmetric two-level cycle
-//   z = S⁻¹r;  z += Π (ΠᵀA'Π)⁻¹ Πᵀ(r − Az);  z += S⁻¹(r − Az).
+//   z = ωS⁻¹r;  z += Π (ΠᵀA'Π)⁻¹ Πᵀ(r − Az);  z += ωS⁻¹(r − Az),
+// ω = 1 unless the largest eigenvalue of S⁻¹A is estimated above 4 (see smoother_weight()).
 // The coarse space is the matting prior's own local model: per node of a grid every `spacing`
 // pixels, its bilinear hat function times 1 and times each guide channel (S ≈ aᵀI + b
 // locally), which holds the error components incomplete Cholesky leaves (near-null-space of
@@ -120,12 +121,15 @@ class TwoLevelPreconditioner {
   void residual(const double* r, const double* z, double* out) const;  // out = r − A z
   template <int K>
   void coarse_correct(const double* residual, double* z) const;  // z += Π Ac⁻¹ Πᵀ residual
+  double smoother_weight() const;
 
   int width_, height_, spacing_, nodes_x_, nodes_y_;
   GridStencil<float> stencil_;
   SymmetricRows<float, 1> couplings_;  // C + P
   std::vector<float> guide_;           // 3 per pixel
   IncompleteFactor smoother_;
+  // ω in z = ωS⁻¹r of both smoothing steps: 1, or less where S⁻¹A reaches far above 1.
+  double smoother_weight_ = 1.0;
   CholeskyFactor coarse_{CholeskyFactor::Ordering::kNestedDissection};
   mutable std::vector<double> work_;
   mutable Eigen::MatrixXd coarse_work_;

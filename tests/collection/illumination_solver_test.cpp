@@ -96,18 +96,24 @@ TEST(IlluminationSolver, EnergyDecreasesWithEverySweep) {
 
 TEST(IlluminationSolver, IterativeAndDirectSolversAgree) {
   const Problem problem = make_problem(tiny_spec(), {1, 3});
-  IlluminationOptions direct, iterative;
-  direct.linear_solver.kind = LinearSolverKind::kCholmod;
-  iterative.linear_solver.kind = LinearSolverKind::kConjugateGradient;
-  iterative.linear_solver.cg_tolerance = 1e-10;
-  iterative.linear_solver.sweep_cg_tolerance = 1e-10;
-  const IlluminationResult a = solve_illumination(problem.collection, problem.points, problem.ratios, direct);
-  const IlluminationResult b = solve_illumination(problem.collection, problem.points, problem.ratios, iterative);
-  EXPECT_TRUE(a.summary.direct);
-  EXPECT_FALSE(b.summary.direct);
-  EXPECT_GT(b.summary.cg_iterations, 0);
-  for (std::size_t k = 0; k < a.illumination.size(); ++k)
-    EXPECT_LT(intrinsic::test::max_abs_difference(a.illumination[k], b.illumination[k]), 1e-5);
+  // On this tiny problem the pair and coherence couplings are strong against the smoothness
+  // prior, so the incomplete factor is far below A in some directions and the preconditioner
+  // damps its smoothing steps; with the paper's grey weight and a heavier one.
+  for (const double grey : {1e-3, 0.1}) {
+    IlluminationOptions direct, iterative;
+    direct.grayscale_weight = iterative.grayscale_weight = grey;
+    direct.linear_solver.kind = LinearSolverKind::kCholmod;
+    iterative.linear_solver.kind = LinearSolverKind::kConjugateGradient;
+    iterative.linear_solver.cg_tolerance = 1e-10;
+    iterative.linear_solver.sweep_cg_tolerance = 1e-10;
+    const IlluminationResult a = solve_illumination(problem.collection, problem.points, problem.ratios, direct);
+    const IlluminationResult b = solve_illumination(problem.collection, problem.points, problem.ratios, iterative);
+    EXPECT_TRUE(a.summary.direct);
+    EXPECT_FALSE(b.summary.direct);
+    EXPECT_GT(b.summary.cg_iterations, 0);
+    for (std::size_t k = 0; k < a.illumination.size(); ++k)
+      EXPECT_LT(intrinsic::test::max_abs_difference(a.illumination[k], b.illumination[k]), 1e-5) << "grey " << grey;
+  }
 }
 
 // Mean over points seen by >= 2 decomposed photos of the per-channel standard deviation of log
