@@ -90,6 +90,23 @@ TEST(IntrinsicCollectionTool, TransfersLighting) {
   }
 }
 
+TEST(IntrinsicCollectionTool, ChoosesTheGreyTarget) {
+  TempDir dir;
+  write_collection(dir);
+  const std::string base = "--model " + (dir / "model").string() + " --images " + (dir / "images").string() +
+                           " --decompose photo_2.exr --no-previews";
+  std::string err;
+  ASSERT_EQ(run(dir, base + " -o " + (dir / "default").string(), &err), 0) << err;
+  ASSERT_EQ(run(dir, base + " -o " + (dir / "luminance").string() + " --grey-target luminance", &err), 0) << err;
+  const io::IntrinsicLayers single_image = io::read_layers(dir / "default" / "photo_2.exr");
+  const io::IntrinsicLayers luminance = io::read_layers(dir / "luminance" / "photo_2.exr");
+  EXPECT_EQ(single_image.metadata.at("grey_target"), "single-image");
+  EXPECT_EQ(luminance.metadata.at("grey_target"), "luminance");
+  EXPECT_GT(intrinsic::test::max_abs_difference(single_image.shading, luminance.shading), 1e-3);
+  EXPECT_NE(run(dir, base + " -o " + (dir / "bad").string() + " --grey-target median", &err), 0);
+  EXPECT_NE(err.find("--grey-target"), std::string::npos) << err;
+}
+
 TEST(IntrinsicCollectionTool, ReportsMissingImagesAndUnknownPhotos) {
   TempDir dir;
   write_collection(dir);
