@@ -137,29 +137,25 @@ fs::path write_dense_truth(const fs::path& folder, const io::ColmapModel& model,
     const fs::path name = fs::path(model.images.at(id).name).stem();
     depth.push_back(io::read_depth(folder / "depth" / (name.string() + ".png"), 1000.0));
   }
+  std::vector<PinholeCamera> cameras;
+  for (const std::uint32_t id : ids) cameras.push_back(model.cameras.at(model.images.at(id).camera_id).pinhole());
   io::PlyMesh mesh;
   std::vector<std::vector<std::uint32_t>> vis;
   for (std::size_t i = 0; i < ids.size(); ++i) {
-    const io::ColmapImage& image = model.images.at(ids[i]);
-    const io::ColmapCamera& cam = model.cameras.at(image.camera_id);
-    const double fx = cam.params[0], fy = cam.params[1], cx = cam.params[2], cy = cam.params[3];
-    const Rigid3d wc = image.world_from_camera();
+    const Rigid3d world_from_camera = model.images.at(ids[i]).world_from_camera();
     for (int y = stride / 2; y < depth[i].height(); y += stride)
       for (int x = stride / 2; x < depth[i].width(); x += stride) {
-        const double z = depth[i](x, y, 0);
-        if (!(z > 0)) continue;
-        const Eigen::Vector3d w = wc * Eigen::Vector3d((x - cx) / fx * z, (y - cy) / fy * z, z);
+        const float z = depth[i](x, y, 0);
+        if (!(z > 0.0f)) continue;
+        const Eigen::Vector3d w = world_from_camera * cameras[i].unproject(static_cast<float>(x), static_cast<float>(y), z).cast<double>();
         std::vector<std::uint32_t> v;
         for (std::size_t k = 0; k < ids.size(); ++k) {
-          const io::ColmapImage& other = model.images.at(ids[k]);
-          const io::ColmapCamera& oc = model.cameras.at(other.camera_id);
-          const Eigen::Vector3d c = other.camera_from_world * w;
-          if (c.z() <= 0) continue;
-          const int u = static_cast<int>(std::lround(oc.params[0] * c.x() / c.z() + oc.params[2]));
-          const int t = static_cast<int>(std::lround(oc.params[1] * c.y() / c.z() + oc.params[3]));
-          if (u < 0 || t < 0 || u >= depth[k].width() || t >= depth[k].height()) continue;
-          const double d = depth[k](u, t, 0);
-          if (d > 0 && std::abs(d - c.z()) < 0.01 * c.z()) v.push_back(static_cast<std::uint32_t>(k));
+          const Eigen::Vector3f c = (model.images.at(ids[k]).camera_from_world * w).cast<float>();
+          if (c.z() <= 0.0f) continue;
+          const Eigen::Vector2f pixel = cameras[k].project(c);
+          if (!cameras[k].contains(pixel)) continue;
+          const float d = depth[k](static_cast<int>(std::lround(pixel.x())), static_cast<int>(std::lround(pixel.y())), 0);
+          if (d > 0.0f && std::abs(d - c.z()) < 0.01f * c.z()) v.push_back(static_cast<std::uint32_t>(k));
         }
         if (v.size() < 2) continue;
         mesh.positions.push_back(w.cast<float>());

@@ -183,9 +183,22 @@ struct PixelNodes {
   int count = 0;
 };
 
-PixelNodes pixel_nodes(int x, int y, int spacing) {
-  const int i = x / spacing, j = y / spacing;
-  const double fx = static_cast<double>(x - i * spacing) / spacing, fy = static_cast<double>(y - j * spacing) / spacing;
+// Per pixel column (or row): the node before it and the fraction of the way to the next one.
+struct AxisNodes {
+  std::vector<int> node;
+  std::vector<double> fraction;
+
+  AxisNodes(int pixels, int spacing) : node(static_cast<std::size_t>(pixels)), fraction(node.size()) {
+    for (int p = 0; p < pixels; ++p) {
+      node[static_cast<std::size_t>(p)] = p / spacing;
+      fraction[static_cast<std::size_t>(p)] = static_cast<double>(p - p / spacing * spacing) / spacing;
+    }
+  }
+};
+
+PixelNodes pixel_nodes(const AxisNodes& columns, const AxisNodes& rows, int x, int y) {
+  const int i = columns.node[static_cast<std::size_t>(x)], j = rows.node[static_cast<std::size_t>(y)];
+  const double fx = columns.fraction[static_cast<std::size_t>(x)], fy = rows.fraction[static_cast<std::size_t>(y)];
   PixelNodes nodes;
   const auto add = [&](int ni, int nj, double w) {
     if (w <= 0.0) return;  // also keeps the nodes past the last one out
@@ -206,6 +219,7 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Spa
                                    int spacing) {
   const int width = guide.width(), height = guide.height();
   const int nodes_x = (width - 1 + spacing - 1) / spacing + 1, nodes_y = (height - 1 + spacing - 1) / spacing + 1;
+  const AxisNodes columns(width, spacing), rows(height, spacing);
   const auto model = [&](std::int64_t pixel) {  // (1, guide) at a pixel
     const float* c = guide.data() + pixel * 3;
     return Eigen::Vector4d(1.0, c[0], c[1], c[2]);
@@ -237,12 +251,12 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Spa
           const double coupling = forward ? stencil.coefficient(GridStencil<double>::slot_of(dy, dx), i)
                                           : stencil.coefficient(GridStencil<double>::slot_of(-dy, -dx), q);
           if (coupling == 0.0) continue;
-          const PixelNodes nodes = pixel_nodes(qx, qy, spacing);
+          const PixelNodes nodes = pixel_nodes(columns, rows, qx, qy);
           const Eigen::Vector4d g = coupling * model(q);
           for (int n = 0; n < nodes.count; ++n)
             row[(nodes.node_x[n] - cx) + kSide * (nodes.node_y[n] - cy)] += nodes.weight[n] * g;
         }
-      const PixelNodes nodes = pixel_nodes(x, y, spacing);
+      const PixelNodes nodes = pixel_nodes(columns, rows, x, y);
       const Eigen::Vector4d g = model(i);
       for (int n = 0; n < nodes.count; ++n) {
         const Eigen::Vector4d wg = nodes.weight[n] * g;
@@ -267,8 +281,8 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Spa
         }
   // The sparse part, entry by entry (both triangles of each off-diagonal entry).
   const auto add_entry = [&](std::int64_t p, std::int64_t q, double value) {
-    const PixelNodes np = pixel_nodes(static_cast<int>(p % width), static_cast<int>(p / width), spacing);
-    const PixelNodes nq = pixel_nodes(static_cast<int>(q % width), static_cast<int>(q / width), spacing);
+    const PixelNodes np = pixel_nodes(columns, rows, static_cast<int>(p % width), static_cast<int>(p / width));
+    const PixelNodes nq = pixel_nodes(columns, rows, static_cast<int>(q % width), static_cast<int>(q / width));
     const Eigen::Vector4d gp = model(p), gq = model(q);
     for (int a = 0; a < np.count; ++a)
       for (int b = 0; b < nq.count; ++b)
