@@ -29,49 +29,64 @@ class RangeImage {
       : width_(camera.width),
         inverse_near_(static_cast<std::size_t>(camera.width) * camera.height, 0.0f),
         far_(inverse_near_.size(), 0.0f) {
-    // The boxes' projected bounding rectangles, then rasterised by bands of rows, each band by
-    // one task, so that no two tasks write the same pixel.
+    // The boxes' projected bounding rectangles, each chunk of blocks listing its own, then
+    // rasterised by bands of rows, each band by one task, so that no two tasks write the same
+    // pixel. Blocks whose cells cannot project into the image are not searched for surface cells.
     const ViewGeometry geometry(camera, camera_from_world);
-    std::vector<Footprint> footprints(static_cast<std::size_t>(volume.block_count()) * kBoxesPerBlock);
-    parallel_for(volume.block_count(), [&](std::int64_t first, std::int64_t last) {
-      for (std::int64_t b = first; b < last; ++b) {
-        const std::array<CellBox, kBoxesPerBlock> boxes = surface_cells(view, volume, b);
-        for (int o = 0; o < kBoxesPerBlock; ++o) {
-          const CellBox& box = boxes[static_cast<std::size_t>(o)];
-          if (box.high.x() < 0) continue;
-          // Cell (x, y, z) spans the voxel centres (x, y, z) + 0.5 to + 1.5.
-          const Eigen::Vector3f low = (volume.block_coordinates(b) * kBlockSide + box.low).cast<float>().array() + 0.5f;
-          footprints[static_cast<std::size_t>(b * kBoxesPerBlock + o)] =
-              project(low * volume.voxel_size(), (box.high - box.low + Eigen::Vector3i::Ones()).cast<float>() * volume.voxel_size(),
-                      geometry, camera, options);
-        }
-      }
-    });
+    const std::int64_t chunk = chunk_size(volume.block_count(), 0);
+    std::vector<std::vector<Footprint>> footprints(static_cast<std::size_t>((volume.block_count() + chunk - 1) / chunk));
+    parallel_for(
+        static_cast<std::int64_t>(footprints.size()),
+        [&](std::int64_t first_chunk, std::int64_t last_chunk) {
+          for (std::int64_t k = first_chunk; k < last_chunk; ++k) {
+            std::vector<Footprint>& listed = footprints[static_cast<std::size_t>(k)];
+            for (std::int64_t b = k * chunk; b < std::min(volume.block_count(), (k + 1) * chunk); ++b) {
+              // The block's cells span its voxel centres and the first layer of its + neighbours'.
+              const Eigen::Vector3f block_cells = (volume.block_coordinates(b) * kBlockSide).cast<float>().array() + 0.5f;
+              if (project(block_cells * volume.voxel_size(), Eigen::Vector3f::Constant(kBlockSide * volume.voxel_size()),
+                          geometry, camera, options)
+                      .empty())
+                continue;
+              const std::array<CellBox, kBoxesPerBlock> boxes = surface_cells(view, volume, b);
+              for (const CellBox& box : boxes) {
+                if (box.high.x() < 0) continue;
+                // Cell (x, y, z) spans the voxel centres (x, y, z) + 0.5 to + 1.5.
+                const Eigen::Vector3f low = block_cells + box.low.cast<float>();
+                const Footprint f = project(low * volume.voxel_size(),
+                                            (box.high - box.low + Eigen::Vector3i::Ones()).cast<float>() * volume.voxel_size(),
+                                            geometry, camera, options);
+                if (!f.empty()) listed.push_back(f);
+              }
+            }
+          }
+        },
+        1);
     constexpr int kBand = 16;
     parallel_for(
         (camera.height + kBand - 1) / kBand,
         [&](std::int64_t first, std::int64_t last) {
           const int y_begin = static_cast<int>(first) * kBand;
           const int y_end = std::min(camera.height, static_cast<int>(last) * kBand);
-          for (const Footprint& f : footprints) {
-            if (f.x0 > f.x1 || f.y1 < y_begin || f.y0 >= y_end) continue;
-            for (int y = std::max(f.y0, y_begin); y <= std::min(f.y1, y_end - 1); ++y) {
-              float* inverse_near = &inverse_near_[static_cast<std::size_t>(y) * width_];
-              float* far = &far_[static_cast<std::size_t>(y) * width_];
-              const float fy = static_cast<float>(y);
-              const std::array<float, 3> row_offset = {f.face_y[0] * fy + f.face_1[0], f.face_y[1] * fy + f.face_1[1],
-                                                       f.face_y[2] * fy + f.face_1[2]};
-              for (int x = f.x0; x <= f.x1; ++x) {
-                const float fx = static_cast<float>(x);
-                const float w = std::min(std::min(f.face_x[0] * fx + row_offset[0], f.face_x[1] * fx + row_offset[1]),
-                                         f.face_x[2] * fx + row_offset[2]);
-                // In inverse depths: the entry is no nearer than the box's nearest corner.
-                const float inverse_entry = std::min(f.inverse_z_min, w > 0.0f ? w : kInfinity);
-                inverse_near[x] = std::max(inverse_near[x], inverse_entry);
-                far[x] = std::max(far[x], f.z_max);
+          for (const std::vector<Footprint>& listed : footprints)
+            for (const Footprint& f : listed) {
+              if (f.y1 < y_begin || f.y0 >= y_end) continue;
+              for (int y = std::max(f.y0, y_begin); y <= std::min(f.y1, y_end - 1); ++y) {
+                float* inverse_near = &inverse_near_[static_cast<std::size_t>(y) * width_];
+                float* far = &far_[static_cast<std::size_t>(y) * width_];
+                const float fy = static_cast<float>(y);
+                const std::array<float, 3> row_offset = {f.face_y[0] * fy + f.face_1[0], f.face_y[1] * fy + f.face_1[1],
+                                                         f.face_y[2] * fy + f.face_1[2]};
+                for (int x = f.x0; x <= f.x1; ++x) {
+                  const float fx = static_cast<float>(x);
+                  const float w = std::min(std::min(f.face_x[0] * fx + row_offset[0], f.face_x[1] * fx + row_offset[1]),
+                                           f.face_x[2] * fx + row_offset[2]);
+                  // In inverse depths: the entry is no nearer than the box's nearest corner.
+                  const float inverse_entry = std::min(f.inverse_z_min, w > 0.0f ? w : kInfinity);
+                  inverse_near[x] = std::max(inverse_near[x], inverse_entry);
+                  far[x] = std::max(far[x], f.z_max);
+                }
               }
             }
-          }
         },
         1);
   }
@@ -97,6 +112,8 @@ class RangeImage {
     // the pixel, face_x[a] x + face_y[a] y + face_1[a] for axis a (+inf where the camera lies
     // between the axis' faces), so the entry depth is 1 / the minimum over the axes.
     std::array<float, 3> face_x{}, face_y{}, face_1{};
+
+    bool empty() const { return x0 > x1 || y0 > y1; }
   };
   // Cells by their first (lowest) corner in block-local coordinates; empty when high.x() < 0.
   struct CellBox {
