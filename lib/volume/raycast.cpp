@@ -317,14 +317,18 @@ Step advance(const detail::GridView<T>& view, detail::BlockCache& cache, RayMarc
   return Step::kMarching;
 }
 
+enum class Crossing { kSurface, kNone, kUnknown };
+
 // The surface point of a crossing between previous_z and z: a secant estimate from the
 // nearest-voxel values, then Newton steps along the ray on the trilinear field until it is
 // within 1% of a voxel of zero. Newton can leave the bracket where the ray grazes the surface;
-// the trilinear field is then bisected on it instead. Fills z (camera depth) and the cell at the
-// surface point.
+// the trilinear field is then bisected on it instead. kSurface fills z (camera depth) and the
+// cell at the surface point. kNone: the trilinear field stays positive two voxels past the
+// nearest-voxel crossing (a ray grazing a surface's rim), and the march goes on from there.
+// kUnknown: a corner of a cell needed is unobserved.
 template <typename T>
-bool refine(const detail::GridView<T>& view, detail::BlockCache& cache, const RayMarch& m, float truncation_voxels,
-            float& z_hit, detail::Cell& cell) {
+Crossing refine(const detail::GridView<T>& view, detail::BlockCache& cache, RayMarch& m, float truncation_voxels,
+                float& z_hit, detail::Cell& cell) {
   const float tolerance = 0.01f / truncation_voxels;  // 1% of a voxel, in TSDF units
   auto value_at = [&](float z, float& f) {
     if (!detail::gather_cell(view, cache, m.origin + z * m.direction, cell)) return false;
@@ -333,11 +337,11 @@ bool refine(const detail::GridView<T>& view, detail::BlockCache& cache, const Ra
   };
   float zc = m.previous_z + (m.z - m.previous_z) * m.previous_tsdf / (m.previous_tsdf - m.tsdf);
   float f = 0.0f;
-  if (!value_at(zc, f)) return false;
+  if (!value_at(zc, f)) return Crossing::kUnknown;
   for (int iteration = 0; iteration < 4; ++iteration) {
     if (std::abs(f) < tolerance) {
       z_hit = zc;
-      return true;
+      return Crossing::kSurface;
     }
     const float slope = detail::interpolant_gradient(cell).dot(m.direction);
     if (!(slope < 0.0f)) break;
@@ -349,32 +353,37 @@ bool refine(const detail::GridView<T>& view, detail::BlockCache& cache, const Ra
       cell.fraction = fraction;
       f = detail::interpolate(cell);
     } else if (!value_at(zc, f)) {
-      return false;
+      return Crossing::kUnknown;
     }
   }
   // The nearest-voxel samples bracket the crossing; the trilinear field may cross up to two
   // voxels away from them, so the bracket's ends move out until the field's signs bracket it.
   float front = m.previous_z, back = m.z;
   for (int moves = 0;; ++moves, back += m.voxel_step) {
-    if (!value_at(back, f)) return false;
+    if (!value_at(back, f)) return Crossing::kUnknown;
     if (f <= 0.0f) break;
-    if (moves == 2) return false;
+    if (moves == 2) {
+      m.previous_z = back;
+      m.previous_tsdf = f;
+      m.z = back + m.voxel_step;
+      return Crossing::kNone;
+    }
     front = back;
   }
   for (int moves = 0;; ++moves, front -= m.voxel_step) {
-    if (!value_at(front, f)) return false;
+    if (!value_at(front, f)) return Crossing::kUnknown;
     if (f > 0.0f) break;
-    if (moves == 2) return false;
+    if (moves == 2) return Crossing::kUnknown;
     back = front;
   }
   while (back - front > 0.01f * m.voxel_step) {
     zc = 0.5f * (front + back);
-    if (!value_at(zc, f)) return false;
+    if (!value_at(zc, f)) return Crossing::kUnknown;
     if (std::abs(f) < tolerance) break;
     (f > 0.0f ? front : back) = zc;
   }
   z_hit = zc;
-  return true;
+  return Crossing::kSurface;
 }
 
 template <typename T>
@@ -429,12 +438,16 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
           }
           return false;
         };
-        auto finish = [&](const RayMarch& ray, detail::BlockCache& cache) {
+        // Ends the ray at the crossing it met; false when the trilinear field does not cross
+        // there and the ray marches on.
+        auto finish = [&](RayMarch& ray, detail::BlockCache& cache) {
           float z = 0.0f;
-          if (!refine(view, cache, ray, truncation_voxels, z, cell)) return;
+          const Crossing crossing = refine(view, cache, ray, truncation_voxels, z, cell);
+          if (crossing == Crossing::kNone) return false;
+          if (crossing == Crossing::kUnknown) return true;
           const Eigen::Vector3f gradient = detail::interpolant_gradient(cell);
           const float norm = gradient.norm();
-          if (!(norm > 1e-6f)) return;
+          if (!(norm > 1e-6f)) return true;
           ++hits;
           out.depth(ray.x, ray.y) = z;
           Eigen::Map<Eigen::Vector3f>(out.vertices.pixel(ray.x, ray.y)) =
@@ -447,6 +460,7 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
             out.reflectance_weight(ray.x, ray.y) = sample.reflectance_weight;
             out.stroke_id(ray.x, ray.y) = sample.stroke_id;
           }
+          return true;
         };
         std::array<bool, kRaysInFlight> live{};
         int live_count = 0;
@@ -456,7 +470,7 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
             if (!live[r]) continue;
             const Step result = advance(view, caches[r], rays[r], truncation_voxels, options.step_fraction);
             if (result == Step::kMarching) continue;
-            if (result == Step::kCrossed) finish(rays[r], caches[r]);
+            if (result == Step::kCrossed && !finish(rays[r], caches[r])) continue;
             if (!(live[r] = start(rays[r]))) --live_count;
           }
         return hits;

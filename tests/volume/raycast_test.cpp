@@ -154,7 +154,10 @@ TEST(Raycast, FindsTheFirstCrossingThatADenseMarchFinds) {
   const TsdfVolume volume = fused_corner();
   const PinholeCamera camera = test::small_camera();
   const RaycastOptions options;
-  for (const Rigid3f& pose : {corner_views()[0], test::look_at({0.6f, -0.9f, 1.1f}, {-0.35f, 0.3f, 0.25f})}) {
+  // The third view is a close-up of the ball from inside the fused region: most blocks lie
+  // outside its view or behind it, and rays that graze the ball go on to the walls.
+  for (const Rigid3f& pose : {corner_views()[0], test::look_at({0.6f, -0.9f, 1.1f}, {-0.35f, 0.3f, 0.25f}),
+                              test::look_at({0.05f, -0.15f, 0.45f}, {-0.3f, 0.4f, 0.3f})}) {
     const RaycastResult cast = raycast(volume, camera, pose, options);
     ImageF depth, vertices, normals;
     scene.render_maps(camera, pose, depth, vertices, normals);

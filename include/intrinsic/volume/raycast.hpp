@@ -46,7 +46,8 @@ struct RaycastResult {
 // Marches every pixel's ray through the allocated blocks, from just before the nearest surface
 // cell it can meet (8 observed voxel centres with both signs), with steps of the TSDF distance,
 // and finds the first + to - crossing of the trilinear field (refined by Newton steps along
-// the ray, or bisection where they leave the bracket). Normals are the normalised gradient of
+// the ray, or bisection where they leave the bracket; a ray whose voxel samples change sign where
+// the trilinear field does not, as where it grazes a rim, marches on). Normals are the normalised gradient of
 // the trilinear interpolant at the surface point.
 RaycastResult raycast(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3f& world_from_camera,
                       const RaycastOptions& options = {});
