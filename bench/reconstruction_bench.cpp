@@ -68,9 +68,10 @@ tracking::ReconstructionOptions options_for(float depth_max, bool attributes = f
 }
 
 // Per-frame timings with the sequence's poses: integrate frame k, ray-cast at pose k, track frame
-// k+1 against that ray-cast from pose k (so ICP's work matches tracking at 30 Hz).
+// k+1 against that ray-cast from pose k (so ICP's work matches tracking at 30 Hz). Then, as when
+// a camera comes back to a scanned scene, a ray-cast at every pose against the whole volume.
 json speed(const Sequence& sequence, const tracking::ReconstructionOptions& options, int repeat) {
-  std::vector<double> integrate, allocate, raycast, icp;
+  std::vector<double> integrate, allocate, raycast, icp, revisit;
   std::int64_t blocks = 0;
   std::size_t bytes = 0;
   for (int r = 0; r < repeat; ++r) {
@@ -88,6 +89,10 @@ json speed(const Sequence& sequence, const tracking::ReconstructionOptions& opti
                                     sequence.truth[k])
                           .milliseconds);
     }
+    for (const Rigid3f& pose : sequence.truth) {
+      volume::raycast(volume, sequence.camera, pose, options.raycast, model);
+      revisit.push_back(model.milliseconds);
+    }
     blocks = volume.block_count();
     bytes = volume.memory_bytes();
   }
@@ -96,6 +101,7 @@ json speed(const Sequence& sequence, const tracking::ReconstructionOptions& opti
           {"integrate_ms", median(integrate)},
           {"allocate_ms", median(allocate)},
           {"raycast_ms", median(raycast)},
+          {"raycast_revisit_ms", median(revisit)},
           {"icp_ms", median(icp)},
           {"blocks", blocks},
           {"bytes_per_voxel", options.volume.bytes_per_voxel()},
