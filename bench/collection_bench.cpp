@@ -7,7 +7,7 @@
 //                    [--solver auto|cholmod|cg] [--compare-solvers 0|1]
 //                    [--cg-tolerance 1e-5] [--sweep-cg-tolerance 1e-4] [--coarse-spacing 8]
 //                    [--baselines 0|1] [--grey-target single-image|luminance] [--grey-weight 1e-3]
-//                    [--dense-truth STRIDE]
+//                    [--pair-inlier-exponent 4] [--dense-truth STRIDE]
 //
 // facade: ../shared/data/synth-facade (path-traced, real-COLMAP sparse model in sparse/0); the
 //   first N of its ground-truth views are decomposed, every photo is used for the ratios.
@@ -23,7 +23,8 @@
 //   and the largest difference between the two illuminations (relative to the largest value).
 // --cg-tolerance, --sweep-cg-tolerance, --coarse-spacing: LinearSolverOptions of the collection method, to measure
 //   their effect; --baselines 0 leaves out the single-image solver and Color Retinex rows.
-// --grey-target, --grey-weight: IlluminationOptions::grey_target and grayscale_weight.
+// --grey-target, --grey-weight, --pair-inlier-exponent: IlluminationOptions::grey_target,
+//   grayscale_weight and pair_inlier_exponent.
 // --dense-truth STRIDE (facade): instead of the COLMAP model, the true cameras (sparse_gt) and
 //   dense points from the rendered depth maps, every STRIDE px (what a perfect dense
 //   reconstruction would give; loaded as fused.ply + .vis through LoadOptions::dense_points).
@@ -223,7 +224,8 @@ int main(int argc, char** argv) {
                                              {"--solver", "auto"}, {"--compare-solvers", "0"},
                                              {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-4"},
                                              {"--coarse-spacing", "8"}, {"--baselines", "1"}, {"--dense-truth", "0"},
-                                             {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"}};
+                                             {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"},
+                                             {"--pair-inlier-exponent", "4"}};
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!args.contains(argv[i])) {
       std::fprintf(stderr, "unknown option %s\n", argv[i]);
@@ -266,6 +268,7 @@ int main(int argc, char** argv) {
   collection::CoherentOptions options;
   options.illumination.footprint_radius = std::stoi(args["--footprint"]);
   options.illumination.grayscale_weight = std::stod(args["--grey-weight"]);
+  options.illumination.pair_inlier_exponent = std::stod(args["--pair-inlier-exponent"]);
   options.illumination.grey_target =
       args["--grey-target"] == "luminance" ? collection::GreyTarget::kLuminance : collection::GreyTarget::kSingleImage;
   const std::map<std::string, collection::LinearSolverKind> kinds = {

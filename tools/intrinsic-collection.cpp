@@ -104,6 +104,7 @@ std::map<std::string, std::string> metadata(const Settings& settings, const std:
           {"ambient_occlusion", settings.options.ambient_occlusion ? "on" : "off"},
           {"sweeps", std::to_string(settings.options.illumination.sweeps)},
           {"grey_target", settings.grey_target},
+          {"pair_inlier_exponent", (std::ostringstream() << settings.options.illumination.pair_inlier_exponent).str()},
           {"illumination_normalisation", settings.grey_target == "luminance"
                                              ? "scale set by the eq. 12 grey term (illumination ~ mean of RGB)"
                                              : "scale set by the eq. 12 grey term (median grey reflectance ~ 1)"}};
@@ -256,6 +257,10 @@ void add_common_options(CLI::App& app, Settings& s) {
                  "single-image solver's shading of the photo) or luminance (the paper's: the mean of RGB, which\n"
                  "leaves the albedo only chromaticity wherever no 3D point constrains it)")
       ->capture_default_str()->check(CLI::IsMember({"single-image", "luminance"}));
+  app.add_option("--pair-inlier-exponent", s.options.illumination.pair_inlier_exponent,
+                 "Each pair's term is weighted by its inlier fraction (its photos that agree with the median\n"
+                 "ratio) to this power; 0 gives the paper's uniform weights")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   app.add_flag("!--no-previews", s.previews, "Do not write the sRGB PNG previews");
 }
 

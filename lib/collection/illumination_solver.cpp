@@ -16,6 +16,8 @@ namespace intrinsic::collection {
 
 void IlluminationOptions::validate() const {
   require(pairwise_weight >= 0.0, "IlluminationOptions.pairwise_weight must be >= 0");
+  require(std::isfinite(pair_inlier_exponent) && pair_inlier_exponent >= 0.0,
+          "IlluminationOptions.pair_inlier_exponent must be >= 0");
   require(smoothness_weight >= 0.0, "IlluminationOptions.smoothness_weight must be >= 0");
   require(grayscale_weight > 0.0, "IlluminationOptions.grayscale_weight must be > 0 (it makes each system definite)");
   require(coherence_weight >= 0.0, "IlluminationOptions.coherence_weight must be >= 0");

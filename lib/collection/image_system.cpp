@@ -75,11 +75,12 @@ CollectionTerms build_terms(const PhotoCollection& collection, std::span<const i
 
   for (const PairRatio& ratio : ratios) {
     const Eigen::Vector3d reflectance_ratio = ratio.log_ratio.cast<double>().array().exp();
+    const double weight = std::pow(static_cast<double>(ratio.inlier_fraction), options.pair_inlier_exponent);
     for (std::size_t k = 0; k < slots; ++k) {
       if (terms.footprints[k][ratio.p].pixels.empty() || terms.footprints[k][ratio.q].pixels.empty()) continue;
       // Eq. 7: Q_j(p,q) = I_j(p)/I_j(q) · R(q)/R(p).
       const Eigen::Vector3d q = radiance[k][ratio.p].array() / radiance[k][ratio.q].array() * reflectance_ratio.array();
-      terms.pairs[k].push_back({ratio.p, ratio.q, q});
+      terms.pairs[k].push_back({ratio.p, ratio.q, q, weight});
     }
   }
   for (const int point : points) {
@@ -150,7 +151,8 @@ void add_pair_triplets(std::span<const PairTerm> pairs, std::span<const Footprin
   // w [Q^½ S(q) − Q^-½ S(p)]² (eq. 8-9).
   for (const PairTerm& pair : pairs) {
     const double q = pair.ratio[channel];
-    add_difference_triplets(footprints[pair.q], std::sqrt(q), &footprints[pair.p], 1.0 / std::sqrt(q), weight, triplets,
+    add_difference_triplets(footprints[pair.q], std::sqrt(q), &footprints[pair.p], 1.0 / std::sqrt(q), weight * pair.weight,
+                            triplets,
                             offset, offset);
   }
 }
@@ -162,7 +164,7 @@ double pair_energy(std::span<const PairTerm> pairs, std::span<const Footprint> f
     const double q = pair.ratio[channel];
     const double r = std::sqrt(q) * footprints[pair.q].sample(illumination, channel) -
                      footprints[pair.p].sample(illumination, channel) / std::sqrt(q);
-    energy += weight * r * r;
+    energy += weight * pair.weight * r * r;
   }
   return energy;
 }

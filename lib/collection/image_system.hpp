@@ -27,6 +27,7 @@ struct PairTerm {
   int p = 0;  // point indices into the photo's footprints
   int q = 0;
   Eigen::Vector3d ratio = Eigen::Vector3d::Ones();  // Q_j(p, q) per channel (eq. 7)
+  double weight = 1.0;  // relative to the pairwise weight: inlier fraction ^ pair_inlier_exponent
 };
 
 // One point as the decomposed photos see it, for the coherence term.

@@ -216,12 +216,40 @@ TEST(IlluminationSolver, TheSingleImageGreyTargetKeepsTheAlbedoOfUnconstrainedPi
   EXPECT_LT(error_single_image, 0.5 * error_luminance) << error_single_image << " vs " << error_luminance;
 }
 
+TEST(IlluminationSolver, PairsWhosePhotosDisagreePullLess) {
+  // Every third reliable pair gets a wrong ratio (off by a factor e^0.7) and the inlier fraction
+  // of a pair that only just passed the reliability test (half its photos near the median). The
+  // uniform weights of the paper let those ratios into the illumination; weighting each pair by
+  // its inlier fraction to the 4th power keeps the albedo near the truth.
+  const CollectionSpec spec = tiny_spec();
+  const test::RenderedCollection rendered = render_collection(spec);
+  Problem problem = make_problem(spec, {0, 2, 4});
+  ASSERT_GT(problem.ratios.size(), 30u);
+  for (std::size_t k = 0; k < problem.ratios.size(); k += 3) {
+    problem.ratios[k].log_ratio.array() += 0.7f;
+    problem.ratios[k].inlier_fraction = 0.5f;
+  }
+  IlluminationOptions uniform, weighted;
+  uniform.pair_inlier_exponent = 0.0;
+  weighted.pair_inlier_exponent = 4.0;
+  const double error_uniform = reflectance_error(
+      rendered, problem.collection,
+      solve_illumination(problem.collection, problem.points, problem.ratios, uniform).illumination);
+  const double error_weighted = reflectance_error(
+      rendered, problem.collection,
+      solve_illumination(problem.collection, problem.points, problem.ratios, weighted).illumination);
+  EXPECT_LT(error_weighted, 0.5 * error_uniform) << error_weighted << " vs " << error_uniform;
+}
+
 TEST(IlluminationSolver, RejectsInvalidOptions) {
   IlluminationOptions options;
   options.grayscale_weight = 0.0;
   EXPECT_THROW(options.validate(), InvalidArgument);
   options = {};
   options.sweeps = -1;
+  EXPECT_THROW(options.validate(), InvalidArgument);
+  options = {};
+  options.pair_inlier_exponent = -1.0;
   EXPECT_THROW(options.validate(), InvalidArgument);
 }
 

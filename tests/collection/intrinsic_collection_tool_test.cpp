@@ -102,9 +102,12 @@ TEST(IntrinsicCollectionTool, ChoosesTheGreyTarget) {
   const io::IntrinsicLayers luminance = io::read_layers(dir / "luminance" / "photo_2.exr");
   EXPECT_EQ(single_image.metadata.at("grey_target"), "single-image");
   EXPECT_EQ(luminance.metadata.at("grey_target"), "luminance");
+  EXPECT_EQ(single_image.metadata.at("pair_inlier_exponent"), "4");
   EXPECT_GT(intrinsic::test::max_abs_difference(single_image.shading, luminance.shading), 1e-3);
   EXPECT_NE(run(dir, base + " -o " + (dir / "bad").string() + " --grey-target median", &err), 0);
   EXPECT_NE(err.find("--grey-target"), std::string::npos) << err;
+  EXPECT_NE(run(dir, base + " -o " + (dir / "bad").string() + " --pair-inlier-exponent -1", &err), 0);
+  EXPECT_NE(err.find("--pair-inlier-exponent"), std::string::npos) << err;
 }
 
 TEST(IntrinsicCollectionTool, ReportsMissingImagesAndUnknownPhotos) {

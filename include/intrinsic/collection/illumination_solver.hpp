@@ -40,6 +40,14 @@ enum class GreyTarget { kLuminance, kSingleImage };
 
 struct IlluminationOptions {
   double pairwise_weight = 1.0;
+  // Each pair's term is further weighted by its inlier fraction (the share of its observations
+  // within max_log_deviation of the median ratio, eq. 6) to this power; 0 gives the paper's
+  // uniform weights. A pair that passes the reliability test with half of its photos against
+  // it still carries a wrong ratio now and then (shadow edges, inter-reflections), and with
+  // many pairs such ratios print as texture into the illumination. Rendered facade, 10 photos
+  // at 640 px: LMSE 0.0537 -> 0.0522 (exponent 0 -> 4); with dense true points (3 photos):
+  // 0.0790 -> 0.0534 (bench/RESULTS.md).
+  double pair_inlier_exponent = 4.0;
   double smoothness_weight = 1.0;
   double grayscale_weight = 1e-3;
   GreyTarget grey_target = GreyTarget::kSingleImage;
