@@ -188,6 +188,12 @@ double reflectance_error(const test::RenderedCollection& rendered, const PhotoCo
   return total / (3.0 * static_cast<double>(collection.decomposed.size()));
 }
 
+double solved_reflectance_error(const test::RenderedCollection& rendered, const Problem& problem,
+                                const IlluminationOptions& options) {
+  return reflectance_error(rendered, problem.collection,
+                           solve_illumination(problem.collection, problem.points, problem.ratios, options).illumination);
+}
+
 TEST(IlluminationSolver, TheSingleImageGreyTargetKeepsTheAlbedoOfUnconstrainedPixels) {
   // Points every 1.5 m on a ground of 1 m patches: most pixels are constrained by no pair. With
   // the paper's luminance target their illumination is the luminance, so the patches' brightness
@@ -207,12 +213,8 @@ TEST(IlluminationSolver, TheSingleImageGreyTargetKeepsTheAlbedoOfUnconstrainedPi
   IlluminationOptions luminance, single_image;
   luminance.grey_target = GreyTarget::kLuminance;
   single_image.grey_target = GreyTarget::kSingleImage;
-  const double error_luminance = reflectance_error(
-      rendered, problem.collection,
-      solve_illumination(problem.collection, problem.points, problem.ratios, luminance).illumination);
-  const double error_single_image = reflectance_error(
-      rendered, problem.collection,
-      solve_illumination(problem.collection, problem.points, problem.ratios, single_image).illumination);
+  const double error_luminance = solved_reflectance_error(rendered, problem, luminance);
+  const double error_single_image = solved_reflectance_error(rendered, problem, single_image);
   EXPECT_LT(error_single_image, 0.5 * error_luminance) << error_single_image << " vs " << error_luminance;
 }
 
@@ -220,7 +222,7 @@ TEST(IlluminationSolver, PairsWhosePhotosDisagreePullLess) {
   // Every third reliable pair gets a wrong ratio (off by a factor e^0.7) and the inlier fraction
   // of a pair that only just passed the reliability test (half its photos near the median). The
   // uniform weights of the paper let those ratios into the illumination; weighting each pair by
-  // its inlier fraction to the 4th power keeps the albedo near the truth.
+  // its inlier fraction to the 4th power keeps most of their error out of the albedo.
   const CollectionSpec spec = tiny_spec();
   const test::RenderedCollection rendered = render_collection(spec);
   Problem problem = make_problem(spec, {0, 2, 4});
@@ -232,12 +234,8 @@ TEST(IlluminationSolver, PairsWhosePhotosDisagreePullLess) {
   IlluminationOptions uniform, weighted;
   uniform.pair_inlier_exponent = 0.0;
   weighted.pair_inlier_exponent = 4.0;
-  const double error_uniform = reflectance_error(
-      rendered, problem.collection,
-      solve_illumination(problem.collection, problem.points, problem.ratios, uniform).illumination);
-  const double error_weighted = reflectance_error(
-      rendered, problem.collection,
-      solve_illumination(problem.collection, problem.points, problem.ratios, weighted).illumination);
+  const double error_uniform = solved_reflectance_error(rendered, problem, uniform);
+  const double error_weighted = solved_reflectance_error(rendered, problem, weighted);
   EXPECT_LT(error_weighted, 0.5 * error_uniform) << error_weighted << " vs " << error_uniform;
 }
 
