@@ -151,9 +151,8 @@ void add_pair_triplets(std::span<const PairTerm> pairs, std::span<const Footprin
   // w [Q^½ S(q) − Q^-½ S(p)]² (eq. 8-9).
   for (const PairTerm& pair : pairs) {
     const double q = pair.ratio[channel];
-    add_difference_triplets(footprints[pair.q], std::sqrt(q), &footprints[pair.p], 1.0 / std::sqrt(q), weight * pair.weight,
-                            triplets,
-                            offset, offset);
+    add_difference_triplets(footprints[pair.q], std::sqrt(q), &footprints[pair.p], 1.0 / std::sqrt(q),
+                            weight * pair.weight, triplets, offset, offset);
   }
 }
 

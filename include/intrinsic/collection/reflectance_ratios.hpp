@@ -31,7 +31,10 @@ struct PairRatio {
   // (eq. 3), plus log(α(p)/α(q)) with the ambient-occlusion correction (eq. 4).
   Eigen::Vector3f log_ratio = Eigen::Vector3f::Zero();
   int observations = 0;
-  float inlier_fraction = 0.0f;
+  // Of the observations, the share within max_log_deviation of the median (eq. 6); it weights
+  // the pair in the illumination solve (IlluminationOptions::pair_inlier_exponent), so a ratio
+  // given by hand counts as fully consistent unless said otherwise.
+  float inlier_fraction = 1.0f;
 };
 
 struct RatioResult {
