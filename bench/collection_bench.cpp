@@ -139,7 +139,11 @@ fs::path write_dense_truth(const fs::path& folder, const io::ColmapModel& model,
     depth.push_back(io::read_depth(folder / "depth" / (name.string() + ".png"), 1000.0));
   }
   std::vector<PinholeCamera> cameras;
-  for (const std::uint32_t id : ids) cameras.push_back(model.cameras.at(model.images.at(id).camera_id).pinhole());
+  std::vector<Rigid3d> camera_from_world;
+  for (const std::uint32_t id : ids) {
+    cameras.push_back(model.cameras.at(model.images.at(id).camera_id).pinhole());
+    camera_from_world.push_back(model.images.at(id).camera_from_world);
+  }
   io::PlyMesh mesh;
   std::vector<std::vector<std::uint32_t>> vis;
   for (std::size_t i = 0; i < ids.size(); ++i) {
@@ -151,7 +155,7 @@ fs::path write_dense_truth(const fs::path& folder, const io::ColmapModel& model,
         const Eigen::Vector3d w = world_from_camera * cameras[i].unproject(static_cast<float>(x), static_cast<float>(y), z).cast<double>();
         std::vector<std::uint32_t> v;
         for (std::size_t k = 0; k < ids.size(); ++k) {
-          const Eigen::Vector3f c = (model.images.at(ids[k]).camera_from_world * w).cast<float>();
+          const Eigen::Vector3f c = (camera_from_world[k] * w).cast<float>();
           if (c.z() <= 0.0f) continue;
           const Eigen::Vector2f pixel = cameras[k].project(c);
           if (!cameras[k].contains(pixel)) continue;
