@@ -6,6 +6,7 @@ intrinsic_add_module(NAME collection
     collection_loader.cpp
     illumination_solver.cpp
     image_system.cpp
+    incomplete_cholesky.cpp
     lighting_transfer.cpp
     linear_solver.cpp
     matting_laplacian.cpp

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
 
 namespace intrinsic::collection::detail {
@@ -80,20 +81,46 @@ void GridStencil<Scalar>::multiply(const double* x, double* y, bool accumulate) 
 
 template <typename Scalar>
 Eigen::SparseMatrix<double> GridStencil<Scalar>::to_sparse_lower() const {
+  return to_sparse_lower(Eigen::SparseMatrix<double>(pixels(), pixels()));
+}
+
+template <typename Scalar>
+Eigen::SparseMatrix<double> GridStencil<Scalar>::to_sparse_lower(const Eigen::SparseMatrix<double>& extra) const {
   const std::int64_t n = pixels();
-  Eigen::SparseMatrix<double> lower(n, n);
-  lower.reserve(Eigen::VectorXi::Constant(n, kSlots));
+  require(extra.rows() == n && extra.cols() == n, "GridStencil::to_sparse_lower: the extra matrix must be pixels x pixels");
+  std::vector<int> outer(static_cast<std::size_t>(n) + 1, 0), inner;
+  std::vector<double> value;
+  inner.reserve(static_cast<std::size_t>(n) * kSlots + static_cast<std::size_t>(extra.nonZeros()));
+  value.reserve(inner.capacity());
+  const auto append = [&](std::int64_t row, double v) {
+    inner.push_back(static_cast<int>(row));
+    value.push_back(v);
+  };
   for (int y = 0; y < height_; ++y)
     for (int x = 0; x < width_; ++x) {
       const std::int64_t column = x + static_cast<std::int64_t>(y) * width_;
+      Eigen::SparseMatrix<double>::InnerIterator more(extra, column);
+      // The slots' rows increase with the slot (a row-major grid), as a compressed column's do.
       for (int s = 0; s < kSlots; ++s) {
         const int dy = dy_of(s), dx = dx_of(s);
         if (x + dx < 0 || x + dx >= width_ || y + dy >= height_) continue;
-        lower.insert(column + dx + static_cast<std::int64_t>(dy) * width_, column) = values_[s][column];
+        const std::int64_t row = column + dx + static_cast<std::int64_t>(dy) * width_;
+        for (; more && more.row() < row; ++more) {
+          require(more.row() >= column, "GridStencil::to_sparse_lower: the extra matrix must be lower triangular");
+          append(more.row(), more.value());
+        }
+        double v = values_[s][static_cast<std::size_t>(column)];
+        if (more && more.row() == row) {
+          v += more.value();
+          ++more;
+        }
+        append(row, v);
       }
+      for (; more; ++more) append(more.row(), more.value());
+      outer[static_cast<std::size_t>(column) + 1] = static_cast<int>(inner.size());
     }
-  lower.makeCompressed();
-  return lower;
+  return Eigen::Map<const Eigen::SparseMatrix<double>>(n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(),
+                                                       value.data());
 }
 
 template class GridStencil<double>;

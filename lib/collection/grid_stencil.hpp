@@ -48,8 +48,10 @@ class GridStencil {
   template <int K>
   void multiply(const double* x, double* y, bool accumulate) const;
 
-  // The lower triangle as a column-major sparse matrix (pixel i = x + y·width).
+  // The lower triangle as a column-major sparse matrix (pixel i = x + y·width), plus `extra`, a
+  // lower triangle of the same size, in one pass.
   Eigen::SparseMatrix<double> to_sparse_lower() const;
+  Eigen::SparseMatrix<double> to_sparse_lower(const Eigen::SparseMatrix<double>& extra) const;
 
  private:
   int width_ = 0, height_ = 0;

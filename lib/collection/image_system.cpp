@@ -282,7 +282,7 @@ Eigen::VectorXd ImageSystem::solve_direct(int channel, bool with_coherence, cons
                               with_coherence ? coherence_weight_[channel][static_cast<Eigen::Index>(l)] : 0.0, triplets);
     SparseLower coherence(pairs_[channel].rows(), pairs_[channel].cols());
     coherence.setFromTriplets(triplets.begin(), triplets.end());
-    factor->factorize(base_.to_sparse_lower() + pairs_[channel] + coherence);
+    factor->factorize(base_.to_sparse_lower(pairs_[channel] + coherence));
     factor_has_coherence_[channel] = with_coherence;
   }
   return factor->solve(rhs);

@@ -8,7 +8,6 @@
 #include <utility>
 
 #include <Eigen/CholmodSupport>
-#include <Eigen/IterativeLinearSolvers>
 
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
@@ -53,74 +52,6 @@ void CholeskyFactor::factorize(const SparseLower& lower) {
 
 Eigen::VectorXd CholeskyFactor::solve(const Eigen::VectorXd& rhs) const { return impl_->llt.solve(rhs); }
 Eigen::MatrixXd CholeskyFactor::solve(const Eigen::MatrixXd& rhs) const { return impl_->llt.solve(rhs); }
-
-void IncompleteFactor::compute(const SparseLower& lower) {
-  Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>> ic;
-  ic.compute(lower);
-  if (ic.info() != Eigen::Success) throw Error("incomplete Cholesky failed");
-  // Eigen applies S L⁻ᵀ L⁻¹ S (S its diagonal scaling) = (L'L'ᵀ)⁻¹ with L' = S⁻¹L.
-  // The conversions sort each row's and each column's entries: the diagonal comes last in a
-  // row of L and first in a column.
-  Eigen::SparseMatrix<double, Eigen::RowMajor> by_rows = ic.matrixL();
-  const Eigen::Index n = lower.rows();
-  for (Eigen::Index i = 0; i < n; ++i)
-    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(by_rows, i); it; ++it)
-      it.valueRef() /= ic.scalingS()[i];
-  const Eigen::SparseMatrix<double> by_columns = by_rows;
-  inverse_diagonal_.resize(static_cast<std::size_t>(n));
-  const auto copy = [n](const auto& matrix, bool diagonal_first, std::vector<int>& start, std::vector<int>& index,
-                        std::vector<float>& value, std::vector<float>* inverse_diagonal) {
-    start.assign(1, 0);
-    index.clear();
-    value.clear();
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const int first = matrix.outerIndexPtr()[i], last = matrix.outerIndexPtr()[i + 1];
-      const int diagonal = diagonal_first ? first : last - 1;
-      if (last == first || matrix.innerIndexPtr()[diagonal] != i) throw Error("incomplete Cholesky: missing diagonal");
-      if (inverse_diagonal)
-        (*inverse_diagonal)[static_cast<std::size_t>(i)] = static_cast<float>(1.0 / matrix.valuePtr()[diagonal]);
-      for (int e = first; e < last; ++e)
-        if (e != diagonal) {
-          index.push_back(matrix.innerIndexPtr()[e]);
-          value.push_back(static_cast<float>(matrix.valuePtr()[e]));
-        }
-      start.push_back(static_cast<int>(index.size()));
-    }
-  };
-  copy(by_rows, false, row_start_, row_index_, row_value_, &inverse_diagonal_);
-  copy(by_columns, true, column_start_, column_index_, column_value_, nullptr);
-}
-
-namespace {
-
-// Row i of a triangular substitution with K values per unknown:
-// x_i = (rhs_i - sum_e value_e x_index_e) * inverse_diagonal (the diagonal stored apart).
-template <int K>
-inline void substitute_row(int i, const double* rhs, const std::vector<int>& start, const std::vector<int>& index,
-                           const std::vector<float>& value, float inverse_diagonal, double* x) {
-  std::array<double, K> sum;
-  for (int k = 0; k < K; ++k) sum[k] = rhs[i * K + k];
-  for (int e = start[static_cast<std::size_t>(i)]; e < start[static_cast<std::size_t>(i) + 1]; ++e) {
-    const double v = value[static_cast<std::size_t>(e)];
-    const double* xj = x + static_cast<std::ptrdiff_t>(index[static_cast<std::size_t>(e)]) * K;
-    for (int k = 0; k < K; ++k) sum[k] -= v * xj[k];
-  }
-  for (int k = 0; k < K; ++k) x[i * K + k] = sum[k] * inverse_diagonal;
-}
-
-}  // namespace
-
-template <int K>
-void IncompleteFactor::solve(const double* b, double* x) const {
-  const int n = static_cast<int>(inverse_diagonal_.size());
-  for (int i = 0; i < n; ++i)  // L y = b
-    substitute_row<K>(i, b, row_start_, row_index_, row_value_, inverse_diagonal_[static_cast<std::size_t>(i)], x);
-  for (int i = n - 1; i >= 0; --i)  // Lᵀ x = y
-    substitute_row<K>(i, x, column_start_, column_index_, column_value_, inverse_diagonal_[static_cast<std::size_t>(i)], x);
-}
-
-template void IncompleteFactor::solve<1>(const double*, double*) const;
-template void IncompleteFactor::solve<3>(const double*, double*) const;
 
 template <typename Scalar, int V>
 SymmetricRows<Scalar, V>::SymmetricRows(const std::array<const SparseLower*, V>& lowers) {
@@ -314,8 +245,7 @@ TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stenci
       guide_(guide.values().begin(), guide.values().end()) {
   const SparseLower irregular = coherence + pairs;
   couplings_ = SymmetricRows<float, 1>({&irregular});
-  const SparseLower local = stencil.to_sparse_lower() + coherence;
-  smoother_.compute(local + pairs);
+  smoother_.compute(stencil.to_sparse_lower(irregular));
   SparseLower coarse = galerkin_coarse_matrix(stencil, coherence, guide, spacing);
   // A node whose pixels are all black has dependent columns; a tiny ridge keeps the coarse
   // matrix definite without changing the correction elsewhere.

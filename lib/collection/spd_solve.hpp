@@ -42,11 +42,11 @@ class CholeskyFactor {
   std::unique_ptr<Impl> impl_;
 };
 
-// An incomplete Cholesky factor L Lᵀ ≈ A (Eigen's Lin–Moré factorisation, whose diagonal
-// scaling is folded into L) in the natural pixel order, which on image grids preconditions far
-// better than a fill-reducing order. L is kept in single precision by rows and by columns, so
-// that both triangular solves read it sequentially: it only preconditions, and half the bytes
-// is half the time of these memory-bound solves.
+// An incomplete Cholesky factor L Lᵀ ≈ A (Lin and Moré's, each column of L as long as A's, its
+// diagonal scaling folded into L; lib/collection/incomplete_cholesky.cpp) in the natural pixel
+// order, which on image grids preconditions far better than a fill-reducing order. L is kept in
+// single precision by rows and by columns, so that both triangular solves read it sequentially:
+// it only preconditions, and half the bytes is half the time of these memory-bound solves.
 class IncompleteFactor {
  public:
   void compute(const SparseLower& lower);

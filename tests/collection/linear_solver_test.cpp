@@ -1,5 +1,6 @@
-// The preconditioner's coarse Galerkin matrix against its definition, Πᵀ A Π with Π built
-// explicitly (lib/collection internals).
+// The CG preconditioner's parts (lib/collection internals): the coarse Galerkin matrix against
+// its definition, Πᵀ A Π with Π built explicitly; the incomplete Cholesky factor against hand
+// elimination.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -71,6 +72,96 @@ TEST(GalerkinCoarseMatrix, MatchesTheExplicitProduct) {
   expect_galerkin_matches_definition(19, 14, 3);
   expect_galerkin_matches_definition(9, 7, 2);
   expect_galerkin_matches_definition(7, 6, 1);  // every pixel a node
+}
+
+// M = L Lᵀ of a factor, read back through its solve: M⁻¹ column by column.
+Eigen::MatrixXd preconditioner_matrix(const IncompleteFactor& factor, Eigen::Index n) {
+  Eigen::MatrixXd inverse(n, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Eigen::VectorXd unit = Eigen::VectorXd::Unit(n, j);
+    factor.solve<1>(unit.data(), inverse.col(j).data());
+  }
+  return inverse.inverse();
+}
+
+SparseLower sparse_lower(const Eigen::MatrixXd& dense) {
+  return dense.triangularView<Eigen::Lower>().toDenseMatrix().sparseView();
+}
+
+TEST(IncompleteCholesky, IsTheExactFactorWhenTheEliminationMakesNoFill) {
+  // A banded matrix with its whole band stored fills nothing outside it; rows scaled over eight
+  // orders of magnitude check that the factor's own diagonal scaling is undone.
+  constexpr int kSize = 40, kBand = 3;
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(kSize, kSize);
+  for (int i = 0; i < kSize; ++i)
+    for (int j = std::max(0, i - kBand); j < i; ++j) b(i, j) = b(j, i) = uniform(random);
+  for (int i = 0; i < kSize; ++i) b(i, i) = 2.0 * kBand + 1.0;
+  Eigen::VectorXd d(kSize);
+  for (int i = 0; i < kSize; ++i) d[i] = std::pow(10.0, i % 5 - 2);
+  const Eigen::MatrixXd a = d.asDiagonal() * b * d.asDiagonal();
+  IncompleteFactor factor;
+  factor.compute(sparse_lower(a));
+  const Eigen::VectorXd rhs = Eigen::VectorXd::NullaryExpr(kSize, [&] { return uniform(random); });
+  Eigen::VectorXd x(kSize);
+  factor.solve<1>(rhs.data(), x.data());
+  const Eigen::VectorXd exact = a.llt().solve(rhs);
+  // L is stored in single precision.
+  EXPECT_LT(((x - exact).array() / exact.array()).abs().maxCoeff(), 1e-4);
+}
+
+TEST(IncompleteCholesky, KeepsTheLargestEntriesOfEachColumnFillIncluded) {
+  // A 4-cycle whose columns all have the norm √17.01, so that the factor's scaling is uniform
+  // and cancels. Eliminating column 0 fills (2,1) with −a10·a20/a00 = −0.258; column 1 keeps one
+  // entry, and that fill outweighs its own (3,1) = 0.1, which is dropped. By hand:
+  const double a00 = std::sqrt(15.01), a33 = std::sqrt(16.99);
+  Eigen::Matrix4d a;
+  a << a00, 1, 1, 0,  //
+      1, 4, 0, 0.1,   //
+      1, 0, 4, 0.1,   //
+      0, 0.1, 0.1, a33;
+  Eigen::Matrix4d l = Eigen::Matrix4d::Zero();
+  l(0, 0) = std::sqrt(a00);
+  l(1, 0) = l(2, 0) = 1.0 / l(0, 0);
+  double d1 = 4 - l(1, 0) * l(1, 0), d2 = 4 - l(2, 0) * l(2, 0), d3 = a33;
+  l(1, 1) = std::sqrt(d1);
+  l(2, 1) = -l(2, 0) * l(1, 0) / l(1, 1);  // the fill, kept
+  const double dropped = 0.1 / l(1, 1);
+  d2 -= l(2, 1) * l(2, 1);
+  d3 -= dropped * dropped;  // the diagonal sees every computed entry, dropped ones too
+  l(2, 2) = std::sqrt(d2);
+  l(3, 2) = 0.1 / l(2, 2);  // column 1 no longer reaches row 3
+  d3 -= l(3, 2) * l(3, 2);
+  l(3, 3) = std::sqrt(d3);
+  IncompleteFactor factor;
+  factor.compute(sparse_lower(a));
+  const Eigen::Matrix4d expected = l * l.transpose();
+  EXPECT_LT((preconditioner_matrix(factor, 4) - expected).cwiseAbs().maxCoeff(), 1e-5 * expected.cwiseAbs().maxCoeff())
+      << preconditioner_matrix(factor, 4) << "\n\n" << expected;
+}
+
+TEST(GridStencil, SparseLowerWithExtraEntriesIsTheSum) {
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  for (const auto& [width, height] : {std::pair{6, 5}, std::pair{3, 4}, std::pair{1, 3}}) {
+    GridStencil<double> stencil(width, height);
+    for (int s = 0; s < GridStencil<double>::kSlots; ++s)
+      for (std::int64_t i = 0; i < stencil.pixels(); ++i) stencil.coefficient(s, i) = uniform(random);
+    const Eigen::Index n = stencil.pixels();
+    std::vector<Eigen::Triplet<double>> triplets;
+    std::uniform_int_distribution<Eigen::Index> pixel(0, n - 1);
+    for (int k = 0; k < 12; ++k) {  // entries on and off the stencil's pattern, the diagonal too
+      const Eigen::Index a = pixel(random), b = k % 4 == 0 ? a : pixel(random);
+      triplets.emplace_back(std::max(a, b), std::min(a, b), uniform(random));
+    }
+    SparseLower extra(n, n);
+    extra.setFromTriplets(triplets.begin(), triplets.end());
+    const Eigen::MatrixXd expected = Eigen::MatrixXd(stencil.to_sparse_lower()) + Eigen::MatrixXd(extra);
+    const SparseLower sum = stencil.to_sparse_lower(extra);
+    EXPECT_TRUE(sum.isCompressed());
+    EXPECT_EQ((Eigen::MatrixXd(sum) - expected).cwiseAbs().maxCoeff(), 0.0) << width << "x" << height;
+  }
 }
 
 }  // namespace
