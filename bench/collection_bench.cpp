@@ -5,7 +5,7 @@
 //   bench_collection [--data DIR] [--set facade|synth] [--decompose N] [--max-size 640]
 //                    [--threads 2] [--footprint R] [--encoding srgb|gamma2.2] [--out DIR]
 //                    [--solver auto|cholmod|cg] [--compare-solvers 0|1]
-//                    [--cg-tolerance 1e-5] [--sweep-cg-tolerance 1e-4] [--coarse-spacing 8]
+//                    [--cg-tolerance 1e-5] [--sweep-cg-tolerance 1e-3] [--coarse-spacing 8]
 //                    [--baselines 0|1] [--grey-target single-image|luminance] [--grey-weight 1e-3]
 //                    [--pair-inlier-exponent 4] [--dense-truth STRIDE]
 //
@@ -226,7 +226,7 @@ int main(int argc, char** argv) {
                                              {"--max-size", "640"}, {"--threads", "2"}, {"--footprint", "1"},
                                              {"--encoding", "srgb"}, {"--out", ""},
                                              {"--solver", "auto"}, {"--compare-solvers", "0"},
-                                             {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-4"},
+                                             {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-3"},
                                              {"--coarse-spacing", "8"}, {"--baselines", "1"}, {"--dense-truth", "0"},
                                              {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"},
                                              {"--pair-inlier-exponent", "4"}};

@@ -24,12 +24,15 @@ enum class LinearSolverKind { kAuto, kCholmod, kConjugateGradient };
 struct LinearSolverOptions {
   LinearSolverKind kind = LinearSolverKind::kAuto;
   std::size_t direct_max_pixels = 50'000;
-  double cg_tolerance = 1e-5;  // on the relative residual |b − Ax| / |b|
-  // The same for the block Gauss–Seidel sweeps' solves, warm-started from the previous sweep:
-  // each is one step of an outer iteration whose own change is far larger (facade at 640 px:
-  // LMSE and spread unchanged, the energies after the sweeps within 4·10⁻⁶ relative of 1e-5's,
-  // for ~25% fewer CG iterations; bench/RESULTS.md).
-  double sweep_cg_tolerance = 1e-4;
+  // On the relative residual |b − Ax| / |b|, for a solve whose result is final (lighting
+  // transfer; the illumination's initialisation when no sweeps follow it).
+  double cg_tolerance = 1e-5;
+  // The same for the block Gauss–Seidel's solves, the initialisation and the sweeps (warm-started
+  // from the previous one) when sweeps follow: each is one step of an outer iteration whose own
+  // change is far larger. Facade, 10 photos at 640 px, against 1e-5 for the initialisation and
+  // 1e-4 for the sweeps: LMSE unchanged, spread 0.0721 → 0.0722, final energy 2·10⁻⁴ higher
+  // relative, for 44% fewer CG iterations (bench/RESULTS.md).
+  double sweep_cg_tolerance = 1e-3;
   int cg_max_iterations = 2000;
   // Pixels between the coarse-grid nodes of the CG preconditioner (facade, 2 photos at 640 px,
   // one channel per CG as of commit 8cf2078:
