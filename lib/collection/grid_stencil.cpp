@@ -85,16 +85,16 @@ Eigen::SparseMatrix<double> GridStencil<Scalar>::to_sparse_lower() const {
 }
 
 template <typename Scalar>
-Eigen::SparseMatrix<double> GridStencil<Scalar>::to_sparse_lower(const Eigen::SparseMatrix<double>& extra) const {
+LowerColumns GridStencil<Scalar>::lower_columns(const Eigen::SparseMatrix<double>& extra) const {
   const std::int64_t n = pixels();
-  require(extra.rows() == n && extra.cols() == n, "GridStencil::to_sparse_lower: the extra matrix must be pixels x pixels");
-  std::vector<int> outer(static_cast<std::size_t>(n) + 1, 0), inner;
-  std::vector<double> value;
-  inner.reserve(static_cast<std::size_t>(n) * kSlots + static_cast<std::size_t>(extra.nonZeros()));
-  value.reserve(inner.capacity());
+  require(extra.rows() == n && extra.cols() == n, "GridStencil::lower_columns: the extra matrix must be pixels x pixels");
+  LowerColumns lower;
+  lower.start.assign(static_cast<std::size_t>(n) + 1, 0);
+  lower.row.reserve(static_cast<std::size_t>(n) * kSlots + static_cast<std::size_t>(extra.nonZeros()));
+  lower.value.reserve(lower.row.capacity());
   const auto append = [&](std::int64_t row, double v) {
-    inner.push_back(static_cast<int>(row));
-    value.push_back(v);
+    lower.row.push_back(static_cast<int>(row));
+    lower.value.push_back(v);
   };
   for (int y = 0; y < height_; ++y)
     for (int x = 0; x < width_; ++x) {
@@ -106,7 +106,7 @@ Eigen::SparseMatrix<double> GridStencil<Scalar>::to_sparse_lower(const Eigen::Sp
         if (x + dx < 0 || x + dx >= width_ || y + dy >= height_) continue;
         const std::int64_t row = column + dx + static_cast<std::int64_t>(dy) * width_;
         for (; more && more.row() < row; ++more) {
-          require(more.row() >= column, "GridStencil::to_sparse_lower: the extra matrix must be lower triangular");
+          require(more.row() >= column, "GridStencil::lower_columns: the extra matrix must be lower triangular");
           append(more.row(), more.value());
         }
         double v = values_[s][static_cast<std::size_t>(column)];
@@ -117,10 +117,17 @@ Eigen::SparseMatrix<double> GridStencil<Scalar>::to_sparse_lower(const Eigen::Sp
         append(row, v);
       }
       for (; more; ++more) append(more.row(), more.value());
-      outer[static_cast<std::size_t>(column) + 1] = static_cast<int>(inner.size());
+      lower.start[static_cast<std::size_t>(column) + 1] = static_cast<int>(lower.row.size());
     }
-  return Eigen::Map<const Eigen::SparseMatrix<double>>(n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(),
-                                                       value.data());
+  return lower;
+}
+
+template <typename Scalar>
+Eigen::SparseMatrix<double> GridStencil<Scalar>::to_sparse_lower(const Eigen::SparseMatrix<double>& extra) const {
+  const LowerColumns lower = lower_columns(extra);
+  const std::int64_t n = pixels();
+  return Eigen::Map<const Eigen::SparseMatrix<double>>(n, n, static_cast<Eigen::Index>(lower.row.size()),
+                                                       lower.start.data(), lower.row.data(), lower.value.data());
 }
 
 template class GridStencil<double>;

@@ -7,8 +7,16 @@
 #include <Eigen/SparseCore>
 
 #include "intrinsic/core/image.hpp"
+#include "intrinsic/core/large_buffer.hpp"
 
 namespace intrinsic::collection::detail {
+
+// A lower triangle by compressed columns (rows increasing within a column), in large buffers.
+struct LowerColumns {
+  LargeVector<int> start, row;
+  LargeVector<double> value;
+  int size() const { return static_cast<int>(start.size()) - 1; }
+};
 
 // A symmetric operator on a width x height pixel grid whose couplings reach at most two pixels
 // in x and in y — the 5x5 neighbourhood that two pixels of one 3x3 matting window share.
@@ -36,7 +44,7 @@ class GridStencil {
 
   Scalar& coefficient(int slot, std::int64_t pixel) { return values_[slot][static_cast<std::size_t>(pixel)]; }
   Scalar coefficient(int slot, std::int64_t pixel) const { return values_[slot][static_cast<std::size_t>(pixel)]; }
-  const std::vector<Scalar>& slot_values(int slot) const { return values_[slot]; }
+  const LargeVector<Scalar>& slot_values(int slot) const { return values_[slot]; }
 
   void scale(Scalar factor);
   void add_to_diagonal(Scalar value);
@@ -48,14 +56,15 @@ class GridStencil {
   template <int K>
   void multiply(const double* x, double* y, bool accumulate) const;
 
-  // The lower triangle as a column-major sparse matrix (pixel i = x + y·width), plus `extra`, a
-  // lower triangle of the same size, in one pass.
+  // The lower triangle by columns (pixel i = x + y·width) plus `extra`, a lower triangle of the
+  // same size, in one pass; and the same as an Eigen sparse matrix.
+  LowerColumns lower_columns(const Eigen::SparseMatrix<double>& extra) const;
   Eigen::SparseMatrix<double> to_sparse_lower() const;
   Eigen::SparseMatrix<double> to_sparse_lower(const Eigen::SparseMatrix<double>& extra) const;
 
  private:
   int width_ = 0, height_ = 0;
-  std::array<std::vector<Scalar>, kSlots> values_;
+  std::array<LargeVector<Scalar>, kSlots> values_;
 };
 
 template <typename Scalar>

@@ -22,38 +22,32 @@ namespace {
 // diagonal shift.
 class LinMoreFactorization {
  public:
-  // `lower`: the lower triangle of the scaled matrix by columns, the diagonal first in each.
-  LinMoreFactorization(std::vector<int> start, std::vector<int> row, std::vector<double> value)
-      : start_(std::move(start)), row_(std::move(row)), value_(std::move(value)) {}
+  // The scaled matrix's lower triangle, the diagonal first in each column.
+  explicit LinMoreFactorization(LowerColumns scaled) : matrix_(std::move(scaled)) {}
 
-  // L by columns in start(), row(), value() (diagonal first); false on a breakdown.
+  // L by columns in factor() (diagonal first); false on a breakdown.
   bool factorize(double shift);
-  const std::vector<int>& start() const { return start_; }
-  const std::vector<int>& row() const { return factor_row_; }
-  const std::vector<double>& value() const { return factor_value_; }
+  const LowerColumns& factor() const { return factor_; }
 
  private:
   void queue(int column, int position);  // column's next row to update is at `position`
 
-  std::vector<int> start_, row_;
-  std::vector<double> value_;
-  std::vector<int> factor_row_;
-  std::vector<double> factor_value_;
+  LowerColumns matrix_, factor_;
   // Columns waiting to update a later column j, first-in first-out: head_[j], then next_[...].
   // A column waits in one queue at a time: that of the smallest row it has not yet updated.
-  std::vector<int> head_, tail_, next_, position_;
+  LargeVector<int> head_, tail_, next_, position_;
 };
 
 void LinMoreFactorization::queue(int column, int position) {
-  const int end = start_[static_cast<std::size_t>(column) + 1];
+  const int end = factor_.start[static_cast<std::size_t>(column) + 1];
   if (position >= end) return;
   // Its smallest remaining row goes first.
-  const auto rows = factor_row_.begin();
+  const auto rows = factor_.row.begin();
   const int smallest = static_cast<int>(std::min_element(rows + position, rows + end) - rows);
-  std::swap(factor_row_[static_cast<std::size_t>(position)], factor_row_[static_cast<std::size_t>(smallest)]);
-  std::swap(factor_value_[static_cast<std::size_t>(position)], factor_value_[static_cast<std::size_t>(smallest)]);
+  std::swap(factor_.row[static_cast<std::size_t>(position)], factor_.row[static_cast<std::size_t>(smallest)]);
+  std::swap(factor_.value[static_cast<std::size_t>(position)], factor_.value[static_cast<std::size_t>(smallest)]);
   position_[static_cast<std::size_t>(column)] = position;
-  const int target = factor_row_[static_cast<std::size_t>(position)];
+  const int target = factor_.row[static_cast<std::size_t>(position)];
   next_[static_cast<std::size_t>(column)] = -1;
   if (head_[static_cast<std::size_t>(target)] < 0) head_[static_cast<std::size_t>(target)] = column;
   else next_[static_cast<std::size_t>(tail_[static_cast<std::size_t>(target)])] = column;
@@ -61,38 +55,39 @@ void LinMoreFactorization::queue(int column, int position) {
 }
 
 bool LinMoreFactorization::factorize(double shift) {
-  const int n = static_cast<int>(start_.size()) - 1;
-  factor_row_ = row_;
-  factor_value_ = value_;
+  const int n = matrix_.size();
+  factor_ = matrix_;
   head_.assign(static_cast<std::size_t>(n), -1);
   tail_.assign(static_cast<std::size_t>(n), -1);
   next_.assign(static_cast<std::size_t>(n), -1);
   position_.assign(static_cast<std::size_t>(n), 0);
-  std::vector<double> diagonal(static_cast<std::size_t>(n));
-  for (int j = 0; j < n; ++j) diagonal[static_cast<std::size_t>(j)] = value_[static_cast<std::size_t>(start_[j])] + shift;
+  const LargeVector<int>& start = matrix_.start;
+  LargeVector<double> diagonal(static_cast<std::size_t>(n));
+  for (int j = 0; j < n; ++j) diagonal[static_cast<std::size_t>(j)] = matrix_.value[static_cast<std::size_t>(start[j])] + shift;
   // Column j being computed, scattered: slot_[row] indexes rows_/values_, or is -1.
-  std::vector<int> slot(static_cast<std::size_t>(n), -1), rows, order;
+  LargeVector<int> slot(static_cast<std::size_t>(n), -1);
+  std::vector<int> rows, order;
   std::vector<double> values;
   for (int j = 0; j < n; ++j) {
     const double pivot = diagonal[static_cast<std::size_t>(j)];
     if (!(pivot > 0.0)) return false;
     rows.clear();
     values.clear();
-    const int first = start_[static_cast<std::size_t>(j)], end = start_[static_cast<std::size_t>(j) + 1];
+    const int first = start[static_cast<std::size_t>(j)], end = start[static_cast<std::size_t>(j) + 1];
     for (int e = first + 1; e < end; ++e) {
-      slot[static_cast<std::size_t>(row_[static_cast<std::size_t>(e)])] = static_cast<int>(rows.size());
-      rows.push_back(row_[static_cast<std::size_t>(e)]);
-      values.push_back(value_[static_cast<std::size_t>(e)]);
+      slot[static_cast<std::size_t>(matrix_.row[static_cast<std::size_t>(e)])] = static_cast<int>(rows.size());
+      rows.push_back(matrix_.row[static_cast<std::size_t>(e)]);
+      values.push_back(matrix_.value[static_cast<std::size_t>(e)]);
     }
     // L(j+1:, j) = A(j+1:, j) − Σ_k L(j+1:, k) L(j, k) over the earlier columns k that reach row j.
     for (int k = head_[static_cast<std::size_t>(j)]; k >= 0;) {
       const int next = next_[static_cast<std::size_t>(k)];
       const int at = position_[static_cast<std::size_t>(k)];
-      const double l_jk = factor_value_[static_cast<std::size_t>(at)];
-      const int k_end = start_[static_cast<std::size_t>(k) + 1];
+      const double l_jk = factor_.value[static_cast<std::size_t>(at)];
+      const int k_end = start[static_cast<std::size_t>(k) + 1];
       for (int e = at + 1; e < k_end; ++e) {
-        const int r = factor_row_[static_cast<std::size_t>(e)];
-        const double update = factor_value_[static_cast<std::size_t>(e)] * l_jk;
+        const int r = factor_.row[static_cast<std::size_t>(e)];
+        const double update = factor_.value[static_cast<std::size_t>(e)] * l_jk;
         int& s = slot[static_cast<std::size_t>(r)];
         if (s < 0) {
           s = static_cast<int>(rows.size());
@@ -106,7 +101,7 @@ bool LinMoreFactorization::factorize(double shift) {
       k = next;
     }
     const double root = std::sqrt(pivot);
-    factor_value_[static_cast<std::size_t>(first)] = root;
+    factor_.value[static_cast<std::size_t>(first)] = root;
     for (std::size_t e = 0; e < rows.size(); ++e) {
       values[e] /= root;
       diagonal[static_cast<std::size_t>(rows[e])] -= values[e] * values[e];
@@ -121,8 +116,8 @@ bool LinMoreFactorization::factorize(double shift) {
         return std::abs(values[static_cast<std::size_t>(a)]) > std::abs(values[static_cast<std::size_t>(b)]);
       });
     for (std::size_t e = 0; e < keep; ++e) {
-      factor_row_[static_cast<std::size_t>(first) + 1 + e] = rows[static_cast<std::size_t>(order[e])];
-      factor_value_[static_cast<std::size_t>(first) + 1 + e] = values[static_cast<std::size_t>(order[e])];
+      factor_.row[static_cast<std::size_t>(first) + 1 + e] = rows[static_cast<std::size_t>(order[e])];
+      factor_.value[static_cast<std::size_t>(first) + 1 + e] = values[static_cast<std::size_t>(order[e])];
     }
     queue(j, first + 1);
   }
@@ -133,30 +128,36 @@ bool LinMoreFactorization::factorize(double shift) {
 
 void IncompleteFactor::compute(const SparseLower& lower) {
   require(lower.isCompressed(), "IncompleteFactor: the matrix must be compressed");
-  const int n = static_cast<int>(lower.rows());
-  const int* outer = lower.outerIndexPtr();
-  const int* inner = lower.innerIndexPtr();
-  const double* entries = lower.valuePtr();
+  const std::size_t n = static_cast<std::size_t>(lower.rows()), entries = static_cast<std::size_t>(lower.nonZeros());
+  LowerColumns columns;
+  columns.start.assign(lower.outerIndexPtr(), lower.outerIndexPtr() + n + 1);
+  columns.row.assign(lower.innerIndexPtr(), lower.innerIndexPtr() + entries);
+  columns.value.assign(lower.valuePtr(), lower.valuePtr() + entries);
+  compute(std::move(columns));
+}
+
+void IncompleteFactor::compute(LowerColumns lower) {
+  const int n = lower.size();
   // Scaling by the columns' norms, S = diag(‖a_j‖^-½), as Lin and Moré do: S A S has a diagonal
   // of order one whatever the weights of the terms.
-  std::vector<double> scale(static_cast<std::size_t>(n), 0.0);
+  LargeVector<double> scale(static_cast<std::size_t>(n), 0.0);
   for (int j = 0; j < n; ++j)
-    for (int e = outer[j]; e < outer[j + 1]; ++e) {
-      scale[static_cast<std::size_t>(j)] += entries[e] * entries[e];
-      if (inner[e] != j) scale[static_cast<std::size_t>(inner[e])] += entries[e] * entries[e];
+    for (int e = lower.start[j]; e < lower.start[j + 1]; ++e) {
+      const double v = lower.value[static_cast<std::size_t>(e)];
+      scale[static_cast<std::size_t>(j)] += v * v;
+      if (lower.row[static_cast<std::size_t>(e)] != j) scale[static_cast<std::size_t>(lower.row[static_cast<std::size_t>(e)])] += v * v;
     }
   for (double& s : scale) s = s > 0.0 ? 1.0 / std::sqrt(std::sqrt(s)) : 1.0;
-  std::vector<int> start(outer, outer + n + 1), row(inner, inner + lower.nonZeros());
-  std::vector<double> value(static_cast<std::size_t>(lower.nonZeros()));
   double smallest_diagonal = std::numeric_limits<double>::infinity();
   for (int j = 0; j < n; ++j) {
-    if (outer[j] == outer[j + 1] || inner[outer[j]] != j)
+    const int first = lower.start[j];
+    if (first == lower.start[j + 1] || lower.row[static_cast<std::size_t>(first)] != j)
       throw Error("incomplete Cholesky: column " + std::to_string(j) + " has no diagonal entry");
-    for (int e = outer[j]; e < outer[j + 1]; ++e)
-      value[static_cast<std::size_t>(e)] = entries[e] * scale[static_cast<std::size_t>(j)] * scale[static_cast<std::size_t>(inner[e])];
-    smallest_diagonal = std::min(smallest_diagonal, value[static_cast<std::size_t>(outer[j])]);
+    for (int e = first; e < lower.start[j + 1]; ++e)
+      lower.value[static_cast<std::size_t>(e)] *= scale[static_cast<std::size_t>(j)] * scale[static_cast<std::size_t>(lower.row[static_cast<std::size_t>(e)])];
+    smallest_diagonal = std::min(smallest_diagonal, lower.value[static_cast<std::size_t>(first)]);
   }
-  LinMoreFactorization factorization(std::move(start), std::move(row), std::move(value));
+  LinMoreFactorization factorization(std::move(lower));
   constexpr double kFirstShift = 1e-3;
   constexpr int kTries = 10;
   double shift = smallest_diagonal > 0.0 ? 0.0 : kFirstShift - smallest_diagonal;
@@ -168,9 +169,9 @@ void IncompleteFactor::compute(const SparseLower& lower) {
 
   // S⁻¹ L applied as (L Lᵀ)⁻¹ of the unscaled matrix, in single precision: by columns as
   // computed (rows of Lᵀ, for the backward solve) and by rows (for the forward solve).
-  const std::vector<int>& column_start = factorization.start();
-  const std::vector<int>& factor_row = factorization.row();
-  const std::vector<double>& factor_value = factorization.value();
+  const LargeVector<int>& column_start = factorization.factor().start;
+  const LargeVector<int>& factor_row = factorization.factor().row;
+  const LargeVector<double>& factor_value = factorization.factor().value;
   const auto unscaled = [&](int e) {
     return factor_value[static_cast<std::size_t>(e)] / scale[static_cast<std::size_t>(factor_row[static_cast<std::size_t>(e)])];
   };
@@ -180,7 +181,7 @@ void IncompleteFactor::compute(const SparseLower& lower) {
   column_value_.clear();
   column_index_.reserve(factor_row.size() - static_cast<std::size_t>(n));
   column_value_.reserve(column_index_.capacity());
-  std::vector<int> row_count(static_cast<std::size_t>(n) + 1, 0);
+  LargeVector<int> row_count(static_cast<std::size_t>(n) + 1, 0);
   for (int j = 0; j < n; ++j) {
     inverse_diagonal_[static_cast<std::size_t>(j)] = static_cast<float>(1.0 / unscaled(column_start[j]));
     for (int e = column_start[j] + 1; e < column_start[j + 1]; ++e) {
@@ -195,7 +196,7 @@ void IncompleteFactor::compute(const SparseLower& lower) {
   std::partial_sum(row_start_.begin(), row_start_.end(), row_start_.begin());
   row_index_.resize(column_index_.size());
   row_value_.resize(column_value_.size());
-  std::vector<int> fill(row_start_.begin(), row_start_.end() - 1);
+  LargeVector<int> fill(row_start_.begin(), row_start_.end() - 1);
   for (int j = 0; j < n; ++j)
     for (int e = column_start_[j]; e < column_start_[j + 1]; ++e) {
       const int at = fill[static_cast<std::size_t>(column_index_[static_cast<std::size_t>(e)])]++;
@@ -209,8 +210,8 @@ namespace {
 // Row i of a triangular substitution with K values per unknown:
 // x_i = (rhs_i - sum_e value_e x_index_e) * inverse_diagonal (the diagonal stored apart).
 template <int K>
-inline void substitute_row(int i, const double* rhs, const std::vector<int>& start, const std::vector<int>& index,
-                           const std::vector<float>& value, float inverse_diagonal, double* x) {
+inline void substitute_row(int i, const double* rhs, const LargeVector<int>& start, const LargeVector<int>& index,
+                           const LargeVector<float>& value, float inverse_diagonal, double* x) {
   std::array<double, K> sum;
   for (int k = 0; k < K; ++k) sum[k] = rhs[i * K + k];
   for (int e = start[static_cast<std::size_t>(i)]; e < start[static_cast<std::size_t>(i) + 1]; ++e) {

@@ -159,7 +159,7 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Spa
   // stencil coupling reaches two pixels, which is at most two nodes away at any spacing).
   constexpr int kReach = 2, kSide = 2 * kReach + 1;
   using Block = Eigen::Matrix4d;
-  std::vector<Block> blocks(static_cast<std::size_t>(nodes_x) * nodes_y * kSide * kSide, Block::Zero());
+  LargeVector<Block> blocks(static_cast<std::size_t>(nodes_x) * nodes_y * kSide * kSide, Block::Zero());
   const auto block = [&](int ax, int ay, int bx, int by) -> Block& {
     return blocks[((static_cast<std::size_t>(ax) + static_cast<std::size_t>(ay) * nodes_x) * kSide + (by - ay + kReach)) *
                       kSide +
@@ -197,7 +197,7 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Spa
         }
       }
     }
-  std::vector<Eigen::Triplet<double>> triplets;
+  LargeVector<Eigen::Triplet<double>> triplets;
   const auto unknown = [nodes_x](int nx, int ny, int m) { return 4 * (nx + ny * nodes_x) + m; };
   for (int ay = 0; ay < nodes_y; ++ay)
     for (int ax = 0; ax < nodes_x; ++ax)
@@ -245,7 +245,7 @@ TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stenci
       guide_(guide.values().begin(), guide.values().end()) {
   const SparseLower irregular = coherence + pairs;
   couplings_ = SymmetricRows<float, 1>({&irregular});
-  smoother_.compute(stencil.to_sparse_lower(irregular));
+  smoother_.compute(stencil.lower_columns(irregular));
   SparseLower coarse = galerkin_coarse_matrix(stencil, coherence, guide, spacing);
   // A node whose pixels are all black has dependent columns; a tiny ridge keeps the coarse
   // matrix definite without changing the correction elsewhere.

@@ -50,16 +50,17 @@ class CholeskyFactor {
 class IncompleteFactor {
  public:
   void compute(const SparseLower& lower);
+  void compute(LowerColumns lower);  // the diagonal first in each column
   // x = (L Lᵀ)⁻¹ b for K interleaved channels; x may be b.
   template <int K>
   void solve(const double* b, double* x) const;
 
  private:
-  std::vector<int> row_start_, row_index_;  // strictly lower L by rows
-  std::vector<float> row_value_;
-  std::vector<int> column_start_, column_index_;  // strictly lower L by columns (rows of Lᵀ)
-  std::vector<float> column_value_;
-  std::vector<float> inverse_diagonal_;
+  LargeVector<int> row_start_, row_index_;  // strictly lower L by rows
+  LargeVector<float> row_value_;
+  LargeVector<int> column_start_, column_index_;  // strictly lower L by columns (rows of Lᵀ)
+  LargeVector<float> column_value_;
+  LargeVector<float> inverse_diagonal_;
 };
 
 // A sparse symmetric matrix by full rows (both triangles), listing only the rows with entries:

@@ -1,0 +1,34 @@
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+namespace intrinsic {
+
+// Storage for large arrays (2 MiB and more) in memory advised for transparent huge pages, where
+// the kernel gives them on request (Linux with THP in "madvise" mode, as on this project's
+// machines; elsewhere the advice is ignored and ordinary pages are used). A first touch of
+// freshly mapped memory costs a page fault per page: ~12 µs per 4 KiB page on the virtual
+// machines this project is measured on (100 MB: 0.29 s; with huge pages 0.01–0.03 s), which
+// made page faults the largest part of setting up a photo's illumination system.
+// Smaller arrays come from operator new.
+namespace detail {
+void* allocate_large(std::size_t bytes, std::size_t alignment);
+void deallocate_large(void* pointer, std::size_t bytes, std::size_t alignment) noexcept;
+}  // namespace detail
+
+template <typename T>
+struct LargeBufferAllocator {
+  using value_type = T;
+  LargeBufferAllocator() = default;
+  template <typename U>
+  LargeBufferAllocator(const LargeBufferAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) { return static_cast<T*>(detail::allocate_large(n * sizeof(T), alignof(T))); }
+  void deallocate(T* pointer, std::size_t n) noexcept { detail::deallocate_large(pointer, n * sizeof(T), alignof(T)); }
+  friend bool operator==(const LargeBufferAllocator&, const LargeBufferAllocator&) { return true; }
+};
+
+template <typename T>
+using LargeVector = std::vector<T, LargeBufferAllocator<T>>;
+
+}  // namespace intrinsic
