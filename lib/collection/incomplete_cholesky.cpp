@@ -136,7 +136,7 @@ void IncompleteFactor::compute(const SparseLower& lower) {
   compute(std::move(columns));
 }
 
-void IncompleteFactor::compute(LowerColumns lower) {
+void IncompleteFactor::compute(LowerColumns lower, double minimum_shift) {
   const int n = lower.size();
   // Scaling by the columns' norms, S = diag(‖a_j‖^-½), as Lin and Moré do: S A S has a diagonal
   // of order one whatever the weights of the terms.
@@ -160,12 +160,13 @@ void IncompleteFactor::compute(LowerColumns lower) {
   LinMoreFactorization factorization(std::move(lower));
   constexpr double kFirstShift = 1e-3;
   constexpr int kTries = 10;
-  double shift = smallest_diagonal > 0.0 ? 0.0 : kFirstShift - smallest_diagonal;
+  double shift = std::max(minimum_shift, smallest_diagonal > 0.0 ? 0.0 : kFirstShift - smallest_diagonal);
   for (int attempt = 0;; ++attempt) {
     if (factorization.factorize(shift)) break;
     if (attempt + 1 == kTries) throw Error("incomplete Cholesky: breakdown with every diagonal shift tried");
     shift = std::max(kFirstShift, 2.0 * shift);
   }
+  shift_ = shift;
 
   // S⁻¹ L applied as (L Lᵀ)⁻¹ of the unscaled matrix, in single precision: by columns as
   // computed (rows of Lᵀ, for the backward solve) and by rows (for the forward solve).

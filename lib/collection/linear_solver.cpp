@@ -245,17 +245,31 @@ TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stenci
       guide_(guide.values().begin(), guide.values().end()) {
   const SparseLower irregular = coherence + pairs;
   couplings_ = SymmetricRows<float, 1>({&irregular});
-  smoother_.compute(stencil.lower_columns(irregular));
+  const LowerColumns lower = stencil.lower_columns(irregular);
+  smoother_.compute(lower);
   SparseLower coarse = galerkin_coarse_matrix(stencil, coherence, guide, spacing);
   // A node whose pixels are all black has dependent columns; a tiny ridge keeps the coarse
   // matrix definite without changing the correction elsewhere.
   const double ridge = 1e-9 * coarse.diagonal().cwiseAbs().maxCoeff();
   for (Eigen::Index i = 0; i < coarse.rows(); ++i) coarse.coeffRef(i, i) += ridge;
   coarse_.factorize(coarse);
-  smoother_weight_ = smoother_weight();
+  // The symmetric cycle is positive definite for smoother weights below 2/λ, λ the largest
+  // eigenvalue of S⁻¹A. A factor far below A somewhere (λ ≫ 1: dense pair couplings, a heavy
+  // grey term) smooths badly even when damped to that bound; a larger diagonal shift brings it
+  // back (3 photos with dense true points at 640 px: λ up to 571, 8629 CG iterations damped,
+  // 1831 refactorised). Estimates up to 4 are left alone: damping those on the facade photos
+  // (λ 1.9–3.2) cost 15% more iterations.
+  constexpr double kUndampedUpTo = 4.0;
+  constexpr int kShiftRetries = 4;
+  double largest = largest_smoothed_eigenvalue();
+  for (int retry = 0; largest > kUndampedUpTo && retry < kShiftRetries; ++retry) {
+    smoother_.compute(lower, std::max(1e-3, 4.0 * smoother_.shift()));
+    largest = largest_smoothed_eigenvalue();
+  }
+  smoother_weight_ = largest > kUndampedUpTo ? kUndampedUpTo / largest : 1.0;
 }
 
-double TwoLevelPreconditioner::smoother_weight() const {
+double TwoLevelPreconditioner::largest_smoothed_eigenvalue() const {
   // The largest eigenvalue of S⁻¹A by power iteration (an estimate from below), from a fixed
   // pseudo-random start.
   const std::int64_t n = static_cast<std::int64_t>(width_) * height_;
@@ -280,12 +294,7 @@ double TwoLevelPreconditioner::smoother_weight() const {
     const double norm = std::sqrt(std::inner_product(y.begin(), y.end(), y.begin(), 0.0));
     for (std::int64_t i = 0; i < n; ++i) x[static_cast<std::size_t>(i)] = y[static_cast<std::size_t>(i)] / norm;
   }
-  // The symmetric cycle is positive definite for weights below 2/λ. Estimates up to ~3 were
-  // harmless on the facade photos (damping those cost 15% more CG iterations); an incomplete
-  // factor far below A somewhere (λ ~ 24 on a facade photo with grayscale_weight 0.1) made
-  // the undamped cycle need 4x the iterations of the damped one.
-  constexpr double kUndampedUpTo = 4.0;
-  return largest > kUndampedUpTo ? kUndampedUpTo / largest : 1.0;
+  return largest;
 }
 
 template <int K>

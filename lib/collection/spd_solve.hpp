@@ -50,7 +50,10 @@ class CholeskyFactor {
 class IncompleteFactor {
  public:
   void compute(const SparseLower& lower);
-  void compute(LowerColumns lower);  // the diagonal first in each column
+  // The diagonal first in each column. The diagonal shift of the scaled matrix starts at
+  // minimum_shift and doubles on a breakdown; shift() is the one that succeeded.
+  void compute(LowerColumns lower, double minimum_shift = 0.0);
+  double shift() const { return shift_; }
   // x = (L Lᵀ)⁻¹ b for K interleaved channels; x may be b.
   template <int K>
   void solve(const double* b, double* x) const;
@@ -61,6 +64,7 @@ class IncompleteFactor {
   LargeVector<int> column_start_, column_index_;  // strictly lower L by columns (rows of Lᵀ)
   LargeVector<float> column_value_;
   LargeVector<float> inverse_diagonal_;
+  double shift_ = 0.0;
 };
 
 // A sparse symmetric matrix by full rows (both triangles), listing only the rows with entries:
@@ -98,7 +102,8 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Spa
 // each averaged over the channels): incomplete Cholesky S of A plus a coarse-grid correction,
 // applied as a symmetric two-level cycle
 //   z = ωS⁻¹r;  z += Π (ΠᵀA'Π)⁻¹ Πᵀ(r − Az);  z += ωS⁻¹(r − Az),
-// ω = 1 unless the largest eigenvalue of S⁻¹A is estimated above 4 (see smoother_weight()).
+// ω = 1 unless the largest eigenvalue of S⁻¹A is estimated above 4 even after S is refactorised
+// with larger diagonal shifts (see the constructor).
 // The coarse space is the matting prior's own local model: per node of a grid every `spacing`
 // pixels, its bilinear hat function times 1 and times each guide channel (S ≈ aᵀI + b
 // locally), which holds the error components incomplete Cholesky leaves (near-null-space of
@@ -122,7 +127,7 @@ class TwoLevelPreconditioner {
   void residual(const double* r, const double* z, double* out) const;  // out = r − A z
   template <int K>
   void coarse_correct(const double* residual, double* z) const;  // z += Π Ac⁻¹ Πᵀ residual
-  double smoother_weight() const;
+  double largest_smoothed_eigenvalue() const;  // of S⁻¹A, by power iteration
 
   int width_, height_, spacing_, nodes_x_, nodes_y_;
   GridStencil<float> stencil_;
