@@ -257,8 +257,8 @@ TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stenci
   // eigenvalue of S⁻¹A. A factor far below A somewhere (λ ≫ 1: dense pair couplings, a heavy
   // grey term) smooths badly even when damped to that bound; a larger diagonal shift brings it
   // back (3 photos with dense true points at 640 px: λ up to 571, 8629 CG iterations damped,
-  // 1831 refactorised). Estimates up to 4 are left alone: damping those on the facade photos
-  // (λ 1.9–3.2) cost 15% more iterations.
+  // 1829 refactorised). Estimates up to 4 are left alone: damping those on the facade photos
+  // (λ 1.9–3.2 with the earlier factor) cost 15% more iterations.
   constexpr double kUndampedUpTo = 4.0;
   constexpr int kShiftRetries = 4;
   double largest = largest_smoothed_eigenvalue();
