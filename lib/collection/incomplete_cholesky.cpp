@@ -64,7 +64,7 @@ bool LinMoreFactorization::factorize(double shift) {
   const LargeVector<int>& start = matrix_.start;
   LargeVector<double> diagonal(static_cast<std::size_t>(n));
   for (int j = 0; j < n; ++j) diagonal[static_cast<std::size_t>(j)] = matrix_.value[static_cast<std::size_t>(start[j])] + shift;
-  // Column j being computed, scattered: slot_[row] indexes rows_/values_, or is -1.
+  // Column j being computed: its rows and values, and slot[row], their index there or -1.
   LargeVector<int> slot(static_cast<std::size_t>(n), -1);
   std::vector<int> rows, order;
   std::vector<double> values;
