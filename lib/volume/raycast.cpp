@@ -317,6 +317,41 @@ Step advance(const detail::GridView<T>& view, detail::BlockCache& cache, RayMarc
   return Step::kMarching;
 }
 
+// The cells a thread gathered lately, direct-mapped by their first corner. A voxel spans several
+// pixels, so neighbouring rays meet the surface in the same cells and most gathers are answered
+// here, without the block lookups and the 8 loads.
+class CellCache {
+ public:
+  template <typename T>
+  bool gather(const detail::GridView<T>& view, detail::BlockCache& blocks, const Eigen::Vector3f& q, detail::Cell& cell) {
+    detail::locate_cell(q, cell);
+    const Eigen::Vector3i& v = cell.first;
+    Entry& entry = entries_[(static_cast<std::uint32_t>(v.x()) * 73856093u ^ static_cast<std::uint32_t>(v.y()) * 19349663u ^
+                             static_cast<std::uint32_t>(v.z()) * 83492791u) &
+                            (kSlots - 1)];
+    if (entry.first == v) {
+      cell.index = entry.index;
+      cell.tsdf = entry.tsdf;
+      return entry.observed;
+    }
+    entry.first = v;
+    entry.observed = detail::load_cell(view, blocks, cell);
+    entry.index = cell.index;
+    entry.tsdf = cell.tsdf;
+    return entry.observed;
+  }
+
+ private:
+  static constexpr std::uint32_t kSlots = 256;
+  struct Entry {
+    Eigen::Vector3i first = Eigen::Vector3i::Constant(std::numeric_limits<int>::min());  // none yet
+    bool observed = false;
+    std::array<std::int64_t, 8> index;
+    std::array<float, 8> tsdf;
+  };
+  std::array<Entry, kSlots> entries_;
+};
+
 enum class Crossing { kSurface, kNone, kUnknown };
 
 // The surface point of a crossing between previous_z and z: a secant estimate from the
@@ -327,11 +362,11 @@ enum class Crossing { kSurface, kNone, kUnknown };
 // nearest-voxel crossing (a ray grazing a surface's rim), and the march goes on from there.
 // kUnknown: a corner of a cell needed is unobserved.
 template <typename T>
-Crossing refine(const detail::GridView<T>& view, detail::BlockCache& cache, RayMarch& m, float truncation_voxels,
-                float& z_hit, detail::Cell& cell) {
+Crossing refine(const detail::GridView<T>& view, detail::BlockCache& cache, CellCache& cells, RayMarch& m,
+                float truncation_voxels, float& z_hit, detail::Cell& cell) {
   const float tolerance = 0.01f / truncation_voxels;  // 1% of a voxel, in TSDF units
   auto value_at = [&](float z, float& f) {
-    if (!detail::gather_cell(view, cache, m.origin + z * m.direction, cell)) return false;
+    if (!cells.gather(view, cache, m.origin + z * m.direction, cell)) return false;
     f = detail::interpolate(cell);
     return true;
   };
@@ -402,8 +437,9 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
       camera.height, std::int64_t{0},
       [&](std::int64_t first, std::int64_t last) {
         std::array<RayMarch, kRaysInFlight> rays;
-        std::array<detail::BlockCache, kRaysInFlight> caches;
+        detail::BlockCache blocks;  // shared by the rays: neighbouring rays cross the same blocks
         detail::Cell cell;
+        CellCache cells;
         std::int64_t hits = 0;
         const std::int64_t pixel_end = last * camera.width;
         std::int64_t next_pixel = first * camera.width;
@@ -440,9 +476,9 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
         };
         // Ends the ray at the crossing it met; false when the trilinear field does not cross
         // there and the ray marches on.
-        auto finish = [&](RayMarch& ray, detail::BlockCache& cache) {
+        auto finish = [&](RayMarch& ray) {
           float z = 0.0f;
-          const Crossing crossing = refine(view, cache, ray, truncation_voxels, z, cell);
+          const Crossing crossing = refine(view, blocks, cells, ray, truncation_voxels, z, cell);
           if (crossing == Crossing::kNone) return false;
           if (crossing == Crossing::kUnknown) return true;
           const Eigen::Vector3f gradient = detail::interpolant_gradient(cell);
@@ -468,9 +504,9 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
         while (live_count > 0)
           for (int r = 0; r < kRaysInFlight; ++r) {
             if (!live[r]) continue;
-            const Step result = advance(view, caches[r], rays[r], truncation_voxels, options.step_fraction);
+            const Step result = advance(view, blocks, rays[r], truncation_voxels, options.step_fraction);
             if (result == Step::kMarching) continue;
-            if (result == Step::kCrossed && !finish(rays[r], caches[r])) continue;
+            if (result == Step::kCrossed && !finish(rays[r])) continue;
             if (!(live[r] = start(rays[r]))) --live_count;
           }
         return hits;

@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <utility>
 
 #include <Eigen/Core>
@@ -105,23 +106,28 @@ decltype(auto) with_view(const TsdfVolume& volume, int min_weight, Body&& body) 
   return body(make_view<std::int16_t>(volume, min_weight));
 }
 
-// Remembers the last block looked up: consecutive samples along a ray or a block's voxels
-// mostly fall into the same block.
+// Remembers the blocks looked up lately, direct-mapped by the low 2 bits of each block
+// coordinate (a 4x4x4-block neighbourhood without conflicts): consecutive samples along a ray,
+// neighbouring rays and a block's voxels mostly fall into blocks just seen. A hit compares the
+// coordinates only; the range test and the hash are needed on a miss alone.
 class BlockCache {
  public:
   std::int64_t find(const BlockHash& hash, const Eigen::Vector3i& block) {
+    Entry& e = entries_[static_cast<std::size_t>((block.x() & 3) | ((block.y() & 3) << 2) | ((block.z() & 3) << 4))];
+    if (((block.x() ^ e.block.x()) | (block.y() ^ e.block.y()) | (block.z() ^ e.block.z())) == 0) return e.index;
     if (!BlockHash::in_range(block)) return -1;
-    const std::uint64_t key = BlockHash::pack(block);
-    if (key != key_) {
-      key_ = key;
-      index_ = hash.find(key);
-    }
-    return index_;
+    e.block = block;
+    e.index = hash.find(BlockHash::pack(block));
+    return e.index;
   }
 
  private:
-  std::uint64_t key_ = BlockHash::kEmptyKey;
-  std::int64_t index_ = -1;
+  struct Entry {
+    // A coordinate outside the hash's range: matches no block looked up.
+    Eigen::Vector3i block = Eigen::Vector3i::Constant(std::numeric_limits<int>::min());
+    std::int64_t index = -1;
+  };
+  std::array<Entry, 64> entries_;
 };
 
 inline Eigen::Vector3i floor_vector(const Eigen::Vector3f& q) {
@@ -145,38 +151,42 @@ struct Cell {
   Eigen::Vector3i first = Eigen::Vector3i::Zero();     // voxel of corner 0
 };
 
-// Fills `cell` for the point q in voxel units (world / voxel_size); false when a corner is
-// unallocated or observed fewer than min_weight times.
+// Sets the cell around the point q in voxel units (world / voxel_size): its first corner and
+// q's fraction in it. Voxel centres lie at integer + 0.5.
+inline void locate_cell(const Eigen::Vector3f& q, Cell& cell) {
+  const float sx = q.x() - 0.5f, sy = q.y() - 0.5f, sz = q.z() - 0.5f;
+  const int x = floor_to_int(sx), y = floor_to_int(sy), z = floor_to_int(sz);
+  cell.first = {x, y, z};
+  cell.fraction = {sx - static_cast<float>(x), sy - static_cast<float>(y), sz - static_cast<float>(z)};
+}
+
+// Fills the corners' indices and TSDF values of the cell at cell.first; false when a corner is
+// unallocated or observed fewer than min_weight times. Written in plain integers: it runs for
+// every ray-cast hit and every Newton step that leaves its cell.
 template <typename T>
-bool gather_cell(const GridView<T>& view, BlockCache& cache, const Eigen::Vector3f& q, Cell& cell) {
-  // Voxel centres lie at integer + 0.5.
-  const Eigen::Vector3f shifted = q.array() - 0.5f;
-  cell.first = floor_vector(shifted);
-  cell.fraction = shifted - cell.first.cast<float>();
-  static constexpr std::array<int, 8> kStep = {0, 1, 8, 9, 64, 65, 72, 73};
-  const Eigen::Vector3i local = cell.first.unaryExpr([](int v) { return v & 7; });
-  if ((local.array() < kBlockSide - 1).all()) {
-    // All corners in one block.
-    const std::int64_t block = cache.find(*view.hash, TsdfVolume::block_of(cell.first));
-    if (block < 0) return false;
-    const std::int64_t base = block * kBlockVoxels + TsdfVolume::local_index(cell.first);
+bool load_cell(const GridView<T>& view, BlockCache& cache, Cell& cell) {
+  const int x = cell.first.x(), y = cell.first.y(), z = cell.first.z();
+  const int lx = x & 7, ly = y & 7, lz = z & 7;
+  const std::int64_t block = cache.find(*view.hash, {x >> 3, y >> 3, z >> 3});
+  if (block < 0) return false;
+  // Bit a set: the corners one step along axis a lie in the + neighbour block.
+  const int spans = (lx == 7 ? 1 : 0) | (ly == 7 ? 2 : 0) | (lz == 7 ? 4 : 0);
+  if (spans == 0) {
+    static constexpr std::array<int, 8> kStep = {0, 1, 8, 9, 64, 65, 72, 73};
+    const std::int64_t base = block * kBlockVoxels + (lx | (ly << 3) | (lz << 6));
     for (int c = 0; c < 8; ++c) cell.index[c] = base + kStep[c];
   } else {
-    // The corners span 2, 4 or 8 blocks: look each up once.
-    const Eigen::Vector3i first_block = TsdfVolume::block_of(cell.first);
-    const Eigen::Vector3i spans = (local.array() == kBlockSide - 1).cast<int>();
+    // Blocks by slot (the corner offset's bits, masked by spans), each looked up once.
     std::array<std::int64_t, 8> blocks{};
+    blocks[0] = block;
+    for (int slot = 1; slot < 8; ++slot) {
+      if ((slot & spans) != slot) continue;
+      blocks[slot] = cache.find(*view.hash, {(x >> 3) + (slot & 1), (y >> 3) + ((slot >> 1) & 1), (z >> 3) + (slot >> 2)});
+      if (blocks[slot] < 0) return false;
+    }
     for (int c = 0; c < 8; ++c) {
-      const Eigen::Vector3i offset = corner_offset(c).cwiseProduct(spans);
-      const int slot = offset.x() | (offset.y() << 1) | (offset.z() << 2);
-      if (slot != c) {
-        blocks[c] = blocks[slot];  // a corner that stays in an already found block
-      } else {
-        blocks[c] = cache.find(*view.hash, first_block + offset);
-        if (blocks[c] < 0) return false;
-      }
-      const Eigen::Vector3i voxel = cell.first + corner_offset(c);
-      cell.index[c] = blocks[c] * kBlockVoxels + TsdfVolume::local_index(voxel);
+      const int local = ((lx + (c & 1)) & 7) | (((ly + ((c >> 1) & 1)) & 7) << 3) | (((lz + (c >> 2)) & 7) << 6);
+      cell.index[c] = blocks[c & spans] * kBlockVoxels + local;
     }
   }
   for (int c = 0; c < 8; ++c) {
@@ -185,6 +195,13 @@ bool gather_cell(const GridView<T>& view, BlockCache& cache, const Eigen::Vector
     cell.tsdf[c] = decode(view.tsdf[i]);
   }
   return true;
+}
+
+// locate_cell and load_cell for the point q.
+template <typename T>
+bool gather_cell(const GridView<T>& view, BlockCache& cache, const Eigen::Vector3f& q, Cell& cell) {
+  locate_cell(q, cell);
+  return load_cell(view, cache, cell);
 }
 
 inline float interpolate(const Cell& cell) {

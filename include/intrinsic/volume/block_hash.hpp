@@ -23,7 +23,10 @@ class BlockHash {
   explicit BlockHash(std::size_t expected_size = 1024);
 
   static bool in_range(const Eigen::Vector3i& block) {
-    return (block.array() >= -kCoordinateLimit).all() && (block.array() < kCoordinateLimit).all();
+    // Offset by the limit, each coordinate must be below 2 * limit, a power of two: one test of
+    // the three's bitwise or (this runs for every ray-cast sample).
+    const auto offset = [](int v) { return static_cast<std::uint32_t>(v) + std::uint32_t{kCoordinateLimit}; };
+    return (offset(block.x()) | offset(block.y()) | offset(block.z())) < 2u * kCoordinateLimit;
   }
   static std::uint64_t pack(const Eigen::Vector3i& block) {
     return (static_cast<std::uint64_t>(block.x() + kCoordinateLimit) << 42) |
