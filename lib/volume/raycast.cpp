@@ -354,46 +354,28 @@ class CellCache {
 
 enum class Crossing { kSurface, kNone, kUnknown };
 
-// The surface point of a crossing between previous_z and z: a secant estimate from the
-// nearest-voxel values, then Newton steps along the ray on the trilinear field until it is
-// within 1% of a voxel of zero. Newton can leave the bracket where the ray grazes the surface;
-// the trilinear field is then bisected on it instead. kSurface fills z (camera depth) and the
-// cell at the surface point. kNone: the trilinear field stays positive two voxels past the
-// nearest-voxel crossing (a ray grazing a surface's rim), and the march goes on from there.
-// kUnknown: a corner of a cell needed is unobserved.
+// A crossing under refinement: the estimate of its depth on the ray, the trilinear field there
+// and the cell it lies in.
+struct Refinement {
+  float z = 0.0f, f = 0.0f;
+  detail::Cell cell;
+  Crossing result = Crossing::kSurface;
+};
+
+// The trilinear field's crossing when Newton steps do not settle within the nearest-voxel
+// bracket (where the ray grazes the surface): the bracket's ends move out until the field's
+// signs bracket a crossing, which is then bisected. kNone: the field stays positive two voxels
+// past the nearest-voxel crossing (a ray grazing a surface's rim), and the march goes on from
+// there.
 template <typename T>
-Crossing refine(const detail::GridView<T>& view, detail::BlockCache& cache, CellCache& cells, RayMarch& m,
-                float truncation_voxels, float& z_hit, detail::Cell& cell) {
-  const float tolerance = 0.01f / truncation_voxels;  // 1% of a voxel, in TSDF units
+Crossing bisect(const detail::GridView<T>& view, detail::BlockCache& cache, CellCache& cells, RayMarch& m,
+                float tolerance, Refinement& r) {
   auto value_at = [&](float z, float& f) {
-    if (!cells.gather(view, cache, m.origin + z * m.direction, cell)) return false;
-    f = detail::interpolate(cell);
+    if (!cells.gather(view, cache, m.origin + z * m.direction, r.cell)) return false;
+    f = detail::interpolate(r.cell);
     return true;
   };
-  float zc = m.previous_z + (m.z - m.previous_z) * m.previous_tsdf / (m.previous_tsdf - m.tsdf);
-  float f = 0.0f;
-  if (!value_at(zc, f)) return Crossing::kUnknown;
-  for (int iteration = 0; iteration < 4; ++iteration) {
-    if (std::abs(f) < tolerance) {
-      z_hit = zc;
-      return Crossing::kSurface;
-    }
-    const float slope = detail::interpolant_gradient(cell).dot(m.direction);
-    if (!(slope < 0.0f)) break;
-    zc -= f / slope;
-    if (!(zc > m.previous_z - m.voxel_step && zc < m.z + m.voxel_step)) break;
-    // Still inside the same cell: only the position within it changes.
-    const Eigen::Vector3f fraction = (m.origin + zc * m.direction).array() - 0.5f - cell.first.cast<float>().array();
-    if ((fraction.array() >= 0.0f).all() && (fraction.array() <= 1.0f).all()) {
-      cell.fraction = fraction;
-      f = detail::interpolate(cell);
-    } else if (!value_at(zc, f)) {
-      return Crossing::kUnknown;
-    }
-  }
-  // The nearest-voxel samples bracket the crossing; the trilinear field may cross up to two
-  // voxels away from them, so the bracket's ends move out until the field's signs bracket it.
-  float front = m.previous_z, back = m.z;
+  float f = 0.0f, front = m.previous_z, back = m.z;
   for (int moves = 0;; ++moves, back += m.voxel_step) {
     if (!value_at(back, f)) return Crossing::kUnknown;
     if (f <= 0.0f) break;
@@ -411,14 +393,71 @@ Crossing refine(const detail::GridView<T>& view, detail::BlockCache& cache, Cell
     if (moves == 2) return Crossing::kUnknown;
     back = front;
   }
+  float zc = back;
   while (back - front > 0.01f * m.voxel_step) {
     zc = 0.5f * (front + back);
     if (!value_at(zc, f)) return Crossing::kUnknown;
     if (std::abs(f) < tolerance) break;
     (f > 0.0f ? front : back) = zc;
   }
-  z_hit = zc;
+  r.z = zc;
   return Crossing::kSurface;
+}
+
+// The surface points of `count` crossings, each between its ray's previous_z and z: a secant
+// estimate from the nearest-voxel values, then Newton steps along the ray on the trilinear
+// field until it is within 1% of a voxel of zero; where Newton leaves the bracket or does not
+// settle in 4 steps, bisect. kSurface fills z (camera depth) and the cell at the surface point;
+// kUnknown: a corner of a cell needed is unobserved. Each step runs over all the crossings in
+// turn: one crossing's steps form a chain (a division, a cell lookup, an interpolation), and
+// the chains of different rays overlap.
+template <typename T, std::size_t N>
+void refine(const detail::GridView<T>& view, detail::BlockCache& cache, CellCache& cells,
+            const std::array<RayMarch*, N>& rays, int count, float truncation_voxels, std::array<Refinement, N>& out) {
+  const float tolerance = 0.01f / truncation_voxels;  // 1% of a voxel, in TSDF units
+  std::array<bool, N> newton{};
+  for (int k = 0; k < count; ++k) {
+    const RayMarch& m = *rays[k];
+    Refinement& r = out[k];
+    r.z = m.previous_z + (m.z - m.previous_z) * m.previous_tsdf / (m.previous_tsdf - m.tsdf);
+    newton[k] = cells.gather(view, cache, m.origin + r.z * m.direction, r.cell);
+    r.result = newton[k] ? Crossing::kSurface : Crossing::kUnknown;
+    if (newton[k]) r.f = detail::interpolate(r.cell);
+  }
+  bool stepping = true;
+  for (int iteration = 0; iteration < 4 && stepping; ++iteration) {
+    stepping = false;
+    for (int k = 0; k < count; ++k) {
+      if (!newton[k]) continue;
+      const RayMarch& m = *rays[k];
+      Refinement& r = out[k];
+      if (std::abs(r.f) < tolerance) {
+        newton[k] = false;
+        continue;
+      }
+      const float slope = detail::interpolant_gradient(r.cell).dot(m.direction);
+      r.z -= r.f / slope;
+      if (!(slope < 0.0f) || !(r.z > m.previous_z - m.voxel_step && r.z < m.z + m.voxel_step)) {
+        newton[k] = false;
+        r.result = Crossing::kNone;  // to bisect
+        continue;
+      }
+      stepping = true;
+      // Still inside the same cell: only the position within it changes.
+      const Eigen::Vector3f fraction = (m.origin + r.z * m.direction).array() - 0.5f - r.cell.first.cast<float>().array();
+      if ((fraction.array() >= 0.0f).all() && (fraction.array() <= 1.0f).all()) {
+        r.cell.fraction = fraction;
+        r.f = detail::interpolate(r.cell);
+      } else if (cells.gather(view, cache, m.origin + r.z * m.direction, r.cell)) {
+        r.f = detail::interpolate(r.cell);
+      } else {
+        newton[k] = false;
+        r.result = Crossing::kUnknown;
+      }
+    }
+  }
+  for (int k = 0; k < count; ++k)
+    if (newton[k] || out[k].result == Crossing::kNone) out[k].result = bisect(view, cache, cells, *rays[k], tolerance, out[k]);
 }
 
 template <typename T>
@@ -431,14 +470,13 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
   const Eigen::Vector3f origin = world_from_camera.translation() * inv_voxel;
   const float truncation_voxels = volume.options().truncation * inv_voxel;
   const float max_step_voxels = std::max(1.0f, options.step_fraction * truncation_voxels);
-  // Measured on 640x480 frames: 8 rays in flight per thread (4 was slower than 1, 16 no faster).
+  // Measured on 640x480 frames: 8 rays in flight per thread (6, 12 and 16 were no faster).
   constexpr int kRaysInFlight = 8;
   return parallel_reduce(
       camera.height, std::int64_t{0},
       [&](std::int64_t first, std::int64_t last) {
         std::array<RayMarch, kRaysInFlight> rays;
         detail::BlockCache blocks;  // shared by the rays: neighbouring rays cross the same blocks
-        detail::Cell cell;
         CellCache cells;
         std::int64_t hits = 0;
         const std::int64_t pixel_end = last * camera.width;
@@ -474,41 +512,67 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
           }
           return false;
         };
-        // Ends the ray at the crossing it met; false when the trilinear field does not cross
-        // there and the ray marches on.
-        auto finish = [&](RayMarch& ray) {
-          float z = 0.0f;
-          const Crossing crossing = refine(view, blocks, cells, ray, truncation_voxels, z, cell);
-          if (crossing == Crossing::kNone) return false;
-          if (crossing == Crossing::kUnknown) return true;
-          const Eigen::Vector3f gradient = detail::interpolant_gradient(cell);
+        // Writes the surface point of a refined crossing.
+        auto finish = [&](const RayMarch& ray, const Refinement& r) {
+          const Eigen::Vector3f gradient = detail::interpolant_gradient(r.cell);
           const float norm = gradient.norm();
-          if (!(norm > 1e-6f)) return true;
+          if (!(norm > 1e-6f)) return;
           ++hits;
-          out.depth(ray.x, ray.y) = z;
+          out.depth(ray.x, ray.y) = r.z;
           Eigen::Map<Eigen::Vector3f>(out.vertices.pixel(ray.x, ray.y)) =
-              (ray.origin + z * ray.direction) * volume.voxel_size();
+              (ray.origin + r.z * ray.direction) * volume.voxel_size();
           Eigen::Map<Eigen::Vector3f>(out.normals.pixel(ray.x, ray.y)) = gradient / norm;
           if (attributes) {
             VoxelSample sample;
-            detail::interpolate_attributes(view, cell, sample);
+            detail::interpolate_attributes(view, r.cell, sample);
             Eigen::Map<Eigen::Vector3f>(out.log_reflectance.pixel(ray.x, ray.y)) = sample.log_reflectance;
             out.reflectance_weight(ray.x, ray.y) = sample.reflectance_weight;
             out.stroke_id(ray.x, ray.y) = sample.stroke_id;
           }
-          return true;
         };
-        std::array<bool, kRaysInFlight> live{};
-        int live_count = 0;
-        for (int r = 0; r < kRaysInFlight; ++r) live_count += (live[r] = start(rays[r]));
-        while (live_count > 0)
+        // Slots march until they cross; crossed slots wait until no slot marches, and are then
+        // refined together.
+        enum class Slot { kMarching, kCrossed, kDone };
+        std::array<Slot, kRaysInFlight> slots{};
+        int marching = 0;
+        for (int r = 0; r < kRaysInFlight; ++r) {
+          slots[r] = start(rays[r]) ? Slot::kMarching : Slot::kDone;
+          marching += slots[r] == Slot::kMarching;
+        }
+        std::array<int, kRaysInFlight> crossed{};
+        std::array<RayMarch*, kRaysInFlight> crossed_rays{};
+        std::array<Refinement, kRaysInFlight> refined;
+        int crossed_count = 0;
+        auto next = [&](int r) {
+          slots[r] = start(rays[r]) ? Slot::kMarching : Slot::kDone;
+          if (slots[r] == Slot::kDone) --marching;
+        };
+        while (marching > 0 || crossed_count > 0) {
           for (int r = 0; r < kRaysInFlight; ++r) {
-            if (!live[r]) continue;
+            if (slots[r] != Slot::kMarching) continue;
             const Step result = advance(view, blocks, rays[r], truncation_voxels, options.step_fraction);
             if (result == Step::kMarching) continue;
-            if (result == Step::kCrossed && !finish(rays[r])) continue;
-            if (!(live[r] = start(rays[r]))) --live_count;
+            if (result == Step::kMissed) {
+              next(r);
+              continue;
+            }
+            slots[r] = Slot::kCrossed;
+            --marching;
+            crossed_rays[crossed_count] = &rays[r];
+            crossed[crossed_count++] = r;
           }
+          if (marching > 0) continue;
+          refine(view, blocks, cells, crossed_rays, crossed_count, truncation_voxels, refined);
+          for (int k = 0; k < crossed_count; ++k) {
+            const int r = crossed[k];
+            ++marching;
+            slots[r] = Slot::kMarching;
+            if (refined[k].result == Crossing::kNone) continue;  // marches on past the rim
+            if (refined[k].result == Crossing::kSurface) finish(rays[r], refined[k]);
+            next(r);
+          }
+          crossed_count = 0;
+        }
         return hits;
       },
       [](std::int64_t a, std::int64_t b) { return a + b; }, 4);
