@@ -466,8 +466,13 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
                        RaycastResult& out) {
   const RangeImage ranges(view, volume, camera, world_from_camera.inverse(), options);
   const float inv_voxel = 1.0f / volume.voxel_size();
-  const Eigen::Matrix3f rotation = world_from_camera.linear();
   const Eigen::Vector3f origin = world_from_camera.translation() * inv_voxel;
+  // The ray of pixel (x, y) in voxel units per metre of camera z, ray_0 + x ray_x + y ray_y: no
+  // division per pixel.
+  const Eigen::Matrix3f rotation = world_from_camera.linear() * inv_voxel;
+  const Eigen::Vector3f ray_0 = rotation * camera.ray(0.0f, 0.0f);
+  const Eigen::Vector3f ray_x = rotation * (camera.ray(1.0f, 0.0f) - camera.ray(0.0f, 0.0f));
+  const Eigen::Vector3f ray_y = rotation * (camera.ray(0.0f, 1.0f) - camera.ray(0.0f, 0.0f));
   const float truncation_voxels = volume.options().truncation * inv_voxel;
   const float max_step_voxels = std::max(1.0f, options.step_fraction * truncation_voxels);
   // Measured on 640x480 frames: 8 rays in flight per thread (6, 12 and 16 were no faster).
@@ -498,7 +503,7 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
             const auto [z_near, z_far] = ranges.range(x, y);
             if (!(z_near <= z_far)) continue;
             ray.origin = origin;
-            ray.direction = rotation * camera.ray(static_cast<float>(x), static_cast<float>(y)) * inv_voxel;
+            ray.direction = ray_0 + static_cast<float>(x) * ray_x + static_cast<float>(y) * ray_y;
             ray.voxel_step = 1.0f / ray.direction.norm();
             // Start a voxel before the nearest surface cell; end a step past the farthest, where
             // a sample behind it can still land.
