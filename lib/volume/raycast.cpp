@@ -135,18 +135,27 @@ class RangeImage {
     auto classify = [&](std::size_t i) -> std::uint8_t {
       return detail::observed(view, i) ? (view.tsdf[i] > T{} ? 1 : 2) : 0;
     };
+    // This block's classes in one pass, in loops without branches that the compiler vectorises
+    // (with min_weight 1, the TSDF channel alone tells unobserved voxels).
+    std::array<std::uint8_t, kBlockVoxels> classes;
+    const T* tsdf = view.tsdf + b * kBlockVoxels;
+    if (view.min_weight <= 1) {
+      for (int i = 0; i < kBlockVoxels; ++i)
+        classes[static_cast<std::size_t>(i)] = tsdf[i] > T{} ? 1 : (tsdf[i] != detail::kUnobserved<T> ? 2 : 0);
+    } else {
+      const std::uint8_t* weight = view.weight + b * kBlockVoxels;
+      for (int i = 0; i < kBlockVoxels; ++i)
+        classes[static_cast<std::size_t>(i)] = weight[i] >= view.min_weight ? (tsdf[i] > T{} ? 1 : 2) : 0;
+    }
     // Bit x of row (y, z): the class bits of voxel (x, y, z).
     std::array<std::uint16_t, kPadded * kPadded> positive{}, negative{};
-    // This block's rows, 8 voxels at a time: one class byte each, their bits gathered by a
-    // multiplication (bit i of the top byte collects byte i's low bit).
+    // This block's rows, 8 class bytes at a time, their bits gathered by a multiplication (bit i
+    // of the top byte collects byte i's low bit).
     constexpr std::uint64_t kLowBits = 0x0101010101010101ull, kGather = 0x0102040810204080ull;
     for (int z = 0; z < kBlockSide; ++z)
       for (int y = 0; y < kBlockSide; ++y) {
-        std::array<std::uint8_t, kBlockSide> classes;
-        const auto first = static_cast<std::size_t>(b * kBlockVoxels + (y + z * kBlockSide) * kBlockSide);
-        for (int x = 0; x < kBlockSide; ++x) classes[static_cast<std::size_t>(x)] = classify(first + static_cast<std::size_t>(x));
         std::uint64_t packed;
-        std::memcpy(&packed, classes.data(), sizeof packed);
+        std::memcpy(&packed, classes.data() + (y + z * kBlockSide) * kBlockSide, sizeof packed);
         positive[static_cast<std::size_t>(z * kPadded + y)] = static_cast<std::uint16_t>(((packed & kLowBits) * kGather) >> 56);
         negative[static_cast<std::size_t>(z * kPadded + y)] = static_cast<std::uint16_t>((((packed >> 1) & kLowBits) * kGather) >> 56);
       }
