@@ -121,7 +121,7 @@ float reference_depth(const TsdfVolume& volume, const PinholeCamera& camera, con
                       const RaycastOptions& options) {
   const Eigen::Vector3f ray = camera.ray(static_cast<float>(x), static_cast<float>(y));
   const float step = 0.1f * volume.voxel_size() / ray.norm();  // camera z per tenth of a voxel
-  auto tsdf_at = [&](float z) { return volume.sample(pose * (z * ray)); };
+  auto tsdf_at = [&](float z) { return volume.sample(pose * (z * ray), options.min_weight); };
   std::optional<float> previous;
   for (float z = options.min_depth; z <= options.max_depth; z += step) {
     const std::optional<VoxelSample> s = tsdf_at(z);
@@ -173,6 +173,41 @@ TEST(Raycast, FindsTheFirstCrossingThatADenseMarchFinds) {
     ASSERT_GT(compared, 1000);
     EXPECT_EQ(disagreements, 0) << " of " << compared;
   }
+}
+
+TEST(Raycast, MinWeightIgnoresVoxelsSeenFewerTimes) {
+  // The first view fused three times and the other two once: from the first view every voxel
+  // around its surfaces has weight 3 or more, while voxels only the others saw have 1 or 2.
+  // With min_weight 3 the rays must find what a dense march sampling with min_weight 3 finds;
+  // with min_weight 6 (above every weight) nothing.
+  const AnalyticScene scene = corner_scene();
+  const PinholeCamera camera = test::small_camera();
+  const std::vector<Rigid3f> views = corner_views();
+  TsdfVolume volume;
+  for (const Rigid3f& pose : {views[0], views[0], views[0], views[1], views[2]})
+    volume.integrate(scene.render_depth(camera, pose), camera, pose);
+  RaycastOptions options;
+  options.min_weight = 6;
+  EXPECT_EQ(raycast(volume, camera, views[0], options).hits, 0);
+  options.min_weight = 3;
+  const RaycastResult cast = raycast(volume, camera, views[0], options);
+  ImageF depth, vertices, normals;
+  scene.render_maps(camera, views[0], depth, vertices, normals);
+  int compared = 0, disagreements = 0;
+  for (const auto& [x, y] : comparable_pixels(depth, normals, camera, views[0])) {
+    if (x % 5 != 0 || y % 5 != 0) continue;
+    const float expected = reference_depth(volume, camera, views[0], x, y, options);
+    const float found = cast.depth(x, y);
+    ++compared;
+    if (!(expected > 0.0f) || !(found > 0.0f) || std::abs(found - expected) > 0.02f * volume.voxel_size())
+      ++disagreements;
+  }
+  ASSERT_GT(compared, 1000);
+  EXPECT_EQ(disagreements, 0) << " of " << compared;
+  // The voxels the other views alone saw are there, and min_weight 3 hides them from a view
+  // where they hold the first surface.
+  const RaycastResult from_second = raycast(volume, camera, views[1], options);
+  EXPECT_LT(from_second.hits, raycast(volume, camera, views[1]).hits);
 }
 
 TEST(Raycast, RangeLimitsTheSearch) {
