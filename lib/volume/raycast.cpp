@@ -454,7 +454,7 @@ void refine(const detail::GridView<T>& view, detail::BlockCache& cache, CellCach
       stepping = true;
       // Still inside the same cell: only the position within it changes.
       const Eigen::Vector3f fraction = (m.origin + r.z * m.direction).array() - 0.5f - r.cell.first.cast<float>().array();
-      if ((fraction.array() >= 0.0f).all() && (fraction.array() <= 1.0f).all()) {
+      if (fraction.minCoeff() >= 0.0f && fraction.maxCoeff() <= 1.0f) {
         r.cell.fraction = fraction;
         r.f = detail::interpolate(r.cell);
       } else if (cells.gather(view, cache, m.origin + r.z * m.direction, r.cell)) {
