@@ -4,7 +4,10 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
@@ -121,37 +124,79 @@ void band_blocks(const Frame& frame, const Rigid3f& world_from_camera, const Vol
   }
 }
 
-// The depth at (u, v): bilinear between the four pixels around it when they all lie in
-// [depth_min, depth_max] and within `blend_limit` of each other (one surface), else `nearest`,
-// the nearest pixel's. Bilinear samples make the projective distance continuous across voxels,
-// which the TSDF's gradient (the ray-cast normals) needs when a pixel covers more than a small
-// part of a voxel.
-inline float blend_depth(const ImageF& depth, float u, float v, float nearest, float depth_min, float depth_max,
-                         float blend_limit) {
-  const int x0 = detail::floor_to_int(u), y0 = detail::floor_to_int(v);
-  if (x0 < 0 || y0 < 0 || x0 + 1 >= depth.width() || y0 + 1 >= depth.height()) return nearest;
-  const float* top = depth.pixel(x0, y0);
-  const float* bottom = top + depth.width();
-  const float d00 = top[0], d10 = top[1], d01 = bottom[0], d11 = bottom[1];
-  const float low = std::min(std::min(d00, d10), std::min(d01, d11));
-  const float high = std::max(std::max(d00, d10), std::max(d01, d11));
-  if (!(low >= depth_min && high <= depth_max && high - low <= blend_limit)) return nearest;
-  const float fx = u - static_cast<float>(x0), fy = v - static_cast<float>(y0);
-  const float upper = d00 + fx * (d10 - d00), lower = d01 + fx * (d11 - d01);
-  return upper + fy * (lower - upper);
+// A row's voxels as vectors of N lanes (GCC's vector extensions): 4 lanes fill an SSE2
+// register, the baseline of x86-64; 8 an AVX2 register. Comparisons give lane masks of -1 / 0.
+template <int N>
+struct Lanes {
+  static_assert(kBlockSide % N == 0);
+  // (typedefs: GCC drops the attribute from alias declarations of a dependent size)
+  typedef float Floats __attribute__((vector_size(N * sizeof(float))));
+  typedef std::int32_t Ints __attribute__((vector_size(N * sizeof(std::int32_t))));
+  typedef std::int16_t Shorts __attribute__((vector_size(N * sizeof(std::int16_t))));
+  typedef std::uint8_t Bytes __attribute__((vector_size(N)));
+
+};
+
+// Helpers on Lanes' vectors, always inlined, so that they are compiled for their caller's
+// instruction set.
+// detail::floor_to_int, lane by lane.
+template <typename Floats, typename Ints>
+[[gnu::always_inline]] inline void floor_lanes(const Floats& x, Ints& out) {
+  const Ints truncated = __builtin_convertvector(x, Ints);
+  out = truncated + (__builtin_convertvector(truncated, Floats) > x);  // -1 where truncation rounded up
+}
+template <typename Floats>
+[[gnu::always_inline]] inline void clamp_unit(Floats& tsdf) {  // std::clamp(tsdf, -1, 1)
+  tsdf = tsdf < -1.0f ? Floats{} - 1.0f : (1.0f < tsdf ? Floats{} + 1.0f : tsdf);
+}
+// A row's TSDF values, decoded (detail::decode), and stored back encoded (detail::encode) in
+// the lanes of `write`.
+template <int N>
+[[gnu::always_inline]] inline void load_tsdf(const std::int16_t* row, typename Lanes<N>::Floats& out) {
+  typename Lanes<N>::Shorts stored;
+  std::memcpy(&stored, row, sizeof stored);
+  out = __builtin_convertvector(stored, typename Lanes<N>::Floats) * (1.0f / kTsdfScale);
+}
+template <int N>
+[[gnu::always_inline]] inline void load_tsdf(const float* row, typename Lanes<N>::Floats& out) {
+  std::memcpy(&out, row, sizeof out);
+}
+template <int N>
+[[gnu::always_inline]] inline void store_tsdf(typename Lanes<N>::Floats tsdf, const typename Lanes<N>::Ints& write,
+                                              std::int16_t* row) {
+  using Shorts = typename Lanes<N>::Shorts;
+  clamp_unit(tsdf);
+  const typename Lanes<N>::Floats scaled = tsdf * kTsdfScale;
+  const Shorts encoded = __builtin_convertvector(
+      __builtin_convertvector(scaled >= 0.0f ? scaled + 0.5f : scaled - 0.5f, typename Lanes<N>::Ints), Shorts);
+  Shorts stored;
+  std::memcpy(&stored, row, sizeof stored);
+  stored = __builtin_convertvector(write, Shorts) ? encoded : stored;
+  std::memcpy(row, &stored, sizeof stored);
+}
+template <int N>
+[[gnu::always_inline]] inline void store_tsdf(typename Lanes<N>::Floats tsdf, const typename Lanes<N>::Ints& write,
+                                              float* row) {
+  clamp_unit(tsdf);
+  typename Lanes<N>::Floats stored;
+  std::memcpy(&stored, row, sizeof stored);
+  stored = write ? tsdf : stored;
+  std::memcpy(row, &stored, sizeof stored);
 }
 
-// 1 / (w + 1) for the running averages' weights w: a multiplication instead of a division per voxel.
-constexpr std::array<float, 256> kInverseCount = [] {
-  std::array<float, 256> inverse{};
-  for (int w = 0; w < 256; ++w) inverse[static_cast<std::size_t>(w)] = 1.0f / static_cast<float>(w + 1);
-  return inverse;
-}();
-
-// Updates the voxels of one block; returns how many were updated.
-template <typename T>
-std::int64_t update_block(const Frame& frame, const VolumeOptions& options, const Eigen::Vector3i& block,
-                          std::int64_t block_index, T* tsdf_channel, const VoxelArrays& arrays) {
+// Updates the voxels of one block N at a time; returns how many were updated.
+//
+// The voxels are computed as vectors, every case for every voxel, without branches: whether a
+// voxel is updated depends on the depth it projects to, which changes from voxel to voxel, and
+// branches on it were mispredicted often. Every lane computes what the scalar rules would, in
+// the same order, so that all instruction sets give the same bits.
+template <int N, typename T>
+[[gnu::always_inline]] inline std::int64_t update_block_lanes(const Frame& frame, const VolumeOptions& options,
+                                                              const Eigen::Vector3i& block, std::int64_t block_index,
+                                                              T* tsdf_channel, const VoxelArrays& arrays) {
+  using Floats = typename Lanes<N>::Floats;
+  using Ints = typename Lanes<N>::Ints;
+  using Bytes = typename Lanes<N>::Bytes;
   const ImageF& depth = frame.depth;
   const PinholeCamera& camera = frame.camera;
   const Eigen::Matrix3f& rotation = frame.camera_from_world_rotation;
@@ -160,73 +205,138 @@ std::int64_t update_block(const Frame& frame, const VolumeOptions& options, cons
   const Eigen::Vector3f base = rotation * first_centre + frame.camera_from_world_translation;
   const Eigen::Vector3f step_x = rotation.col(0) * voxel, step_y = rotation.col(1) * voxel,
                         step_z = rotation.col(2) * voxel;
-  const float inv_truncation = 1.0f / options.truncation;
+  const float truncation = options.truncation, inv_truncation = 1.0f / truncation;
+  const float depth_min = options.depth_min, depth_max = options.depth_max;
   const float band = options.attribute_band_voxels * voxel;
-  const auto max_weight = static_cast<std::uint8_t>(options.max_weight);
-  const auto max_reflectance_weight = static_cast<std::uint8_t>(options.max_reflectance_weight);
   const ImageF* reflectance = arrays.log_reflectance ? frame.attributes.log_reflectance : nullptr;
   const ImageU8* strokes = arrays.stroke_id ? frame.attributes.stroke_id : nullptr;
   const int width = depth.width(), height = depth.height();
-  const float blend_limit = 0.5f * options.truncation;
+  const float* pixels = depth.data();
+  // Depths are blended bilinearly where the four pixels around the projection lie in
+  // [depth_min, depth_max] and within blend_limit of each other (one surface), else the nearest
+  // pixel's is taken. Bilinear samples make the projective distance continuous across voxels,
+  // which the TSDF's gradient (the ray-cast normals) needs when a pixel covers more than a
+  // small part of a voxel. Only voxels within blend_limit of the band can be changed by it.
+  const float blend_limit = 0.5f * truncation;
+  const bool can_blend = width >= 2 && height >= 2;
+  const int below = can_blend ? width : 0, right = can_blend ? 1 : 0;
+  Floats lane_x;
+  for (int k = 0; k < N; ++k) lane_x[k] = static_cast<float>(k);
   std::int64_t updated = 0;
   for (int z = 0; z < kBlockSide; ++z)
     for (int y = 0; y < kBlockSide; ++y) {
       const Eigen::Vector3f row_start = base + static_cast<float>(z) * step_z + static_cast<float>(y) * step_y;
-      const std::size_t row_index = static_cast<std::size_t>(block_index) * kBlockVoxels +
-                                    static_cast<std::size_t>(z * 64 + y * 8);
-      // The row's camera depths and projections first, without branches, so that they vectorise.
-      std::array<float, kBlockSide> depths, us, vs;
-      for (int x = 0; x < kBlockSide; ++x) {
-        const auto k = static_cast<std::size_t>(x);
-        const Eigen::Vector3f point = row_start + static_cast<float>(x) * step_x;
-        const float inv_z = 1.0f / point.z();
-        depths[k] = point.z();
-        us[k] = camera.fx * point.x() * inv_z + camera.cx;
-        vs[k] = camera.fy * point.y() * inv_z + camera.cy;
-      }
-      for (int x = 0; x < kBlockSide; ++x) {
-        const auto k = static_cast<std::size_t>(x);
-        const float point_z = depths[k];
-        if (point_z <= 0.0f) continue;
-        const float u = us[k], v = vs[k];
-        if (!(u > -0.5f && v > -0.5f && u < static_cast<float>(width) - 0.5f && v < static_cast<float>(height) - 0.5f))
-          continue;
-        const int px = static_cast<int>(u + 0.5f), py = static_cast<int>(v + 0.5f);  // nearest pixel
-        const float nearest = depth(px, py);
-        if (!(nearest >= options.depth_min && nearest <= options.depth_max)) continue;
-        float sdf = nearest - point_z;
-        // A blended depth lies within blend_limit of the nearest one: only voxels that can end up
-        // inside the band need it (elsewhere it changes nothing).
-        if (sdf < -options.truncation - blend_limit) continue;
-        if (sdf < options.truncation + blend_limit)
-          sdf = blend_depth(depth, u, v, nearest, options.depth_min, options.depth_max, blend_limit) - point_z;
-        if (sdf < -options.truncation) continue;  // hidden behind the observed surface
-        const std::size_t i = row_index + static_cast<std::size_t>(x);
-        const float observed = std::min(1.0f, sdf * inv_truncation);
-        const std::uint8_t w = arrays.weight[i];
-        const float fused = w == 0 ? observed
-                                   : (detail::decode(tsdf_channel[i]) * static_cast<float>(w) + observed) * kInverseCount[w];
-        tsdf_channel[i] = detail::encode<T>(fused);
-        arrays.weight[i] = std::min<std::uint8_t>(static_cast<std::uint8_t>(w + 1), max_weight);
-        ++updated;
-        if (std::abs(sdf) >= band) continue;
-        if (reflectance) {
-          const Eigen::Map<const Eigen::Vector3f> value(reflectance->pixel(px, py));
-          if (value.allFinite()) {
-            Eigen::Map<Eigen::Vector3f> stored(arrays.log_reflectance + 3 * i);
-            const std::uint8_t rw = arrays.reflectance_weight[i];
-            stored = (stored * static_cast<float>(rw) + value) * kInverseCount[rw];
-            arrays.reflectance_weight[i] =
-                std::min<std::uint8_t>(static_cast<std::uint8_t>(rw + 1), max_reflectance_weight);
-          }
+      for (int x = 0; x < kBlockSide; x += N) {
+        const std::size_t first = static_cast<std::size_t>(block_index) * kBlockVoxels +
+                                  static_cast<std::size_t>(z * 64 + y * 8 + x);
+        // Camera depths and projections.
+        const Floats lane = lane_x + static_cast<float>(x);
+        const Floats point_z = row_start.z() + lane * step_x.z();
+        const Floats inv_z = 1.0f / point_z;
+        const Floats us = camera.fx * (row_start.x() + lane * step_x.x()) * inv_z + camera.cx;
+        const Floats vs = camera.fy * (row_start.y() + lane * step_x.y()) * inv_z + camera.cy;
+        // The nearest pixel, and the first of the four around the projection; pixel 0 for
+        // voxels behind the camera or outside the image (and for the four when one of them is
+        // outside), so that every load stays in the image.
+        const Ints in_image = (point_z > 0.0f) & (us > -0.5f) & (vs > -0.5f) &
+                              (us < static_cast<float>(width) - 0.5f) & (vs < static_cast<float>(height) - 0.5f);
+        const Floats u = in_image ? us : Floats{}, v = in_image ? vs : Floats{};
+        const Ints nearest_pixel =
+            __builtin_convertvector(v + 0.5f, Ints) * width + __builtin_convertvector(u + 0.5f, Ints);
+        Ints x0, y0;
+        floor_lanes(u, x0);
+        floor_lanes(v, y0);
+        const Ints around =
+            (can_blend ? Ints{} - 1 : Ints{}) & (x0 >= 0) & (y0 >= 0) & (x0 + 1 < width) & (y0 + 1 < height);
+        const Ints corner_pixel = around ? y0 * width + x0 : Ints{};
+        Floats nearest, d00, d10, d01, d11;
+        for (int k = 0; k < N; ++k) {
+          nearest[k] = pixels[nearest_pixel[k]];
+          const float* corner = pixels + corner_pixel[k];
+          d00[k] = corner[0];
+          d10[k] = corner[right];
+          d01[k] = corner[below];
+          d11[k] = corner[below + right];
         }
-        if (strokes) {
-          const std::uint8_t id = (*strokes)(px, py);
-          if (id != 0) arrays.stroke_id[i] = id;
+        // Signed distances, and the voxels they update: those that project onto a valid depth
+        // and are not hidden behind the surface.
+        const Floats nearest_sdf = nearest - point_z;
+        const Ints valid = in_image & (nearest >= depth_min) & (nearest <= depth_max) &
+                           (nearest_sdf >= -truncation - blend_limit);
+        // std::min's and std::max's rules, NaNs included.
+        const Floats low = d10 < d00 ? d10 : d00, low2 = d11 < d01 ? d11 : d01;
+        const Floats high = d00 < d10 ? d10 : d00, high2 = d01 < d11 ? d11 : d01;
+        const Floats lowest = low2 < low ? low2 : low, highest = high < high2 ? high2 : high;
+        const Ints blend = around & (nearest_sdf < truncation + blend_limit) & (lowest >= depth_min) &
+                           (highest <= depth_max) & (highest - lowest <= blend_limit);
+        const Floats fx = u - __builtin_convertvector(x0, Floats), fy = v - __builtin_convertvector(y0, Floats);
+        const Floats upper = d00 + fx * (d10 - d00), lower = d01 + fx * (d11 - d01);
+        const Floats sdf = (blend ? upper + fy * (lower - upper) : nearest) - point_z;
+        const Ints write = valid & (sdf >= -truncation);
+        // The running averages (Curless & Levoy), the weight capped at max_weight.
+        Bytes stored_weight;
+        std::memcpy(&stored_weight, arrays.weight + first, sizeof stored_weight);
+        const Ints weight = __builtin_convertvector(stored_weight, Ints);
+        const Floats count = __builtin_convertvector(weight, Floats);
+        const Floats scaled_sdf = sdf * inv_truncation;
+        const Floats observed = scaled_sdf < 1.0f ? scaled_sdf : Floats{} + 1.0f;
+        Floats stored;
+        load_tsdf<N>(tsdf_channel + first, stored);
+        store_tsdf<N>(weight == 0 ? observed : (stored * count + observed) * (1.0f / (count + 1.0f)), write,
+                      tsdf_channel + first);
+        const Ints next_weight = weight + 1 < options.max_weight ? weight + 1 : Ints{} + options.max_weight;
+        stored_weight = __builtin_convertvector(write ? next_weight : weight, Bytes);
+        std::memcpy(arrays.weight + first, &stored_weight, sizeof stored_weight);
+        for (int k = 0; k < N; ++k) updated -= write[k];
+        if (!reflectance && !strokes) continue;
+        // Attributes of the updated voxels near the surface, from the nearest pixel.
+        for (int k = 0; k < N; ++k) {
+          if (!write[k] || std::abs(sdf[k]) >= band) continue;
+          const std::size_t i = first + static_cast<std::size_t>(k);
+          const auto pixel = static_cast<std::size_t>(nearest_pixel[k]);
+          if (reflectance) {
+            const Eigen::Map<const Eigen::Vector3f> value(reflectance->data() + 3 * pixel);
+            if (value.allFinite()) {
+              Eigen::Map<Eigen::Vector3f> mean(arrays.log_reflectance + 3 * i);
+              const std::uint8_t rw = arrays.reflectance_weight[i];
+              mean = (mean * static_cast<float>(rw) + value) * (1.0f / static_cast<float>(rw + 1));
+              arrays.reflectance_weight[i] = static_cast<std::uint8_t>(std::min(rw + 1, options.max_reflectance_weight));
+            }
+          }
+          if (strokes) {
+            const std::uint8_t id = strokes->data()[pixel];
+            if (id != 0) arrays.stroke_id[i] = id;
+          }
         }
       }
     }
   return updated;
+}
+
+template <typename T>
+std::int64_t update_block_baseline(const Frame& frame, const VolumeOptions& options, const Eigen::Vector3i& block,
+                                   std::int64_t block_index, T* tsdf_channel, const VoxelArrays& arrays) {
+  return update_block_lanes<4>(frame, options, block, block_index, tsdf_channel, arrays);
+}
+
+#if defined(__x86_64__)
+template <typename T>
+[[gnu::target("avx2")]] std::int64_t update_block_avx2(const Frame& frame, const VolumeOptions& options,
+                                                       const Eigen::Vector3i& block, std::int64_t block_index,
+                                                       T* tsdf_channel, const VoxelArrays& arrays) {
+  return update_block_lanes<8>(frame, options, block, block_index, tsdf_channel, arrays);
+}
+#endif
+
+// The update for this CPU: 8 lanes where it has AVX2, unless the environment sets
+// INTRINSIC_BASELINE_ISA (the tests run both; they give the same bits).
+template <typename T>
+auto update_block_for_cpu() {
+#if defined(__x86_64__)
+  static const bool avx2 = __builtin_cpu_supports("avx2") && std::getenv("INTRINSIC_BASELINE_ISA") == nullptr;
+  if (avx2) return &update_block_avx2<T>;
+#endif
+  return &update_block_baseline<T>;
 }
 
 void check_frame(const ImageF& depth, const PinholeCamera& camera, const FrameAttributes& attributes,
@@ -306,6 +416,7 @@ IntegrationSummary TsdfVolume::integrate(const ImageF& depth, const PinholeCamer
   start = Clock::now();
   const VoxelArrays channels = arrays();
   auto update = [&](auto* tsdf_channel) {
+    const auto update_block = update_block_for_cpu<std::remove_pointer_t<decltype(tsdf_channel)>>();
     return parallel_reduce(
         static_cast<std::int64_t>(touched.size()), std::int64_t{0},
         [&](std::int64_t first, std::int64_t last) {
