@@ -77,53 +77,6 @@ struct Frame {
   const FrameAttributes& attributes;
 };
 
-// Packed keys of the blocks that the truncation bands of rows [first, last) pass through. A
-// small direct-mapped table of recent keys drops most repeats (neighbouring pixels share
-// blocks); the few left are dropped when the chunks are merged.
-void band_blocks(const Frame& frame, const Rigid3f& world_from_camera, const VolumeOptions& options,
-                 int first_row, int last_row, std::vector<std::uint64_t>& keys) {
-  const float to_blocks = 1.0f / (options.voxel_size * kBlockSide);
-  std::array<std::uint64_t, 256> recent;
-  recent.fill(BlockHash::kEmptyKey);
-  keys.clear();
-  const Eigen::Matrix3f rotation = world_from_camera.linear() * to_blocks;
-  const Eigen::Vector3f origin = world_from_camera.translation() * to_blocks;
-  const PinholeCamera& camera = frame.camera;
-  const Eigen::Vector3f step_x = rotation.col(0) / camera.fx;  // the ray's change from pixel to pixel
-  Eigen::Vector3i previous_first = Eigen::Vector3i::Zero(), previous_last = Eigen::Vector3i::Constant(-1);
-  for (int y = first_row; y < last_row; ++y) {
-    const float* row = frame.depth.row(y);
-    Eigen::Vector3f ray = rotation * camera.ray(0.0f, static_cast<float>(y));
-    for (int x = 0; x < frame.depth.width(); ++x, ray += step_x) {
-      const float d = row[x];
-      if (!(d >= options.depth_min && d <= options.depth_max)) continue;
-      const Eigen::Vector3f a = origin + std::max(0.0f, d - options.truncation) * ray;
-      const Eigen::Vector3f b = origin + (d + options.truncation) * ray;
-      const Eigen::Vector3i first = detail::floor_vector(a), last = detail::floor_vector(b);
-      // A band within the previous pixel's end blocks, or in one of them and its face
-      // neighbour, passes through the same blocks: nothing new.
-      const bool same_ends = first == previous_first && last == previous_last;
-      previous_first = first;
-      previous_last = last;
-      if (same_ends && (last - first).cwiseAbs().sum() <= 1) continue;
-      auto add = [&](const Eigen::Vector3i& block) {
-        const std::uint64_t key = BlockHash::pack(block);
-        std::uint64_t& slot = recent[(key * 0x9E3779B97F4A7C15ull) >> 56];  // Fibonacci hashing: top 8 bits
-        if (slot == key) return;
-        slot = key;
-        keys.push_back(key);
-      };
-      // The grid's range is a box: a segment with both ends inside stays inside.
-      if (BlockHash::in_range(first) && BlockHash::in_range(last))
-        traverse_cells(a, b, first, last, add);
-      else
-        traverse_cells(a, b, first, last, [&](const Eigen::Vector3i& block) {
-          if (BlockHash::in_range(block)) add(block);
-        });
-    }
-  }
-}
-
 // A row's voxels as vectors of N lanes (GCC's vector extensions): 4 lanes fill an SSE2
 // register, the baseline of x86-64; 8 an AVX2 register. Comparisons give lane masks of -1 / 0.
 template <int N>
@@ -182,6 +135,131 @@ template <int N>
   std::memcpy(&stored, row, sizeof stored);
   stored = write ? tsdf : stored;
   std::memcpy(row, &stored, sizeof stored);
+}
+
+// Whether the kernels below run 8 lanes with AVX2: where the CPU has it, unless the environment
+// sets INTRINSIC_BASELINE_ISA (the tests run both paths; they give the same bits).
+bool use_avx2() {
+#if defined(__x86_64__)
+  static const bool avx2 = __builtin_cpu_supports("avx2") && std::getenv("INTRINSIC_BASELINE_ISA") == nullptr;
+  return avx2;
+#else
+  return false;
+#endif
+}
+
+// Where the truncation band of a pixel's depth sample starts and ends, in block units, and the
+// blocks holding its ends.
+struct BandEnds {
+  Eigen::Vector3f a, b;
+  Eigen::Vector3i first, last;
+  bool valid;  // the depth lies in [depth_min, depth_max]
+};
+
+// The band ends of a row's pixels, N at a time; pixel x's ray (block units per metre of depth)
+// is ray_0 + x step_x.
+template <int N>
+[[gnu::always_inline]] inline void row_band_ends_lanes(const float* row, int width, const Eigen::Vector3f& origin,
+                                                       const Eigen::Vector3f& ray_0, const Eigen::Vector3f& step_x,
+                                                       const VolumeOptions& options, BandEnds* out) {
+  using Floats = typename Lanes<N>::Floats;
+  using Ints = typename Lanes<N>::Ints;
+  Floats lane_x;
+  for (int k = 0; k < N; ++k) lane_x[k] = static_cast<float>(k);
+  for (int x = 0; x < width; x += N) {
+    const int count = std::min(N, width - x);
+    Floats depth{};  // 0, an invalid depth, past the row's end
+    std::memcpy(&depth, row + x, static_cast<std::size_t>(count) * sizeof(float));
+    const Ints valid = (depth >= options.depth_min) & (depth <= options.depth_max);
+    depth = valid ? depth : Floats{};
+    const Floats front = depth - options.truncation;
+    const Floats near = 0.0f < front ? front : Floats{};  // std::max(0, depth - truncation)
+    const Floats far = depth + options.truncation;
+    const Floats lane = lane_x + static_cast<float>(x);
+    Floats a[3], b[3];
+    Ints first[3], last[3];
+    for (int i = 0; i < 3; ++i) {
+      const Floats ray = ray_0[i] + lane * step_x[i];
+      a[i] = origin[i] + near * ray;
+      b[i] = origin[i] + far * ray;
+      floor_lanes(a[i], first[i]);
+      floor_lanes(b[i], last[i]);
+    }
+    for (int k = 0; k < count; ++k) {
+      BandEnds& ends = out[x + k];
+      ends.a = {a[0][k], a[1][k], a[2][k]};
+      ends.b = {b[0][k], b[1][k], b[2][k]};
+      ends.first = {first[0][k], first[1][k], first[2][k]};
+      ends.last = {last[0][k], last[1][k], last[2][k]};
+      ends.valid = valid[k] != 0;
+    }
+  }
+}
+
+void row_band_ends_baseline(const float* row, int width, const Eigen::Vector3f& origin, const Eigen::Vector3f& ray_0,
+                            const Eigen::Vector3f& step_x, const VolumeOptions& options, BandEnds* out) {
+  row_band_ends_lanes<4>(row, width, origin, ray_0, step_x, options, out);
+}
+#if defined(__x86_64__)
+[[gnu::target("avx2")]] void row_band_ends_avx2(const float* row, int width, const Eigen::Vector3f& origin,
+                                                const Eigen::Vector3f& ray_0, const Eigen::Vector3f& step_x,
+                                                const VolumeOptions& options, BandEnds* out) {
+  row_band_ends_lanes<8>(row, width, origin, ray_0, step_x, options, out);
+}
+#endif
+
+auto row_band_ends_for_cpu() {
+#if defined(__x86_64__)
+  if (use_avx2()) return &row_band_ends_avx2;
+#endif
+  return &row_band_ends_baseline;
+}
+
+// Packed keys of the blocks that the truncation bands of rows [first, last) pass through. A
+// small direct-mapped table of recent keys drops most repeats (neighbouring pixels share
+// blocks); the few left are dropped when the chunks are merged.
+void band_blocks(const Frame& frame, const Rigid3f& world_from_camera, const VolumeOptions& options,
+                 int first_row, int last_row, std::vector<std::uint64_t>& keys) {
+  const float to_blocks = 1.0f / (options.voxel_size * kBlockSide);
+  std::array<std::uint64_t, 256> recent;
+  recent.fill(BlockHash::kEmptyKey);
+  keys.clear();
+  const Eigen::Matrix3f rotation = world_from_camera.linear() * to_blocks;
+  const Eigen::Vector3f origin = world_from_camera.translation() * to_blocks;
+  const PinholeCamera& camera = frame.camera;
+  const Eigen::Vector3f step_x = rotation.col(0) / camera.fx;  // the ray's change from pixel to pixel
+  const auto row_band_ends = row_band_ends_for_cpu();
+  std::vector<BandEnds> row_ends(static_cast<std::size_t>(frame.depth.width()));
+  Eigen::Vector3i previous_first = Eigen::Vector3i::Zero(), previous_last = Eigen::Vector3i::Constant(-1);
+  for (int y = first_row; y < last_row; ++y) {
+    row_band_ends(frame.depth.row(y), frame.depth.width(), origin, rotation * camera.ray(0.0f, static_cast<float>(y)),
+                  step_x, options, row_ends.data());
+    for (const BandEnds& ends : row_ends) {
+      if (!ends.valid) continue;
+      const Eigen::Vector3f &a = ends.a, &b = ends.b;
+      const Eigen::Vector3i &first = ends.first, &last = ends.last;
+      // A band within the previous pixel's end blocks, or in one of them and its face
+      // neighbour, passes through the same blocks: nothing new.
+      const bool same_ends = first == previous_first && last == previous_last;
+      previous_first = first;
+      previous_last = last;
+      if (same_ends && (last - first).cwiseAbs().sum() <= 1) continue;
+      auto add = [&](const Eigen::Vector3i& block) {
+        const std::uint64_t key = BlockHash::pack(block);
+        std::uint64_t& slot = recent[(key * 0x9E3779B97F4A7C15ull) >> 56];  // Fibonacci hashing: top 8 bits
+        if (slot == key) return;
+        slot = key;
+        keys.push_back(key);
+      };
+      // The grid's range is a box: a segment with both ends inside stays inside.
+      if (BlockHash::in_range(first) && BlockHash::in_range(last))
+        traverse_cells(a, b, first, last, add);
+      else
+        traverse_cells(a, b, first, last, [&](const Eigen::Vector3i& block) {
+          if (BlockHash::in_range(block)) add(block);
+        });
+    }
+  }
 }
 
 // Updates the voxels of one block N at a time; returns how many were updated.
@@ -328,13 +406,11 @@ template <typename T>
 }
 #endif
 
-// The update for this CPU: 8 lanes where it has AVX2, unless the environment sets
-// INTRINSIC_BASELINE_ISA (the tests run both; they give the same bits).
+// The update for this CPU (see use_avx2).
 template <typename T>
 auto update_block_for_cpu() {
 #if defined(__x86_64__)
-  static const bool avx2 = __builtin_cpu_supports("avx2") && std::getenv("INTRINSIC_BASELINE_ISA") == nullptr;
-  if (avx2) return &update_block_avx2<T>;
+  if (use_avx2()) return &update_block_avx2<T>;
 #endif
   return &update_block_baseline<T>;
 }
