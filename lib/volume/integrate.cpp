@@ -12,6 +12,7 @@
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/volume/tsdf_volume.hpp"
+#include "lanes.hpp"
 #include "voxel_kernels.hpp"
 
 namespace intrinsic::volume {
@@ -77,27 +78,7 @@ struct Frame {
   const FrameAttributes& attributes;
 };
 
-// A row's voxels as vectors of N lanes (GCC's vector extensions): 4 lanes fill an SSE2
-// register, the baseline of x86-64; 8 an AVX2 register. Comparisons give lane masks of -1 / 0.
-template <int N>
-struct Lanes {
-  static_assert(kBlockSide % N == 0);
-  // (typedefs: GCC drops the attribute from alias declarations of a dependent size)
-  typedef float Floats __attribute__((vector_size(N * sizeof(float))));
-  typedef std::int32_t Ints __attribute__((vector_size(N * sizeof(std::int32_t))));
-  typedef std::int16_t Shorts __attribute__((vector_size(N * sizeof(std::int16_t))));
-  typedef std::uint8_t Bytes __attribute__((vector_size(N)));
-
-};
-
-// Helpers on Lanes' vectors, always inlined, so that they are compiled for their caller's
-// instruction set.
-// detail::floor_to_int, lane by lane.
-template <typename Floats, typename Ints>
-[[gnu::always_inline]] inline void floor_lanes(const Floats& x, Ints& out) {
-  const Ints truncated = __builtin_convertvector(x, Ints);
-  out = truncated + (__builtin_convertvector(truncated, Floats) > x);  // -1 where truncation rounded up
-}
+// Helpers on Lanes' vectors for the update, always inlined (see lanes.hpp).
 template <typename Floats>
 [[gnu::always_inline]] inline void clamp_unit(Floats& tsdf) {  // std::clamp(tsdf, -1, 1)
   tsdf = tsdf < -1.0f ? Floats{} - 1.0f : (1.0f < tsdf ? Floats{} + 1.0f : tsdf);
@@ -105,47 +86,36 @@ template <typename Floats>
 // A row's TSDF values, decoded (detail::decode), and stored back encoded (detail::encode) in
 // the lanes of `write`.
 template <int N>
-[[gnu::always_inline]] inline void load_tsdf(const std::int16_t* row, typename Lanes<N>::Floats& out) {
-  typename Lanes<N>::Shorts stored;
+[[gnu::always_inline]] inline void load_tsdf(const std::int16_t* row, typename detail::Lanes<N>::Floats& out) {
+  typename detail::Lanes<N>::Shorts stored;
   std::memcpy(&stored, row, sizeof stored);
-  out = __builtin_convertvector(stored, typename Lanes<N>::Floats) * (1.0f / kTsdfScale);
+  out = __builtin_convertvector(stored, typename detail::Lanes<N>::Floats) * (1.0f / kTsdfScale);
 }
 template <int N>
-[[gnu::always_inline]] inline void load_tsdf(const float* row, typename Lanes<N>::Floats& out) {
+[[gnu::always_inline]] inline void load_tsdf(const float* row, typename detail::Lanes<N>::Floats& out) {
   std::memcpy(&out, row, sizeof out);
 }
 template <int N>
-[[gnu::always_inline]] inline void store_tsdf(typename Lanes<N>::Floats tsdf, const typename Lanes<N>::Ints& write,
+[[gnu::always_inline]] inline void store_tsdf(typename detail::Lanes<N>::Floats tsdf, const typename detail::Lanes<N>::Ints& write,
                                               std::int16_t* row) {
-  using Shorts = typename Lanes<N>::Shorts;
+  using Shorts = typename detail::Lanes<N>::Shorts;
   clamp_unit(tsdf);
-  const typename Lanes<N>::Floats scaled = tsdf * kTsdfScale;
+  const typename detail::Lanes<N>::Floats scaled = tsdf * kTsdfScale;
   const Shorts encoded = __builtin_convertvector(
-      __builtin_convertvector(scaled >= 0.0f ? scaled + 0.5f : scaled - 0.5f, typename Lanes<N>::Ints), Shorts);
+      __builtin_convertvector(scaled >= 0.0f ? scaled + 0.5f : scaled - 0.5f, typename detail::Lanes<N>::Ints), Shorts);
   Shorts stored;
   std::memcpy(&stored, row, sizeof stored);
   stored = __builtin_convertvector(write, Shorts) ? encoded : stored;
   std::memcpy(row, &stored, sizeof stored);
 }
 template <int N>
-[[gnu::always_inline]] inline void store_tsdf(typename Lanes<N>::Floats tsdf, const typename Lanes<N>::Ints& write,
+[[gnu::always_inline]] inline void store_tsdf(typename detail::Lanes<N>::Floats tsdf, const typename detail::Lanes<N>::Ints& write,
                                               float* row) {
   clamp_unit(tsdf);
-  typename Lanes<N>::Floats stored;
+  typename detail::Lanes<N>::Floats stored;
   std::memcpy(&stored, row, sizeof stored);
   stored = write ? tsdf : stored;
   std::memcpy(row, &stored, sizeof stored);
-}
-
-// Whether the kernels below run 8 lanes with AVX2: where the CPU has it, unless the environment
-// sets INTRINSIC_BASELINE_ISA (the tests run both paths; they give the same bits).
-bool use_avx2() {
-#if defined(__x86_64__)
-  static const bool avx2 = __builtin_cpu_supports("avx2") && std::getenv("INTRINSIC_BASELINE_ISA") == nullptr;
-  return avx2;
-#else
-  return false;
-#endif
 }
 
 // Where the truncation band of a pixel's depth sample starts and ends, in block units, and the
@@ -162,8 +132,8 @@ template <int N>
 [[gnu::always_inline]] inline void row_band_ends_lanes(const float* row, int width, const Eigen::Vector3f& origin,
                                                        const Eigen::Vector3f& ray_0, const Eigen::Vector3f& step_x,
                                                        const VolumeOptions& options, BandEnds* out) {
-  using Floats = typename Lanes<N>::Floats;
-  using Ints = typename Lanes<N>::Ints;
+  using Floats = typename detail::Lanes<N>::Floats;
+  using Ints = typename detail::Lanes<N>::Ints;
   Floats lane_x;
   for (int k = 0; k < N; ++k) lane_x[k] = static_cast<float>(k);
   for (int x = 0; x < width; x += N) {
@@ -182,8 +152,8 @@ template <int N>
       const Floats ray = ray_0[i] + lane * step_x[i];
       a[i] = origin[i] + near * ray;
       b[i] = origin[i] + far * ray;
-      floor_lanes(a[i], first[i]);
-      floor_lanes(b[i], last[i]);
+      detail::floor_lanes(a[i], first[i]);
+      detail::floor_lanes(b[i], last[i]);
     }
     for (int k = 0; k < count; ++k) {
       BandEnds& ends = out[x + k];
@@ -210,7 +180,7 @@ void row_band_ends_baseline(const float* row, int width, const Eigen::Vector3f& 
 
 auto row_band_ends_for_cpu() {
 #if defined(__x86_64__)
-  if (use_avx2()) return &row_band_ends_avx2;
+  if (detail::use_avx2()) return &row_band_ends_avx2;
 #endif
   return &row_band_ends_baseline;
 }
@@ -272,9 +242,10 @@ template <int N, typename T>
 [[gnu::always_inline]] inline std::int64_t update_block_lanes(const Frame& frame, const VolumeOptions& options,
                                                               const Eigen::Vector3i& block, std::int64_t block_index,
                                                               T* tsdf_channel, const VoxelArrays& arrays) {
-  using Floats = typename Lanes<N>::Floats;
-  using Ints = typename Lanes<N>::Ints;
-  using Bytes = typename Lanes<N>::Bytes;
+  static_assert(kBlockSide % N == 0);
+  using Floats = typename detail::Lanes<N>::Floats;
+  using Ints = typename detail::Lanes<N>::Ints;
+  using Bytes = typename detail::Lanes<N>::Bytes;
   const ImageF& depth = frame.depth;
   const PinholeCamera& camera = frame.camera;
   const Eigen::Matrix3f& rotation = frame.camera_from_world_rotation;
@@ -322,8 +293,8 @@ template <int N, typename T>
         const Ints nearest_pixel =
             __builtin_convertvector(v + 0.5f, Ints) * width + __builtin_convertvector(u + 0.5f, Ints);
         Ints x0, y0;
-        floor_lanes(u, x0);
-        floor_lanes(v, y0);
+        detail::floor_lanes(u, x0);
+        detail::floor_lanes(v, y0);
         const Ints around =
             (can_blend ? Ints{} - 1 : Ints{}) & (x0 >= 0) & (y0 >= 0) & (x0 + 1 < width) & (y0 + 1 < height);
         const Ints corner_pixel = around ? y0 * width + x0 : Ints{};
@@ -406,11 +377,11 @@ template <typename T>
 }
 #endif
 
-// The update for this CPU (see use_avx2).
+// The update for this CPU (see detail::use_avx2).
 template <typename T>
 auto update_block_for_cpu() {
 #if defined(__x86_64__)
-  if (use_avx2()) return &update_block_avx2<T>;
+  if (detail::use_avx2()) return &update_block_avx2<T>;
 #endif
   return &update_block_baseline<T>;
 }

@@ -1,0 +1,42 @@
+// Vectors of N lanes for the volume's kernels (GCC's vector extensions), and the switch between
+// the baseline instruction set and AVX2. Internal to lib/volume.
+#pragma once
+
+#include <cstdint>
+#include <cstdlib>
+
+namespace intrinsic::volume::detail {
+
+// 4 lanes fill an SSE2 register, the baseline of x86-64; 8 an AVX2 register. Comparisons give
+// lane masks of -1 / 0. A kernel is written once as an always-inlined template over N and
+// instantiated in two functions, one compiled for the baseline and one for AVX2 (with
+// [[gnu::target("avx2")]], so that nothing else in the program needs AVX2); helpers are always
+// inlined too, so that they are compiled for their caller's instruction set.
+template <int N>
+struct Lanes {
+  // (typedefs: GCC drops the attribute from alias declarations of a dependent size)
+  typedef float Floats __attribute__((vector_size(N * sizeof(float))));
+  typedef std::int32_t Ints __attribute__((vector_size(N * sizeof(std::int32_t))));
+  typedef std::int16_t Shorts __attribute__((vector_size(N * sizeof(std::int16_t))));
+  typedef std::uint8_t Bytes __attribute__((vector_size(N)));
+};
+
+// floor_to_int, lane by lane.
+template <typename Floats, typename Ints>
+[[gnu::always_inline]] inline void floor_lanes(const Floats& x, Ints& out) {
+  const Ints truncated = __builtin_convertvector(x, Ints);
+  out = truncated + (__builtin_convertvector(truncated, Floats) > x);  // -1 where truncation rounded up
+}
+
+// Whether kernels run 8 lanes with AVX2: where the CPU has it, unless the environment sets
+// INTRINSIC_BASELINE_ISA (the tests run both paths; every kernel gives the same bits on both).
+inline bool use_avx2() {
+#if defined(__x86_64__)
+  static const bool avx2 = __builtin_cpu_supports("avx2") && std::getenv("INTRINSIC_BASELINE_ISA") == nullptr;
+  return avx2;
+#else
+  return false;
+#endif
+}
+
+}  // namespace intrinsic::volume::detail
