@@ -4,11 +4,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <numbers>
 
 #include <Eigen/Cholesky>
 
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/core/lanes.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "source_pyramid.hpp"
 
@@ -23,39 +25,10 @@ struct Model {
   Eigen::Vector3f translation;
 };
 
-enum class Pair { kUnmatched, kOutlier, kInlier };
-
 struct Thresholds {
   float max_distance_squared;
   float min_normal_cosine;
 };
-
-// Pairs a source point with the model vertex at its projection into the model view: `point` in
-// world coordinates, `in_model` the same point in the model camera's. `camera_normal` (source
-// camera frame, turned to world by `rotation` only when the pair gets that far) may be null
-// where the source has none: the pair is then judged by distance alone and can be an outlier but
-// not an inlier.
-Pair associate(const Model& model, const Thresholds& limits, const Eigen::Vector3f& point,
-               const Eigen::Vector3f& in_model, const float* camera_normal, const Eigen::Matrix3f& rotation,
-               Eigen::Vector3f& model_point, Eigen::Vector3f& model_normal) {
-  if (in_model.z() <= 0.0f) return Pair::kUnmatched;
-  const float inv_z = 1.0f / in_model.z();
-  const float u = model.camera.fx * in_model.x() * inv_z + model.camera.cx + 0.5f;
-  const float v = model.camera.fy * in_model.y() * inv_z + model.camera.cy + 0.5f;
-  if (!(u >= 0.0f && v >= 0.0f && u < static_cast<float>(model.camera.width) &&
-        v < static_cast<float>(model.camera.height)))
-    return Pair::kUnmatched;
-  const auto i = static_cast<std::size_t>(static_cast<int>(v)) * static_cast<std::size_t>(model.camera.width) +
-                 static_cast<std::size_t>(static_cast<int>(u));
-  if (model.maps.depth.data()[i] <= 0.0f) return Pair::kUnmatched;
-  model_point = Eigen::Map<const Eigen::Vector3f>(model.maps.vertices.data() + 3 * i);
-  model_normal = Eigen::Map<const Eigen::Vector3f>(model.maps.normals.data() + 3 * i);
-  if ((point - model_point).squaredNorm() > limits.max_distance_squared) return Pair::kOutlier;
-  if (!camera_normal) return Pair::kUnmatched;
-  const Eigen::Vector3f normal = rotation * Eigen::Map<const Eigen::Vector3f>(camera_normal);
-  if (normal.dot(model_normal) < limits.min_normal_cosine) return Pair::kOutlier;
-  return Pair::kInlier;
-}
 
 // Normal equations of the point-to-plane residuals r = n_m . (T p - v_m) for the left
 // increment T <- (exp(omega), upsilon) T, whose Jacobian is [(T p) x n_m, n_m].
@@ -77,47 +50,153 @@ struct System {
   }
 };
 
-// One image row's inlier sums in single precision — the Jacobian padded to 8 entries so that
-// the outer products vectorise — folded into a System after the row, so that single-precision
-// rounding accumulates over one row's terms only. Without normal equations (statistics only)
-// it sums just the residuals.
-class RowSums {
- public:
-  explicit RowSums(bool normal_equations) : normal_equations_(normal_equations) {}
-
-  void add(const Eigen::Vector3f& point, const Eigen::Vector3f& model_point, const Eigen::Vector3f& model_normal) {
-    const float r = model_normal.dot(point - model_point);
-    squared_ += r * r;
-    ++count_;
-    if (!normal_equations_) return;
-    Eigen::Matrix<float, 8, 1> j;
-    j << point.cross(model_normal), model_normal, 0.0f, 0.0f;
-    jtj_.noalias() += j * j.transpose();
-    jtr_.noalias() += j * r;
-  }
-
-  void fold_into(System& system) {
-    if (normal_equations_) {
-      for (int a = 0, k = 0; a < 6; ++a) {
-        for (int b = a; b < 6; ++b, ++k) system.jtj[k] += jtj_(a, b);
-        system.jtr[a] += jtr_(a);
-      }
-      jtj_.setZero();
-      jtr_.setZero();
-    }
-    system.squared_residuals += squared_;
-    system.inliers += count_;
-    squared_ = 0.0f;
-    count_ = 0;
-  }
-
- private:
-  bool normal_equations_;
-  Eigen::Matrix<float, 8, 8> jtj_ = Eigen::Matrix<float, 8, 8>::Zero();
-  Eigen::Matrix<float, 8, 1> jtr_ = Eigen::Matrix<float, 8, 1>::Zero();
-  float squared_ = 0.0f;
-  std::int64_t count_ = 0;
+// Everything accumulate() needs for one pass over a pyramid level.
+struct Pass {
+  const detail::SourcePyramid& source;
+  int level;
+  const Model& model;
+  const Thresholds& limits;
+  Eigen::Matrix3f rotation;  // source camera to world, and to the model camera
+  Eigen::Vector3f translation;
+  Eigen::Matrix3f model_rotation;
+  Eigen::Vector3f model_translation;
+  bool normal_equations;
+  ImageU8* mask;
 };
+
+// accumulate() over rows [first_row, last_row), N pixels at a time. A source point is paired
+// with the model vertex at its projection into the model view: unmatched where it has none
+// (behind the model camera, outside its image, no surface there), an outlier farther than
+// max_distance from the vertex or, when the source has a normal there, at an angle to the
+// model normal above the limit; an inlier when it passes both tests, and unmatched where the
+// source has no normal to test. The model's maps and the source normals are loaded lane by
+// lane, the rest is vector arithmetic; each lane keeps its own single-precision sums of the
+// inliers' normal equations (the 21 entries of the upper triangle, the 6 of the right-hand
+// side, the squared residuals), folded into the double-precision System after each row, so
+// that single-precision rounding accumulates over one row's terms only.
+template <int N>
+[[gnu::always_inline]] inline System accumulate_rows(const Pass& pass, std::int64_t first_row, std::int64_t last_row) {
+  using Floats = typename intrinsic::detail::Lanes<N>::Floats;
+  using Ints = typename intrinsic::detail::Lanes<N>::Ints;
+  const ImageF& depth = pass.source.depth(pass.level);
+  const PinholeCamera& camera = pass.source.camera(pass.level);
+  const PinholeCamera& model_camera = pass.model.camera;
+  const volume::RaycastResult& maps = pass.model.maps;
+  const Eigen::Matrix3f& r = pass.rotation;
+  const Eigen::Vector3f& t = pass.translation;
+  const Eigen::Matrix3f& mr = pass.model_rotation;
+  const Eigen::Vector3f& mt = pass.model_translation;
+  const float inv_fx = 1.0f / camera.fx, inv_fy = 1.0f / camera.fy;
+  const int width = depth.width();
+  Floats lane_x;
+  for (int k = 0; k < N; ++k) lane_x[k] = static_cast<float>(k);
+  System part;
+  std::array<Floats, 21> jtj{};
+  std::array<Floats, 6> jtr{};
+  Floats squared{};
+  Ints inliers{}, outliers{}, unmatched{}, valid{};
+  for (auto y = static_cast<int>(first_row); y < last_row; ++y) {
+    const float* row = depth.row(y);
+    const float cy = (static_cast<float>(y) - camera.cy) * inv_fy;
+    for (int x = 0; x < width; x += N) {
+      const int count = std::min(N, width - x);
+      Floats d{};  // 0, no sample, past the row's end
+      std::memcpy(&d, row + x, static_cast<std::size_t>(count) * sizeof(float));
+      const Ints sampled = d > 0.0f;
+      // The source point in the source camera, in the world and in the model camera.
+      const Floats px = (lane_x + static_cast<float>(x) - camera.cx) * inv_fx * d, py = cy * d, pz = d;
+      const Floats wx = r(0, 0) * px + r(0, 1) * py + r(0, 2) * pz + t.x();
+      const Floats wy = r(1, 0) * px + r(1, 1) * py + r(1, 2) * pz + t.y();
+      const Floats wz = r(2, 0) * px + r(2, 1) * py + r(2, 2) * pz + t.z();
+      const Floats mx = mr(0, 0) * px + mr(0, 1) * py + mr(0, 2) * pz + mt.x();
+      const Floats my = mr(1, 0) * px + mr(1, 1) * py + mr(1, 2) * pz + mt.y();
+      const Floats mz = mr(2, 0) * px + mr(2, 1) * py + mr(2, 2) * pz + mt.z();
+      // Its projection into the model view, pixel 0 where it has none.
+      const Floats inv_z = 1.0f / mz;
+      const Floats u = model_camera.fx * mx * inv_z + model_camera.cx + 0.5f;
+      const Floats v = model_camera.fy * my * inv_z + model_camera.cy + 0.5f;
+      const Ints in_view = sampled & (mz > 0.0f) & (u >= 0.0f) & (v >= 0.0f) &
+                           (u < static_cast<float>(model_camera.width)) & (v < static_cast<float>(model_camera.height));
+      const Ints pixel = in_view ? __builtin_convertvector(v, Ints) * model_camera.width + __builtin_convertvector(u, Ints)
+                                 : Ints{};
+      // The model's vertex and normal there, and the source normal (turned to the world below).
+      Floats model_depth, vx, vy, vz, nx, ny, nz, sx{}, sy{}, sz{};
+      Ints has_normal{};
+      for (int k = 0; k < N; ++k) {
+        const auto i = static_cast<std::size_t>(pixel[k]);
+        model_depth[k] = maps.depth.data()[i];
+        const float* vertex = maps.vertices.data() + 3 * i;
+        const float* normal = maps.normals.data() + 3 * i;
+        vx[k] = vertex[0];
+        vy[k] = vertex[1];
+        vz[k] = vertex[2];
+        nx[k] = normal[0];
+        ny[k] = normal[1];
+        nz[k] = normal[2];
+        if (!(in_view[k] && k < count)) continue;
+        if (const float* source_normal = pass.source.normal(pass.level, x + k, y)) {
+          has_normal[k] = -1;
+          sx[k] = source_normal[0];
+          sy[k] = source_normal[1];
+          sz[k] = source_normal[2];
+        }
+      }
+      const Ints matched = in_view & (model_depth > 0.0f);
+      const Floats dx = wx - vx, dy = wy - vy, dz = wz - vz;
+      const Ints near = ~(dx * dx + dy * dy + dz * dz > pass.limits.max_distance_squared);
+      const Floats cosine = (r(0, 0) * sx + r(0, 1) * sy + r(0, 2) * sz) * nx +
+                            (r(1, 0) * sx + r(1, 1) * sy + r(1, 2) * sz) * ny +
+                            (r(2, 0) * sx + r(2, 1) * sy + r(2, 2) * sz) * nz;
+      const Ints aligned = ~(cosine < pass.limits.min_normal_cosine);
+      const Ints inlier = matched & near & has_normal & aligned;
+      const Ints outlier = matched & (~near | (has_normal & ~aligned));
+      valid -= sampled;
+      inliers -= inlier;
+      outliers -= outlier;
+      unmatched -= sampled & ~inlier & ~outlier;
+      if (pass.mask)
+        for (int k = 0; k < count; ++k)
+          if (outlier[k]) (*pass.mask)(x + k, y) = kForeground;
+      // The inliers' residuals r = n . (p - v) and Jacobians [p x n, n].
+      const Floats residual = inlier ? nx * dx + ny * dy + nz * dz : Floats{};
+      squared += residual * residual;
+      if (!pass.normal_equations) continue;
+      const Floats zero{};
+      const std::array<Floats, 6> j = {inlier ? wy * nz - wz * ny : zero, inlier ? wz * nx - wx * nz : zero,
+                                       inlier ? wx * ny - wy * nx : zero, inlier ? nx : zero,
+                                       inlier ? ny : zero,               inlier ? nz : zero};
+      for (int a = 0, e = 0; a < 6; ++a) {
+        for (int b = a; b < 6; ++b, ++e) jtj[static_cast<std::size_t>(e)] += j[a] * j[b];
+        jtr[static_cast<std::size_t>(a)] += j[a] * residual;
+      }
+    }
+    // Fold the row's sums.
+    for (int k = 0; k < N; ++k) {
+      for (std::size_t e = 0; e < jtj.size(); ++e) part.jtj[e] += jtj[e][k];
+      for (std::size_t e = 0; e < jtr.size(); ++e) part.jtr[e] += jtr[e][k];
+      part.squared_residuals += squared[k];
+    }
+    jtj.fill(Floats{});
+    jtr.fill(Floats{});
+    squared = Floats{};
+  }
+  for (int k = 0; k < N; ++k) {
+    part.inliers += inliers[k];
+    part.outliers += outliers[k];
+    part.unmatched += unmatched[k];
+    part.valid += valid[k];
+  }
+  return part;
+}
+
+System accumulate_rows_baseline(const Pass& pass, std::int64_t first_row, std::int64_t last_row) {
+  return accumulate_rows<4>(pass, first_row, last_row);
+}
+#if defined(__x86_64__)
+[[gnu::target("avx2")]] System accumulate_rows_avx2(const Pass& pass, std::int64_t first_row, std::int64_t last_row) {
+  return accumulate_rows<8>(pass, first_row, last_row);
+}
+#endif
 
 // Associates every usable source pixel of a pyramid level at the pose (rotation, translation)
 // and accumulates the inliers (their normal equations unless only the statistics are wanted);
@@ -125,47 +204,16 @@ class RowSums {
 System accumulate(const detail::SourcePyramid& source, int level, const Model& model, const Thresholds& limits,
                   const Eigen::Matrix3f& rotation, const Eigen::Vector3f& translation, bool normal_equations,
                   ImageU8* mask) {
-  const ImageF& depth = source.depth(level);
-  const PinholeCamera& camera = source.camera(level);
-  const float inv_fx = 1.0f / camera.fx, inv_fy = 1.0f / camera.fy;
-  const int width = depth.width();
   // Source camera to model camera in one step, beside source camera to world.
-  const Eigen::Matrix3f model_rotation = model.rotation * rotation;
-  const Eigen::Vector3f model_translation = model.rotation * translation + model.translation;
+  const Pass pass{source,   level, model, limits, rotation, translation, model.rotation * rotation,
+                  model.rotation * translation + model.translation, normal_equations, mask};
+  auto rows = &accumulate_rows_baseline;
+#if defined(__x86_64__)
+  if (intrinsic::detail::use_avx2()) rows = &accumulate_rows_avx2;
+#endif
   return parallel_reduce(
-      depth.height(), System{},
-      [&](std::int64_t first, std::int64_t last) {
-        System part;
-        RowSums row_sums(normal_equations);
-        Eigen::Vector3f model_point, model_normal;
-        for (auto y = static_cast<int>(first); y < last; ++y) {
-          const float* row = depth.row(y);
-          for (int x = 0; x < width; ++x) {
-            const float d = row[x];
-            if (d <= 0.0f) continue;
-            ++part.valid;
-            const Eigen::Vector3f in_camera((static_cast<float>(x) - camera.cx) * inv_fx * d,
-                                            (static_cast<float>(y) - camera.cy) * inv_fy * d, d);
-            const Eigen::Vector3f point = rotation * in_camera + translation;
-            const Eigen::Vector3f in_model = model_rotation * in_camera + model_translation;
-            switch (associate(model, limits, point, in_model, source.normal(level, x, y), rotation, model_point,
-                              model_normal)) {
-              case Pair::kUnmatched:
-                ++part.unmatched;
-                break;
-              case Pair::kOutlier:
-                ++part.outliers;
-                if (mask) (*mask)(x, y) = kForeground;
-                break;
-              case Pair::kInlier:
-                row_sums.add(point, model_point, model_normal);
-                break;
-            }
-          }
-          row_sums.fold_into(part);
-        }
-        return part;
-      },
+      source.depth(level).height(), System{},
+      [&](std::int64_t first, std::int64_t last) { return rows(pass, first, last); },
       [](System a, const System& b) { return a += b; }, 8);
 }
 

@@ -10,13 +10,17 @@
 #include <type_traits>
 
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/core/lanes.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/volume/tsdf_volume.hpp"
-#include "lanes.hpp"
 #include "voxel_kernels.hpp"
 
 namespace intrinsic::volume {
 namespace {
+
+using intrinsic::detail::floor_lanes;
+using intrinsic::detail::Lanes;
+using intrinsic::detail::use_avx2;
 
 using Clock = std::chrono::steady_clock;
 
@@ -78,46 +82,6 @@ struct Frame {
   const FrameAttributes& attributes;
 };
 
-// Helpers on Lanes' vectors for the update, always inlined (see lanes.hpp).
-template <typename Floats>
-[[gnu::always_inline]] inline void clamp_unit(Floats& tsdf) {  // std::clamp(tsdf, -1, 1)
-  tsdf = tsdf < -1.0f ? Floats{} - 1.0f : (1.0f < tsdf ? Floats{} + 1.0f : tsdf);
-}
-// A row's TSDF values, decoded (detail::decode), and stored back encoded (detail::encode) in
-// the lanes of `write`.
-template <int N>
-[[gnu::always_inline]] inline void load_tsdf(const std::int16_t* row, typename detail::Lanes<N>::Floats& out) {
-  typename detail::Lanes<N>::Shorts stored;
-  std::memcpy(&stored, row, sizeof stored);
-  out = __builtin_convertvector(stored, typename detail::Lanes<N>::Floats) * (1.0f / kTsdfScale);
-}
-template <int N>
-[[gnu::always_inline]] inline void load_tsdf(const float* row, typename detail::Lanes<N>::Floats& out) {
-  std::memcpy(&out, row, sizeof out);
-}
-template <int N>
-[[gnu::always_inline]] inline void store_tsdf(typename detail::Lanes<N>::Floats tsdf, const typename detail::Lanes<N>::Ints& write,
-                                              std::int16_t* row) {
-  using Shorts = typename detail::Lanes<N>::Shorts;
-  clamp_unit(tsdf);
-  const typename detail::Lanes<N>::Floats scaled = tsdf * kTsdfScale;
-  const Shorts encoded = __builtin_convertvector(
-      __builtin_convertvector(scaled >= 0.0f ? scaled + 0.5f : scaled - 0.5f, typename detail::Lanes<N>::Ints), Shorts);
-  Shorts stored;
-  std::memcpy(&stored, row, sizeof stored);
-  stored = __builtin_convertvector(write, Shorts) ? encoded : stored;
-  std::memcpy(row, &stored, sizeof stored);
-}
-template <int N>
-[[gnu::always_inline]] inline void store_tsdf(typename detail::Lanes<N>::Floats tsdf, const typename detail::Lanes<N>::Ints& write,
-                                              float* row) {
-  clamp_unit(tsdf);
-  typename detail::Lanes<N>::Floats stored;
-  std::memcpy(&stored, row, sizeof stored);
-  stored = write ? tsdf : stored;
-  std::memcpy(row, &stored, sizeof stored);
-}
-
 // Where the truncation band of a pixel's depth sample starts and ends, in block units, and the
 // blocks holding its ends.
 struct BandEnds {
@@ -132,8 +96,8 @@ template <int N>
 [[gnu::always_inline]] inline void row_band_ends_lanes(const float* row, int width, const Eigen::Vector3f& origin,
                                                        const Eigen::Vector3f& ray_0, const Eigen::Vector3f& step_x,
                                                        const VolumeOptions& options, BandEnds* out) {
-  using Floats = typename detail::Lanes<N>::Floats;
-  using Ints = typename detail::Lanes<N>::Ints;
+  using Floats = typename Lanes<N>::Floats;
+  using Ints = typename Lanes<N>::Ints;
   Floats lane_x;
   for (int k = 0; k < N; ++k) lane_x[k] = static_cast<float>(k);
   for (int x = 0; x < width; x += N) {
@@ -152,8 +116,8 @@ template <int N>
       const Floats ray = ray_0[i] + lane * step_x[i];
       a[i] = origin[i] + near * ray;
       b[i] = origin[i] + far * ray;
-      detail::floor_lanes(a[i], first[i]);
-      detail::floor_lanes(b[i], last[i]);
+      floor_lanes(a[i], first[i]);
+      floor_lanes(b[i], last[i]);
     }
     for (int k = 0; k < count; ++k) {
       BandEnds& ends = out[x + k];
@@ -180,7 +144,7 @@ void row_band_ends_baseline(const float* row, int width, const Eigen::Vector3f& 
 
 auto row_band_ends_for_cpu() {
 #if defined(__x86_64__)
-  if (detail::use_avx2()) return &row_band_ends_avx2;
+  if (use_avx2()) return &row_band_ends_avx2;
 #endif
   return &row_band_ends_baseline;
 }
@@ -232,6 +196,46 @@ void band_blocks(const Frame& frame, const Rigid3f& world_from_camera, const Vol
   }
 }
 
+// Helpers on Lanes' vectors for the update, always inlined (see intrinsic/core/lanes.hpp).
+template <typename Floats>
+[[gnu::always_inline]] inline void clamp_unit(Floats& tsdf) {  // std::clamp(tsdf, -1, 1)
+  tsdf = tsdf < -1.0f ? Floats{} - 1.0f : (1.0f < tsdf ? Floats{} + 1.0f : tsdf);
+}
+// A row's TSDF values, decoded (detail::decode), and stored back encoded (detail::encode) in
+// the lanes of `write`.
+template <int N>
+[[gnu::always_inline]] inline void load_tsdf(const std::int16_t* row, typename Lanes<N>::Floats& out) {
+  typename Lanes<N>::Shorts stored;
+  std::memcpy(&stored, row, sizeof stored);
+  out = __builtin_convertvector(stored, typename Lanes<N>::Floats) * (1.0f / kTsdfScale);
+}
+template <int N>
+[[gnu::always_inline]] inline void load_tsdf(const float* row, typename Lanes<N>::Floats& out) {
+  std::memcpy(&out, row, sizeof out);
+}
+template <int N>
+[[gnu::always_inline]] inline void store_tsdf(typename Lanes<N>::Floats tsdf, const typename Lanes<N>::Ints& write,
+                                              std::int16_t* row) {
+  using Shorts = typename Lanes<N>::Shorts;
+  clamp_unit(tsdf);
+  const typename Lanes<N>::Floats scaled = tsdf * kTsdfScale;
+  const Shorts encoded = __builtin_convertvector(
+      __builtin_convertvector(scaled >= 0.0f ? scaled + 0.5f : scaled - 0.5f, typename Lanes<N>::Ints), Shorts);
+  Shorts stored;
+  std::memcpy(&stored, row, sizeof stored);
+  stored = __builtin_convertvector(write, Shorts) ? encoded : stored;
+  std::memcpy(row, &stored, sizeof stored);
+}
+template <int N>
+[[gnu::always_inline]] inline void store_tsdf(typename Lanes<N>::Floats tsdf, const typename Lanes<N>::Ints& write,
+                                              float* row) {
+  clamp_unit(tsdf);
+  typename Lanes<N>::Floats stored;
+  std::memcpy(&stored, row, sizeof stored);
+  stored = write ? tsdf : stored;
+  std::memcpy(row, &stored, sizeof stored);
+}
+
 // Updates the voxels of one block N at a time; returns how many were updated.
 //
 // The voxels are computed as vectors, every case for every voxel, without branches: whether a
@@ -243,9 +247,9 @@ template <int N, typename T>
                                                               const Eigen::Vector3i& block, std::int64_t block_index,
                                                               T* tsdf_channel, const VoxelArrays& arrays) {
   static_assert(kBlockSide % N == 0);
-  using Floats = typename detail::Lanes<N>::Floats;
-  using Ints = typename detail::Lanes<N>::Ints;
-  using Bytes = typename detail::Lanes<N>::Bytes;
+  using Floats = typename Lanes<N>::Floats;
+  using Ints = typename Lanes<N>::Ints;
+  using Bytes = typename Lanes<N>::Bytes;
   const ImageF& depth = frame.depth;
   const PinholeCamera& camera = frame.camera;
   const Eigen::Matrix3f& rotation = frame.camera_from_world_rotation;
@@ -293,8 +297,8 @@ template <int N, typename T>
         const Ints nearest_pixel =
             __builtin_convertvector(v + 0.5f, Ints) * width + __builtin_convertvector(u + 0.5f, Ints);
         Ints x0, y0;
-        detail::floor_lanes(u, x0);
-        detail::floor_lanes(v, y0);
+        floor_lanes(u, x0);
+        floor_lanes(v, y0);
         const Ints around =
             (can_blend ? Ints{} - 1 : Ints{}) & (x0 >= 0) & (y0 >= 0) & (x0 + 1 < width) & (y0 + 1 < height);
         const Ints corner_pixel = around ? y0 * width + x0 : Ints{};
@@ -377,11 +381,11 @@ template <typename T>
 }
 #endif
 
-// The update for this CPU (see detail::use_avx2).
+// The update for this CPU (see use_avx2).
 template <typename T>
 auto update_block_for_cpu() {
 #if defined(__x86_64__)
-  if (detail::use_avx2()) return &update_block_avx2<T>;
+  if (use_avx2()) return &update_block_avx2<T>;
 #endif
   return &update_block_baseline<T>;
 }

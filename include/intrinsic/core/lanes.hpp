@@ -1,11 +1,11 @@
-// Vectors of N lanes for the volume's kernels (GCC's vector extensions), and the switch between
-// the baseline instruction set and AVX2. Internal to lib/volume.
+// Vectors of N lanes for the library's hot kernels (GCC's vector extensions), and the switch
+// between the baseline instruction set and AVX2. An implementation detail of lib/.
 #pragma once
 
 #include <cstdint>
 #include <cstdlib>
 
-namespace intrinsic::volume::detail {
+namespace intrinsic::detail {
 
 // 4 lanes fill an SSE2 register, the baseline of x86-64; 8 an AVX2 register. Comparisons give
 // lane masks of -1 / 0. A kernel is written once as an always-inlined template over N and
@@ -29,7 +29,9 @@ template <typename Floats, typename Ints>
 }
 
 // Whether kernels run 8 lanes with AVX2: where the CPU has it, unless the environment sets
-// INTRINSIC_BASELINE_ISA (the tests run both paths; every kernel gives the same bits on both).
+// INTRINSIC_BASELINE_ISA (ctest runs the kernels' tests on both paths). Kernels whose lanes
+// are independent give the same bits on both; sums over lanes (ICP's normal equations) differ
+// by their rounding.
 inline bool use_avx2() {
 #if defined(__x86_64__)
   static const bool avx2 = __builtin_cpu_supports("avx2") && std::getenv("INTRINSIC_BASELINE_ISA") == nullptr;
@@ -39,4 +41,4 @@ inline bool use_avx2() {
 #endif
 }
 
-}  // namespace intrinsic::volume::detail
+}  // namespace intrinsic::detail
