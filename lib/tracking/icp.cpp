@@ -117,8 +117,8 @@ template <int N>
       const Floats v = model_camera.fy * my * inv_z + model_camera.cy + 0.5f;
       const Ints in_view = sampled & (mz > 0.0f) & (u >= 0.0f) & (v >= 0.0f) &
                            (u < static_cast<float>(model_camera.width)) & (v < static_cast<float>(model_camera.height));
-      const Ints pixel = in_view ? __builtin_convertvector(v, Ints) * model_camera.width + __builtin_convertvector(u, Ints)
-                                 : Ints{};
+      const Floats u_in = in_view ? u : Floats{}, v_in = in_view ? v : Floats{};  // converted only where finite
+      const Ints pixel = __builtin_convertvector(v_in, Ints) * model_camera.width + __builtin_convertvector(u_in, Ints);
       // The model's vertex and normal there, and the source normal (turned to the world below).
       Floats model_depth, vx, vy, vz, nx, ny, nz, sx{}, sy{}, sz{};
       Ints has_normal{};
