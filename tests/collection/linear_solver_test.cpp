@@ -1,6 +1,6 @@
 // The CG preconditioner's parts (lib/collection internals): the coarse Galerkin matrix against
-// its definition, Πᵀ A Π with Π built explicitly; the incomplete Cholesky factor against hand
-// elimination.
+// its definition, Πᵀ A Π with Π built explicitly; the stencil product against the dense matrix;
+// the incomplete Cholesky factor against hand elimination.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -139,6 +139,36 @@ TEST(IncompleteCholesky, KeepsTheLargestEntriesOfEachColumnFillIncluded) {
   const Eigen::Matrix4d expected = l * l.transpose();
   EXPECT_LT((preconditioner_matrix(factor, 4) - expected).cwiseAbs().maxCoeff(), 1e-5 * expected.cwiseAbs().maxCoeff())
       << preconditioner_matrix(factor, 4) << "\n\n" << expected;
+}
+
+// y (+)= S x over K interleaved channels against the dense symmetric matrix, on grids with and
+// without interior pixels (multiply_rows has a separate loop for them).
+template <typename Scalar, int K>
+void expect_product_matches_dense(int width, int height, bool accumulate) {
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  GridStencil<Scalar> stencil(width, height);
+  for (int s = 0; s < GridStencil<Scalar>::kSlots; ++s)
+    for (std::int64_t i = 0; i < stencil.pixels(); ++i) stencil.coefficient(s, i) = static_cast<Scalar>(uniform(random));
+  const Eigen::MatrixXd lower = Eigen::MatrixXd(stencil.to_sparse_lower());
+  const Eigen::MatrixXd a = lower + lower.transpose() - Eigen::MatrixXd(lower.diagonal().asDiagonal());
+  const auto n = static_cast<Eigen::Index>(stencil.pixels());
+  Eigen::MatrixXd x(K, n), y(K, n);  // column i: pixel i's K channels, as interleaved in memory
+  for (double& v : x.reshaped()) v = uniform(random);
+  for (double& v : y.reshaped()) v = uniform(random);
+  const Eigen::MatrixXd expected = (accumulate ? y : Eigen::MatrixXd::Zero(K, n)) + x * a.transpose();
+  stencil.template multiply<K>(x.data(), y.data(), accumulate);
+  EXPECT_LT((y - expected).cwiseAbs().maxCoeff(), 1e-12 * expected.cwiseAbs().maxCoeff())
+      << width << "x" << height << ", K " << K << (accumulate ? ", accumulating" : "");
+}
+
+TEST(GridStencil, ProductMatchesTheDenseMatrix) {
+  for (const bool accumulate : {false, true})
+    for (const auto& [width, height] : {std::pair{23, 17}, std::pair{9, 6}, std::pair{4, 4}, std::pair{1, 7}}) {
+      expect_product_matches_dense<double, 1>(width, height, accumulate);
+      expect_product_matches_dense<double, 3>(width, height, accumulate);
+      expect_product_matches_dense<float, 3>(width, height, accumulate);
+    }
 }
 
 TEST(GridStencil, SparseLowerWithExtraEntriesIsTheSum) {
