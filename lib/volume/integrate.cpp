@@ -214,9 +214,10 @@ template <int N>
   std::memcpy(&out, row, sizeof out);
 }
 template <int N>
-[[gnu::always_inline]] inline void store_tsdf(typename Lanes<N>::Floats tsdf, const typename Lanes<N>::Ints& write,
-                                              std::int16_t* row) {
+[[gnu::always_inline]] inline void store_tsdf(const typename Lanes<N>::Floats& value,
+                                              const typename Lanes<N>::Ints& write, std::int16_t* row) {
   using Shorts = typename Lanes<N>::Shorts;
+  typename Lanes<N>::Floats tsdf = value;
   clamp_unit(tsdf);
   const typename Lanes<N>::Floats scaled = tsdf * kTsdfScale;
   const Shorts encoded = __builtin_convertvector(
@@ -227,8 +228,9 @@ template <int N>
   std::memcpy(row, &stored, sizeof stored);
 }
 template <int N>
-[[gnu::always_inline]] inline void store_tsdf(typename Lanes<N>::Floats tsdf, const typename Lanes<N>::Ints& write,
-                                              float* row) {
+[[gnu::always_inline]] inline void store_tsdf(const typename Lanes<N>::Floats& value,
+                                              const typename Lanes<N>::Ints& write, float* row) {
+  typename Lanes<N>::Floats tsdf = value;
   clamp_unit(tsdf);
   typename Lanes<N>::Floats stored;
   std::memcpy(&stored, row, sizeof stored);
