@@ -1,12 +1,16 @@
 #include "intrinsic/volume/tsdf_volume.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
+#include <tuple>
 #include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "intrinsic/core/lanes.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "support/analytic_scene.hpp"
 
@@ -343,6 +347,60 @@ TEST(TsdfVolume, SameOutputForAnyThreadCount) {
   for (std::int64_t i = 0; i < one.voxel_count(); ++i) {
     ASSERT_EQ(one.arrays().tsdf_i16[i], two.arrays().tsdf_i16[i]);
     ASSERT_EQ(one.weight(i), two.weight(i));
+  }
+}
+
+// The update and the band walk compute every voxel and pixel in the same order on both paths:
+// the AVX2 and the baseline integration give the same volume, bit for bit. The frames have
+// invalid pixels and a depth edge, so that every branch of the update (nearest depth, blended
+// depth, skipped voxels) is taken.
+TEST(TsdfVolume, Avx2AndBaselinePathsGiveTheSameBits) {
+  if (!intrinsic::detail::use_avx2()) GTEST_SKIP() << "the AVX2 path is not taken on this machine";
+  AnalyticScene scene = tilted_plane();
+  scene.add_sphere({0.05f, 0.0f, 0.15f}, 0.12f);
+  const std::array<View, 2> views = {plane_view(),
+                                     View{test::small_camera(), test::look_at({0.5f, -0.3f, 1.0f}, {0.0f, 0.0f, 0.0f})}};
+  // Each view's depth with a hole of no samples, and attributes that change from pixel to pixel.
+  auto frame = [&](const View& view, int round) {
+    ImageF depth = scene.render_depth(view.camera, view.pose);
+    for (int y = 10; y < 30; ++y)
+      for (int x = 40; x < 70; ++x) depth(x, y) = 0.0f;
+    ImageF reflectance(depth.width(), depth.height(), 3);
+    ImageU8 strokes(depth.width(), depth.height(), 1);
+    for (int y = 0; y < depth.height(); ++y)
+      for (int x = 0; x < depth.width(); ++x) {
+        for (int c = 0; c < 3; ++c) reflectance(x, y, c) = -0.01f * static_cast<float>((x + 2 * y + c + round) % 37);
+        strokes(x, y) = static_cast<std::uint8_t>((x / 16 + y / 16) % 3);
+      }
+    return std::tuple{std::move(depth), std::move(reflectance), std::move(strokes)};
+  };
+  auto run = [&](TsdfPrecision precision) {
+    TsdfVolume volume(VolumeOptions{.tsdf_precision = precision});
+    for (int round = 0; round < 3; ++round)  // weights up to 6, so that the averages round
+      for (const View& view : views) {
+        const auto [depth, reflectance, strokes] = frame(view, round);
+        volume.integrate(depth, view.camera, view.pose, {&reflectance, &strokes});
+      }
+    return volume;
+  };
+  for (const TsdfPrecision precision : {TsdfPrecision::kInt16, TsdfPrecision::kFloat32}) {
+    const TsdfVolume avx2 = run(precision);
+    const TsdfVolume baseline = [&] {
+      const intrinsic::detail::ScopedBaselineIsa scoped;
+      return run(precision);
+    }();
+    ASSERT_EQ(avx2.block_count(), baseline.block_count());
+    const ConstVoxelArrays a = avx2.arrays(), b = baseline.arrays();
+    const auto n = static_cast<std::size_t>(avx2.voxel_count());
+    auto same = [n](const auto* x, const auto* y, std::size_t values) {
+      return (x == nullptr && y == nullptr) || std::memcmp(x, y, n * values * sizeof(*x)) == 0;
+    };
+    EXPECT_TRUE(same(a.tsdf_i16, b.tsdf_i16, 1));
+    EXPECT_TRUE(same(a.tsdf_f32, b.tsdf_f32, 1));
+    EXPECT_TRUE(same(a.weight, b.weight, 1));
+    EXPECT_TRUE(same(a.log_reflectance, b.log_reflectance, 3));
+    EXPECT_TRUE(same(a.reflectance_weight, b.reflectance_weight, 1));
+    EXPECT_TRUE(same(a.stroke_id, b.stroke_id, 1));
   }
 }
 

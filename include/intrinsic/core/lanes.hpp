@@ -2,6 +2,7 @@
 // between the baseline instruction set and AVX2. An implementation detail of lib/.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <cstdlib>
 
@@ -32,13 +33,25 @@ template <typename Floats, typename Ints>
 // INTRINSIC_BASELINE_ISA (ctest runs the kernels' tests on both paths). Kernels whose lanes
 // are independent give the same bits on both; sums over lanes (ICP's normal equations) differ
 // by their rounding.
+// While a ScopedBaselineIsa lives, use_avx2() answers false: tests compare the two paths in one
+// process with it.
+inline std::atomic<bool>& baseline_forced() {
+  static std::atomic<bool> forced{false};
+  return forced;
+}
 inline bool use_avx2() {
 #if defined(__x86_64__)
   static const bool avx2 = __builtin_cpu_supports("avx2") && std::getenv("INTRINSIC_BASELINE_ISA") == nullptr;
-  return avx2;
+  return avx2 && !baseline_forced().load(std::memory_order_relaxed);
 #else
   return false;
 #endif
 }
+struct ScopedBaselineIsa {
+  ScopedBaselineIsa() { baseline_forced() = true; }
+  ~ScopedBaselineIsa() { baseline_forced() = false; }
+  ScopedBaselineIsa(const ScopedBaselineIsa&) = delete;
+  ScopedBaselineIsa& operator=(const ScopedBaselineIsa&) = delete;
+};
 
 }  // namespace intrinsic::detail
