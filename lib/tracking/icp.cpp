@@ -89,7 +89,7 @@ template <int N>
   const float inv_fx = 1.0f / camera.fx, inv_fy = 1.0f / camera.fy;
   const int width = depth.width();
   Floats lane_x;
-  for (int k = 0; k < N; ++k) lane_x[k] = static_cast<float>(k);
+  intrinsic::detail::lane_indices(lane_x);
   System part;
   std::array<Floats, 21> jtj{};
   std::array<Floats, 6> jtr{};
@@ -192,11 +192,9 @@ template <int N>
 System accumulate_rows_baseline(const Pass& pass, std::int64_t first_row, std::int64_t last_row) {
   return accumulate_rows<4>(pass, first_row, last_row);
 }
-#if defined(__x86_64__)
-[[gnu::target("avx2")]] System accumulate_rows_avx2(const Pass& pass, std::int64_t first_row, std::int64_t last_row) {
+INTRINSIC_TARGET_AVX2 System accumulate_rows_avx2(const Pass& pass, std::int64_t first_row, std::int64_t last_row) {
   return accumulate_rows<8>(pass, first_row, last_row);
 }
-#endif
 
 // Associates every usable source pixel of a pyramid level at the pose (rotation, translation)
 // and accumulates the inliers (their normal equations unless only the statistics are wanted);
@@ -207,10 +205,7 @@ System accumulate(const detail::SourcePyramid& source, int level, const Model& m
   // Source camera to model camera in one step, beside source camera to world.
   const Pass pass{source,   level, model, limits, rotation, translation, model.rotation * rotation,
                   model.rotation * translation + model.translation, normal_equations, mask};
-  auto rows = &accumulate_rows_baseline;
-#if defined(__x86_64__)
-  if (intrinsic::detail::use_avx2()) rows = &accumulate_rows_avx2;
-#endif
+  const auto rows = intrinsic::detail::use_avx2() ? &accumulate_rows_avx2 : &accumulate_rows_baseline;
   return parallel_reduce(
       source.depth(level).height(), System{},
       [&](std::int64_t first, std::int64_t last) { return rows(pass, first, last); },

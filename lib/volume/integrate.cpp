@@ -4,7 +4,6 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <type_traits>
@@ -19,6 +18,7 @@ namespace intrinsic::volume {
 namespace {
 
 using intrinsic::detail::floor_lanes;
+using intrinsic::detail::lane_indices;
 using intrinsic::detail::Lanes;
 using intrinsic::detail::use_avx2;
 
@@ -99,7 +99,7 @@ template <int N>
   using Floats = typename Lanes<N>::Floats;
   using Ints = typename Lanes<N>::Ints;
   Floats lane_x;
-  for (int k = 0; k < N; ++k) lane_x[k] = static_cast<float>(k);
+  lane_indices(lane_x);
   for (int x = 0; x < width; x += N) {
     const int count = std::min(N, width - x);
     Floats depth{};  // 0, an invalid depth, past the row's end
@@ -134,19 +134,10 @@ void row_band_ends_baseline(const float* row, int width, const Eigen::Vector3f& 
                             const Eigen::Vector3f& step_x, const VolumeOptions& options, BandEnds* out) {
   row_band_ends_lanes<4>(row, width, origin, ray_0, step_x, options, out);
 }
-#if defined(__x86_64__)
-[[gnu::target("avx2")]] void row_band_ends_avx2(const float* row, int width, const Eigen::Vector3f& origin,
+INTRINSIC_TARGET_AVX2 void row_band_ends_avx2(const float* row, int width, const Eigen::Vector3f& origin,
                                                 const Eigen::Vector3f& ray_0, const Eigen::Vector3f& step_x,
                                                 const VolumeOptions& options, BandEnds* out) {
   row_band_ends_lanes<8>(row, width, origin, ray_0, step_x, options, out);
-}
-#endif
-
-auto row_band_ends_for_cpu() {
-#if defined(__x86_64__)
-  if (use_avx2()) return &row_band_ends_avx2;
-#endif
-  return &row_band_ends_baseline;
 }
 
 // Packed keys of the blocks that the truncation bands of rows [first, last) pass through. A
@@ -162,7 +153,7 @@ void band_blocks(const Frame& frame, const Rigid3f& world_from_camera, const Vol
   const Eigen::Vector3f origin = world_from_camera.translation() * to_blocks;
   const PinholeCamera& camera = frame.camera;
   const Eigen::Vector3f step_x = rotation.col(0) / camera.fx;  // the ray's change from pixel to pixel
-  const auto row_band_ends = row_band_ends_for_cpu();
+  const auto row_band_ends = use_avx2() ? &row_band_ends_avx2 : &row_band_ends_baseline;
   std::vector<BandEnds> row_ends(static_cast<std::size_t>(frame.depth.width()));
   Eigen::Vector3i previous_first = Eigen::Vector3i::Zero(), previous_last = Eigen::Vector3i::Constant(-1);
   for (int y = first_row; y < last_row; ++y) {
@@ -276,7 +267,7 @@ template <int N, typename T>
   const bool can_blend = width >= 2 && height >= 2;
   const int below = can_blend ? width : 0, right = can_blend ? 1 : 0;
   Floats lane_x;
-  for (int k = 0; k < N; ++k) lane_x[k] = static_cast<float>(k);
+  lane_indices(lane_x);
   std::int64_t updated = 0;
   for (int z = 0; z < kBlockSide; ++z)
     for (int y = 0; y < kBlockSide; ++y) {
@@ -374,22 +365,11 @@ std::int64_t update_block_baseline(const Frame& frame, const VolumeOptions& opti
   return update_block_lanes<4>(frame, options, block, block_index, tsdf_channel, arrays);
 }
 
-#if defined(__x86_64__)
 template <typename T>
-[[gnu::target("avx2")]] std::int64_t update_block_avx2(const Frame& frame, const VolumeOptions& options,
+INTRINSIC_TARGET_AVX2 std::int64_t update_block_avx2(const Frame& frame, const VolumeOptions& options,
                                                        const Eigen::Vector3i& block, std::int64_t block_index,
                                                        T* tsdf_channel, const VoxelArrays& arrays) {
   return update_block_lanes<8>(frame, options, block, block_index, tsdf_channel, arrays);
-}
-#endif
-
-// The update for this CPU (see use_avx2).
-template <typename T>
-auto update_block_for_cpu() {
-#if defined(__x86_64__)
-  if (use_avx2()) return &update_block_avx2<T>;
-#endif
-  return &update_block_baseline<T>;
 }
 
 void check_frame(const ImageF& depth, const PinholeCamera& camera, const FrameAttributes& attributes,
@@ -469,7 +449,8 @@ IntegrationSummary TsdfVolume::integrate(const ImageF& depth, const PinholeCamer
   start = Clock::now();
   const VoxelArrays channels = arrays();
   auto update = [&](auto* tsdf_channel) {
-    const auto update_block = update_block_for_cpu<std::remove_pointer_t<decltype(tsdf_channel)>>();
+    using T = std::remove_pointer_t<decltype(tsdf_channel)>;
+    const auto update_block = use_avx2() ? &update_block_avx2<T> : &update_block_baseline<T>;
     return parallel_reduce(
         static_cast<std::int64_t>(touched.size()), std::int64_t{0},
         [&](std::int64_t first, std::int64_t last) {

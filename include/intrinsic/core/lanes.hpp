@@ -10,9 +10,17 @@ namespace intrinsic::detail {
 
 // 4 lanes fill an SSE2 register, the baseline of x86-64; 8 an AVX2 register. Comparisons give
 // lane masks of -1 / 0. A kernel is written once as an always-inlined template over N and
-// instantiated in two functions, one compiled for the baseline and one for AVX2 (with
-// [[gnu::target("avx2")]], so that nothing else in the program needs AVX2); helpers are always
-// inlined too, so that they are compiled for their caller's instruction set.
+// instantiated in two functions, one compiled for the baseline and one for AVX2 (marked
+// INTRINSIC_TARGET_AVX2, so that nothing else in the program needs AVX2), and the caller picks
+// one with use_avx2(); helpers are always inlined too, so that they are compiled for their
+// caller's instruction set. Elsewhere than on x86-64 the AVX2 instance is a plain function that
+// use_avx2() never picks.
+#if defined(__x86_64__)
+#define INTRINSIC_TARGET_AVX2 [[gnu::target("avx2")]]
+#else
+#define INTRINSIC_TARGET_AVX2
+#endif
+
 template <int N>
 struct Lanes {
   // (typedefs: GCC drops the attribute from alias declarations of a dependent size)
@@ -21,6 +29,13 @@ struct Lanes {
   typedef std::int16_t Shorts __attribute__((vector_size(N * sizeof(std::int16_t))));
   typedef std::uint8_t Bytes __attribute__((vector_size(N)));
 };
+
+// out = (0, 1, ..., N - 1). (Vectors are returned through references: a 32-byte vector returned
+// by value from a function compiled for the baseline would change the ABI.)
+template <typename Floats>
+[[gnu::always_inline]] inline void lane_indices(Floats& out) {
+  for (int k = 0; k < static_cast<int>(sizeof(Floats) / sizeof(float)); ++k) out[k] = static_cast<float>(k);
+}
 
 // floor_to_int, lane by lane.
 template <typename Floats, typename Ints>
