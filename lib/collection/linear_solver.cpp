@@ -5,7 +5,10 @@
 #include <cmath>
 #include <numeric>
 #include <string>
+#include <mutex>
 #include <utility>
+
+#include <dlfcn.h>
 
 #include <Eigen/CholmodSupport>
 
@@ -24,6 +27,25 @@ void LinearSolverOptions::validate() const {
 
 namespace detail {
 
+namespace {
+
+// CHOLMOD's supernodal factorisation and solves run on BLAS and LAPACK, which the photos' threads
+// call at once. Single-threaded OpenBLAS (Debian's libopenblas0-serial) is built without locks:
+// concurrent calls corrupt each other's results (measured: the tests' systems "not positive
+// definite", and CG diverging on the facade photos, only with two threads). Where that BLAS is
+// the one loaded, CHOLMOD's calls take turns; other BLAS libraries run them concurrently.
+std::unique_lock<std::mutex> blas_turn() {
+  static const bool needs_turns = [] {
+    // openblas_get_parallel(): 0 for a single-threaded build; absent in other BLAS libraries.
+    const auto parallel = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_parallel"));
+    return parallel != nullptr && parallel() == 0;
+  }();
+  static std::mutex mutex;
+  return needs_turns ? std::unique_lock<std::mutex>(mutex) : std::unique_lock<std::mutex>();
+}
+
+}  // namespace
+
 struct CholeskyFactor::Impl {
   Eigen::CholmodSupernodalLLT<SparseLower, Eigen::Lower> llt;
   bool analysed = false;
@@ -36,6 +58,7 @@ CholeskyFactor::CholeskyFactor(Ordering ordering) : impl_(std::make_unique<Impl>
 CholeskyFactor::~CholeskyFactor() = default;
 
 void CholeskyFactor::factorize(const SparseLower& lower) {
+  const std::unique_lock<std::mutex> turn = blas_turn();
   if (!impl_->analysed) {
     // One ordering: CHOLMOD's default tries AMD and METIS, whose set-up dominates on the small
     // and mid-sized systems solved directly here.
@@ -50,8 +73,14 @@ void CholeskyFactor::factorize(const SparseLower& lower) {
     throw Error("CHOLMOD: the system matrix is not positive definite (" + std::to_string(lower.rows()) + " unknowns)");
 }
 
-Eigen::VectorXd CholeskyFactor::solve(const Eigen::VectorXd& rhs) const { return impl_->llt.solve(rhs); }
-Eigen::MatrixXd CholeskyFactor::solve(const Eigen::MatrixXd& rhs) const { return impl_->llt.solve(rhs); }
+Eigen::VectorXd CholeskyFactor::solve(const Eigen::VectorXd& rhs) const {
+  const std::unique_lock<std::mutex> turn = blas_turn();
+  return impl_->llt.solve(rhs);
+}
+Eigen::MatrixXd CholeskyFactor::solve(const Eigen::MatrixXd& rhs) const {
+  const std::unique_lock<std::mutex> turn = blas_turn();
+  return impl_->llt.solve(rhs);
+}
 
 template <typename Scalar, int V>
 SymmetricRows<Scalar, V>::SymmetricRows(const std::array<const SparseLower*, V>& lowers) {

@@ -19,3 +19,17 @@ if(INTRINSIC_BUILD_TOOLS)
     INTRINSIC_COLLECTION_TOOL="$<TARGET_FILE:intrinsic-collection>")
   add_dependencies(test_collection_intrinsic_collection_tool_test intrinsic-collection)
 endif()
+
+# CHOLMOD runs on whichever BLAS the system provides, and the photos' threads call it at once:
+# run the tests that factorise once more against each BLAS library installed among Debian's
+# alternatives (single-threaded OpenBLAS needs the calls to take turns; see linear_solver.cpp).
+foreach(blas atlas openblas-serial openblas-pthread openblas-openmp)
+  set(blas_dir /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/${blas})
+  if(CMAKE_LIBRARY_ARCHITECTURE AND EXISTS ${blas_dir}/libblas.so.3)
+    foreach(test linear_solver_test illumination_solver_test)
+      add_test(NAME collection/${test}_blas_${blas} COMMAND test_collection_${test})
+      set_tests_properties(collection/${test}_blas_${blas} PROPERTIES LABELS collection
+                           ENVIRONMENT "LD_LIBRARY_PATH=${blas_dir}")
+    endforeach()
+  endif()
+endforeach()

@@ -1,9 +1,12 @@
 // The CG preconditioner's parts (lib/collection internals): the coarse Galerkin matrix against
 // its definition, Πᵀ A Π with Π built explicitly; the stencil product against the dense matrix;
-// the incomplete Cholesky factor against hand elimination.
+// the incomplete Cholesky factor against hand elimination; CHOLMOD's factor on two threads at once
+// against the same factor on one.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -191,6 +194,54 @@ TEST(GridStencil, SparseLowerWithExtraEntriesIsTheSum) {
     const SparseLower sum = stencil.to_sparse_lower(extra);
     EXPECT_TRUE(sum.isCompressed());
     EXPECT_EQ((Eigen::MatrixXd(sum) - expected).cwiseAbs().maxCoeff(), 0.0) << width << "x" << height;
+  }
+}
+
+// The photos' threads factorise and solve at once. A BLAS that is not safe for concurrent calls
+// (single-threaded OpenBLAS) gave other results there, or no factor; ctest also runs this test
+// against each BLAS library it finds installed (tests/collection/CMakeLists.txt).
+TEST(CholeskyFactor, TwoThreadsAtOnceGiveTheOneThreadResults) {
+  // A 2-D grid Laplacian plus a diagonal: large enough for CHOLMOD's supernodes, and so BLAS.
+  const auto grid_matrix = [](int side, double diagonal) {
+    std::vector<Eigen::Triplet<double>> triplets;
+    for (int y = 0; y < side; ++y)
+      for (int x = 0; x < side; ++x) {
+        const int i = x + y * side;
+        triplets.emplace_back(i, i, 4.0 + diagonal);
+        if (x + 1 < side) triplets.emplace_back(i + 1, i, -1.0);
+        if (y + 1 < side) triplets.emplace_back(i + side, i, -1.0);
+      }
+    SparseLower lower(side * side, side * side);
+    lower.setFromTriplets(triplets.begin(), triplets.end());
+    return lower;
+  };
+  const std::array<SparseLower, 2> matrices = {grid_matrix(90, 0.01), grid_matrix(90, 0.5)};
+  const Eigen::VectorXd rhs = Eigen::VectorXd::LinSpaced(matrices[0].rows(), -1.0, 1.0);
+  std::array<Eigen::VectorXd, 2> expected;
+  for (int k = 0; k < 2; ++k) {
+    CholeskyFactor factor;
+    factor.factorize(matrices[k]);
+    expected[k] = factor.solve(rhs);
+  }
+  std::array<double, 2> worst{};
+  std::array<bool, 2> failed{};
+  std::array<std::thread, 2> threads;
+  for (int k = 0; k < 2; ++k)
+    threads[k] = std::thread([&, k] {
+      try {
+        for (int round = 0; round < 20; ++round) {
+          CholeskyFactor factor;
+          factor.factorize(matrices[k]);
+          worst[k] = std::max(worst[k], (factor.solve(rhs) - expected[k]).cwiseAbs().maxCoeff());
+        }
+      } catch (const std::exception&) {
+        failed[k] = true;
+      }
+    });
+  for (std::thread& thread : threads) thread.join();
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_FALSE(failed[k]) << "matrix " << k;
+    EXPECT_LT(worst[k], 1e-12 * expected[k].cwiseAbs().maxCoeff()) << "matrix " << k;
   }
 }
 
