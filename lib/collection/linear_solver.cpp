@@ -46,8 +46,14 @@ std::unique_lock<std::mutex> blas_turn() {
 
 }  // namespace
 
+// Eigen's wrapper, with its factor in view for SinglePrecisionFactor.
+class SupernodalLlt : public Eigen::CholmodSupernodalLLT<SparseLower, Eigen::Lower> {
+ public:
+  const cholmod_factor& factor() const { return *m_cholmodFactor; }
+};
+
 struct CholeskyFactor::Impl {
-  Eigen::CholmodSupernodalLLT<SparseLower, Eigen::Lower> llt;
+  SupernodalLlt llt;
   bool analysed = false;
   bool nested_dissection = false;
 };
@@ -80,6 +86,103 @@ Eigen::VectorXd CholeskyFactor::solve(const Eigen::VectorXd& rhs) const {
 Eigen::MatrixXd CholeskyFactor::solve(const Eigen::MatrixXd& rhs) const {
   const std::unique_lock<std::mutex> turn = blas_turn();
   return impl_->llt.solve(rhs);
+}
+
+SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
+  const cholmod_factor& l = factor.impl_->llt.factor();
+  if (!l.is_super || !l.is_ll || l.xtype != CHOLMOD_REAL || l.itype != CHOLMOD_INT)
+    throw Error("SinglePrecisionFactor: a real supernodal LLᵀ factor with int indices expected");
+  const auto* super = static_cast<const int*>(l.super);
+  const auto* pi = static_cast<const int*>(l.pi);
+  const auto* px = static_cast<const int*>(l.px);
+  const auto* s = static_cast<const int*>(l.s);
+  const auto* x = static_cast<const double*>(l.x);
+  const auto* perm = static_cast<const int*>(l.Perm);
+  const std::size_t n = l.n;
+  permutation_.assign(perm, perm + n);
+  rows_.assign(s, s + pi[l.nsuper]);
+  std::size_t total = 0;
+  for (std::size_t k = 0; k < l.nsuper; ++k) {
+    Supernode node;
+    node.first_column = super[k];
+    node.columns = super[k + 1] - super[k];
+    node.row_start = static_cast<std::size_t>(pi[k]);
+    node.rows = pi[k + 1] - pi[k];
+    node.values = total;
+    total += static_cast<std::size_t>(node.rows) * node.columns;
+    widest_ = std::max(widest_, node.rows);
+    supernodes_.push_back(node);
+  }
+  values_.resize(total);
+  for (std::size_t k = 0; k < supernodes_.size(); ++k) {
+    const Supernode& node = supernodes_[k];
+    std::copy(x + px[k], x + px[k] + static_cast<std::size_t>(node.rows) * node.columns, values_.begin() + node.values);
+  }
+}
+
+namespace {
+
+// Σ a[r]·b[r] in 8 partial sums, so that the additions do not each wait on the last (the
+// compiler keeps a single sum's order, and so its latency).
+double dot(const float* a, const double* b, int n) {
+  std::array<double, 8> partial{};
+  int r = 0;
+  for (; r + 8 <= n; r += 8)
+    for (int k = 0; k < 8; ++k) partial[k] += static_cast<double>(a[r + k]) * b[r + k];
+  double sum = ((partial[0] + partial[4]) + (partial[1] + partial[5])) + ((partial[2] + partial[6]) + (partial[3] + partial[7]));
+  for (; r < n; ++r) sum += static_cast<double>(a[r]) * b[r];
+  return sum;
+}
+
+}  // namespace
+
+void SinglePrecisionFactor::solve(Eigen::MatrixXd& b) const {
+  const Eigen::Index n = static_cast<Eigen::Index>(permutation_.size()), count = b.cols();
+  permuted_.resize(n, count);
+  for (Eigen::Index k = 0; k < n; ++k) permuted_.row(k) = b.row(permutation_[static_cast<std::size_t>(k)]);
+  gathered_.resize(widest_, count);
+  // L y = P b, supernode by supernode: its own columns by forward substitution, then the rows
+  // below them, gathered by column and scattered back.
+  for (const Supernode& node : supernodes_) {
+    const float* block = values_.data() + node.values;
+    const int* rows = rows_.data() + node.row_start;
+    const int below = node.rows - node.columns;
+    for (Eigen::Index j = 0; j < count; ++j) {
+      double* y = permuted_.col(j).data();
+      double* own = y + node.first_column;
+      double* update = gathered_.col(j).data();
+      std::fill(update, update + below, 0.0);
+      for (int c = 0; c < node.columns; ++c) {
+        const float* column = block + static_cast<std::size_t>(c) * node.rows;
+        const double v = own[c] / column[c];
+        own[c] = v;
+        for (int r = c + 1; r < node.columns; ++r) own[r] -= static_cast<double>(column[r]) * v;
+        const float* lower = column + node.columns;
+        for (int r = 0; r < below; ++r) update[r] += static_cast<double>(lower[r]) * v;
+      }
+      for (int r = 0; r < below; ++r) y[rows[node.columns + r]] -= update[r];
+    }
+  }
+  // Lᵀ z = y, supernodes in reverse: the rows below first (already solved), then the own columns
+  // by back substitution.
+  for (auto node = supernodes_.rbegin(); node != supernodes_.rend(); ++node) {
+    const float* block = values_.data() + node->values;
+    const int* rows = rows_.data() + node->row_start;
+    const int below = node->rows - node->columns;
+    for (Eigen::Index j = 0; j < count; ++j) {
+      double* y = permuted_.col(j).data();
+      double* own = y + node->first_column;
+      double* solved = gathered_.col(j).data();
+      for (int r = 0; r < below; ++r) solved[r] = y[rows[node->columns + r]];
+      for (int c = node->columns - 1; c >= 0; --c) {
+        const float* column = block + static_cast<std::size_t>(c) * node->rows;
+        const double sum = dot(column + c + 1, own + c + 1, node->columns - c - 1) +
+                           dot(column + node->columns, solved, below);
+        own[c] = (own[c] - sum) / column[c];
+      }
+    }
+  }
+  for (Eigen::Index k = 0; k < n; ++k) b.row(permutation_[static_cast<std::size_t>(k)]) = permuted_.row(k);
 }
 
 template <typename Scalar, int V>
@@ -281,7 +384,9 @@ TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stenci
   // matrix definite without changing the correction elsewhere.
   const double ridge = 1e-9 * coarse.diagonal().cwiseAbs().maxCoeff();
   for (Eigen::Index i = 0; i < coarse.rows(); ++i) coarse.coeffRef(i, i) += ridge;
-  coarse_.factorize(coarse);
+  CholeskyFactor factor(CholeskyFactor::Ordering::kNestedDissection);
+  factor.factorize(coarse);
+  coarse_ = SinglePrecisionFactor(factor);
   // The symmetric cycle is positive definite for smoother weights below 2/λ, λ the largest
   // eigenvalue of S⁻¹A. A factor far below A somewhere (λ ≫ 1: dense pair couplings, a heavy
   // grey term) smooths badly even when damped to that bound; a larger diagonal shift brings it
@@ -371,7 +476,7 @@ void TwoLevelPreconditioner::coarse_correct(const double* residual, double* z) c
         }
       },
       1);
-  coarse_work_ = coarse_.solve(coarse_work_);
+  coarse_.solve(coarse_work_);
   // z += Π e, per pixel row.
   parallel_for(
       height_,

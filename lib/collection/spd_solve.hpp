@@ -38,8 +38,35 @@ class CholeskyFactor {
   Eigen::MatrixXd solve(const Eigen::MatrixXd& rhs) const;  // one right-hand side per column
 
  private:
+  friend class SinglePrecisionFactor;
   struct Impl;
   std::unique_ptr<Impl> impl_;
+};
+
+// A CholeskyFactor's supernodal L (L Lᵀ = P A Pᵀ) copied in single precision, for the many
+// solves of the two-level preconditioner's coarse grid. There CHOLMOD's own solve spent most of
+// its time in BLAS calls on blocks of three right-hand sides (2 photos at 640 px: 14% of the
+// run, 9.6% in dgemm); these loops take each supernode's rows as contiguous arrays, one per
+// right-hand side, and read half the bytes. Sums are in double precision.
+class SinglePrecisionFactor {
+ public:
+  SinglePrecisionFactor() = default;
+  explicit SinglePrecisionFactor(const CholeskyFactor& factor);
+  // Replaces each column of b by A⁻¹ times it. One solve at a time (the work buffers are shared).
+  void solve(Eigen::MatrixXd& b) const;
+
+ private:
+  struct Supernode {
+    int first_column = 0, columns = 0;  // L's columns first_column .. + columns
+    int rows = 0;                       // its rows in rows_, from row_start; its own columns first
+    std::size_t row_start = 0, values = 0;  // values: rows × columns, column-major
+  };
+  std::vector<Supernode> supernodes_;
+  std::vector<int> rows_;
+  LargeVector<float> values_;
+  std::vector<int> permutation_;  // row k of L is unknown permutation_[k]
+  int widest_ = 0;                // the most rows of a supernode
+  mutable Eigen::MatrixXd permuted_, gathered_;
 };
 
 // An incomplete Cholesky factor L Lᵀ ≈ A (Lin and Moré's, each column of L as long as A's, its
@@ -110,8 +137,9 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Spa
 // the matting Laplacian, anchored only by the small grey term). A' = B + C, without the
 // long-range pair couplings, which fill in the coarse factor (with them: 2.4x fewer CG
 // iterations on 3 facade photos at 640 px, but a 2.5x slower setup and no faster in all);
-// conjugate gradients resolve those. Everything but the coarse factor is in single precision. One application at a
-// time (work buffers are shared). (Factorising S separately on the two image halves, so that its
+// conjugate gradients resolve those. The matrices and factors are kept in single precision, the
+// vectors and sums in double (for the coarse factor this costs 3% more CG iterations, 2 photos
+// at 640 px). One application at a time (work buffers are shared). (Factorising S separately on the two image halves, so that its
 // triangular solves run on two threads, was measured and dropped: on the facade photos at
 // 640 px it took 2.5x the CG iterations, 4927 against 1528 for 3 photos.)
 class TwoLevelPreconditioner {
@@ -136,7 +164,7 @@ class TwoLevelPreconditioner {
   IncompleteFactor smoother_;
   // ω in z = ωS⁻¹r of both smoothing steps: 1, or less where S⁻¹A reaches far above 1.
   double smoother_weight_ = 1.0;
-  CholeskyFactor coarse_{CholeskyFactor::Ordering::kNestedDissection};
+  SinglePrecisionFactor coarse_;
   mutable std::vector<double> work_;
   mutable Eigen::MatrixXd coarse_work_;
 };

@@ -197,6 +197,46 @@ TEST(GridStencil, SparseLowerWithExtraEntriesIsTheSum) {
   }
 }
 
+// The preconditioner's coarse solve: the single-precision copy of a supernodal factor against
+// CHOLMOD's own double-precision solve, on a 2-D 4-unknown-per-node system like the coarse grid's.
+TEST(SinglePrecisionFactor, SolvesLikeCholmodToSinglePrecision) {
+  constexpr int kSide = 40, kUnknowns = 4;
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  // B Bᵀ-like couplings between the unknowns of neighbouring nodes, made definite by the diagonal.
+  const Eigen::Index n = kSide * kSide * kUnknowns;
+  std::vector<Eigen::Triplet<double>> triplets;
+  Eigen::VectorXd row_sum = Eigen::VectorXd::Zero(n);
+  for (int y = 0; y < kSide; ++y)
+    for (int x = 0; x < kSide; ++x)
+      for (int dy = 0; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+          if ((dy == 0 && dx < 0) || x + dx < 0 || x + dx >= kSide || y + dy >= kSide) continue;
+          for (int a = 0; a < kUnknowns; ++a)
+            for (int b = 0; b < kUnknowns; ++b) {
+              const Eigen::Index i = (x + y * kSide) * kUnknowns + a, j = (x + dx + (y + dy) * kSide) * kUnknowns + b;
+              if (j <= i) continue;
+              const double v = uniform(random);
+              triplets.emplace_back(j, i, v);
+              row_sum[i] += std::abs(v);
+              row_sum[j] += std::abs(v);
+            }
+        }
+  for (Eigen::Index i = 0; i < n; ++i) triplets.emplace_back(i, i, row_sum[i] + 0.1);
+  SparseLower lower(n, n);
+  lower.setFromTriplets(triplets.begin(), triplets.end());
+  CholeskyFactor factor(CholeskyFactor::Ordering::kNestedDissection);
+  factor.factorize(lower);
+  const SinglePrecisionFactor single(factor);
+  Eigen::MatrixXd b(n, 3);
+  for (Eigen::Index i = 0; i < b.size(); ++i) b.data()[i] = uniform(random);
+  const Eigen::MatrixXd expected = factor.solve(b);
+  Eigen::MatrixXd computed = b;
+  single.solve(computed);
+  for (int c = 0; c < 3; ++c)
+    EXPECT_LT((computed.col(c) - expected.col(c)).norm(), 1e-5 * expected.col(c).norm()) << "column " << c;
+}
+
 // The photos' threads factorise and solve at once. A BLAS that is not safe for concurrent calls
 // (single-threaded OpenBLAS) gave other results there, or no factor; ctest also runs this test
 // against each BLAS library it finds installed (tests/collection/CMakeLists.txt).
