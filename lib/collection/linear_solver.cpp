@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <mutex>
 #include <numeric>
 #include <string>
-#include <mutex>
 #include <utility>
 
 #include <dlfcn.h>

@@ -46,8 +46,8 @@ class CholeskyFactor {
 // A CholeskyFactor's supernodal L (L Lᵀ = P A Pᵀ) copied in single precision, for the many
 // solves of the two-level preconditioner's coarse grid. There CHOLMOD's own solve spent most of
 // its time in BLAS calls on blocks of three right-hand sides (2 photos at 640 px: 14% of the
-// run, 9.6% in dgemm); these loops take each supernode's rows as contiguous arrays, one per
-// right-hand side, and read half the bytes. Sums are in double precision.
+// run, 9.6% in dgemm; this solve: 5%); these loops take each supernode's rows as contiguous
+// arrays, one per right-hand side, and read half the bytes. Sums are in double precision.
 class SinglePrecisionFactor {
  public:
   SinglePrecisionFactor() = default;
@@ -139,9 +139,10 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Spa
 // iterations on 3 facade photos at 640 px, but a 2.5x slower setup and no faster in all);
 // conjugate gradients resolve those. The matrices and factors are kept in single precision, the
 // vectors and sums in double (for the coarse factor this costs 3% more CG iterations, 2 photos
-// at 640 px). One application at a time (work buffers are shared). (Factorising S separately on the two image halves, so that its
-// triangular solves run on two threads, was measured and dropped: on the facade photos at
-// 640 px it took 2.5x the CG iterations, 4927 against 1528 for 3 photos.)
+// at 640 px). One application at a time (work buffers are shared). (Factorising S separately
+// on the two image halves, so that its triangular solves run on two threads, was measured and
+// dropped: on the facade photos at 640 px it took 2.5x the CG iterations, 4927 against 1528 for
+// 3 photos.)
 class TwoLevelPreconditioner {
  public:
   TwoLevelPreconditioner(const GridStencil<double>& stencil, const SparseLower& coherence, const SparseLower& pairs,
