@@ -441,66 +441,93 @@ void TwoLevelPreconditioner::residual(const double* r, const double* z, double* 
 
 template <int K>
 void TwoLevelPreconditioner::coarse_correct(const double* residual, double* z) const {
-  // Πᵀ residual, gathered per row of nodes (each pixel row feeds the two node rows around it).
-  coarse_work_.setZero(4 * static_cast<Eigen::Index>(nodes_x_) * nodes_y_, K);
+  // Πᵀ residual in two passes: each pixel row into a row of nodes (the hat weights along x times
+  // the model (1, guide)), then those rows into the node rows around them (the weights along y).
+  // Each pixel's products are formed once, not once per node row it feeds.
   const double step = 1.0 / spacing_;
+  const std::size_t row_size = static_cast<std::size_t>(nodes_x_) * 4 * K;  // per node, channel, model term
+  row_work_.resize(static_cast<std::size_t>(height_) * row_size);
+  parallel_for(
+      height_,
+      [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t y = first; y < last; ++y) {
+          double* row = row_work_.data() + static_cast<std::size_t>(y) * row_size;
+          std::fill(row, row + row_size, 0.0);
+          for (int x = 0; x < width_; ++x) {
+            const int i = x / spacing_;
+            const double fx = (x - i * spacing_) * step;
+            const std::int64_t pixel = x + y * width_;
+            const float* colour = guide_.data() + pixel * 3;
+            const double* res = residual + pixel * K;
+            for (int side = 0; side < 2; ++side) {
+              const double w = side == 0 ? 1.0 - fx : fx;
+              if (w == 0.0) continue;  // also keeps the node past the last one out
+              double* e = row + static_cast<std::size_t>(i + side) * 4 * K;
+              for (int k = 0; k < K; ++k) {
+                const double wr = w * res[k];
+                e[4 * k] += wr;
+                for (int c = 0; c < 3; ++c) e[4 * k + 1 + c] += wr * colour[c];
+              }
+            }
+          }
+        }
+      },
+      16);
+  coarse_work_.resize(4 * static_cast<Eigen::Index>(nodes_x_) * nodes_y_, K);
   parallel_for(
       nodes_y_,
       [&](std::int64_t first, std::int64_t last) {
         for (std::int64_t nj = first; nj < last; ++nj) {
+          for (int k = 0; k < K; ++k)
+            coarse_work_.col(k).segment(4 * nj * nodes_x_, 4 * static_cast<Eigen::Index>(nodes_x_)).setZero();
           const int y0 = std::max<int>(0, static_cast<int>(nj - 1) * spacing_ + 1);
           const int y1 = std::min<int>(height_, static_cast<int>(nj + 1) * spacing_);
           for (int y = y0; y < y1; ++y) {
             const int j = y / spacing_;
             const double fy = (y - j * spacing_) * step;
             const double wy = j == nj ? 1.0 - fy : fy;
-            const int node_row = static_cast<int>(nj) * nodes_x_;
-            for (int x = 0; x < width_; ++x) {
-              const int i = x / spacing_;
-              const double fx = (x - i * spacing_) * step;
-              const std::int64_t pixel = x + static_cast<std::int64_t>(y) * width_;
-              const float* colour = guide_.data() + pixel * 3;
-              const double* res = residual + pixel * K;
-              for (int side = 0; side < 2; ++side) {
-                const double w = wy * (side == 0 ? 1.0 - fx : fx);
-                if (w == 0.0) continue;
-                for (int k = 0; k < K; ++k) {
-                  const double wr = w * res[k];
-                  double* e = coarse_work_.col(k).data() + 4 * (node_row + i + side);
-                  e[0] += wr;
-                  for (int c = 0; c < 3; ++c) e[1 + c] += wr * colour[c];
-                }
+            if (wy == 0.0) continue;
+            const double* row = row_work_.data() + static_cast<std::size_t>(y) * row_size;
+            for (int i = 0; i < nodes_x_; ++i)
+              for (int k = 0; k < K; ++k) {
+                double* e = coarse_work_.col(k).data() + 4 * (nj * nodes_x_ + i);
+                const double* h = row + (static_cast<std::size_t>(i) * K + k) * 4;
+                for (int m = 0; m < 4; ++m) e[m] += wy * h[m];
               }
-            }
           }
         }
       },
       1);
   coarse_.solve(coarse_work_);
-  // z += Π e, per pixel row.
+  // z += Π e, per pixel row: the two node rows around it blended first (the weights along y),
+  // then each pixel from the two nodes around it along the row.
   parallel_for(
       height_,
       [&](std::int64_t first, std::int64_t last) {
+        std::vector<double> row(row_size);
         for (std::int64_t y = first; y < last; ++y) {
           const int j = static_cast<int>(y) / spacing_;
           const double fy = (static_cast<int>(y) - j * spacing_) * step;
+          for (int i = 0; i < nodes_x_; ++i)
+            for (int k = 0; k < K; ++k) {
+              const double* below = coarse_work_.col(k).data() + 4 * (i + j * nodes_x_);
+              double* blended = row.data() + (static_cast<std::size_t>(i) * K + k) * 4;
+              for (int m = 0; m < 4; ++m) blended[m] = (1.0 - fy) * below[m];
+              if (fy == 0.0) continue;  // the next node row may not exist
+              const double* above = below + 4 * nodes_x_;
+              for (int m = 0; m < 4; ++m) blended[m] += fy * above[m];
+            }
           for (int x = 0; x < width_; ++x) {
             const int i = x / spacing_;
             const double fx = (x - i * spacing_) * step;
             const std::int64_t pixel = x + y * width_;
             const float* colour = guide_.data() + pixel * 3;
-            const std::array<std::pair<int, double>, 4> nodes{{{i + j * nodes_x_, (1 - fx) * (1 - fy)},
-                                                               {i + 1 + j * nodes_x_, fx * (1 - fy)},
-                                                               {i + (j + 1) * nodes_x_, (1 - fx) * fy},
-                                                               {i + 1 + (j + 1) * nodes_x_, fx * fy}}};
             for (int k = 0; k < K; ++k) {
-              double sum = 0.0;
-              for (const auto& [node, w] : nodes) {
-                if (w == 0.0) continue;
-                const double* e = coarse_work_.col(k).data() + 4 * node;
-                sum += w * (e[0] + colour[0] * e[1] + colour[1] * e[2] + colour[2] * e[3]);
-              }
-              z[pixel * K + k] += sum;
+              const auto model = [&](int node) {
+                const double* e = row.data() + (static_cast<std::size_t>(node) * K + k) * 4;
+                return e[0] + colour[0] * e[1] + colour[1] * e[2] + colour[2] * e[3];
+              };
+              z[pixel * K + k] += (1.0 - fx) * model(i) + (fx == 0.0 ? 0.0 : fx * model(i + 1));
             }
           }
         }

@@ -168,6 +168,7 @@ class TwoLevelPreconditioner {
   SinglePrecisionFactor coarse_;
   mutable std::vector<double> work_;
   mutable Eigen::MatrixXd coarse_work_;
+  mutable std::vector<double> row_work_;  // the restriction's pixel rows, summed into rows of nodes
 };
 
 // Applies a linear operator to n·K interleaved values: out = Op(in).
