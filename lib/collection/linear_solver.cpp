@@ -83,10 +83,6 @@ Eigen::VectorXd CholeskyFactor::solve(const Eigen::VectorXd& rhs) const {
   const std::unique_lock<std::mutex> turn = blas_turn();
   return impl_->llt.solve(rhs);
 }
-Eigen::MatrixXd CholeskyFactor::solve(const Eigen::MatrixXd& rhs) const {
-  const std::unique_lock<std::mutex> turn = blas_turn();
-  return impl_->llt.solve(rhs);
-}
 
 SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
   const cholmod_factor& l = factor.impl_->llt.factor();

@@ -35,7 +35,6 @@ class CholeskyFactor {
 
   void factorize(const SparseLower& lower);
   Eigen::VectorXd solve(const Eigen::VectorXd& rhs) const;
-  Eigen::MatrixXd solve(const Eigen::MatrixXd& rhs) const;  // one right-hand side per column
 
  private:
   friend class SinglePrecisionFactor;

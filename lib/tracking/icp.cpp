@@ -56,9 +56,9 @@ struct Pass {
   int level;
   const Model& model;
   const Thresholds& limits;
-  Eigen::Matrix3f rotation;  // source camera to world, and to the model camera
+  Eigen::Matrix3f rotation;  // world from source camera
   Eigen::Vector3f translation;
-  Eigen::Matrix3f model_rotation;
+  Eigen::Matrix3f model_rotation;  // model camera from source camera
   Eigen::Vector3f model_translation;
   bool normal_equations;
   ImageU8* mask;

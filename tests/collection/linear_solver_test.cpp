@@ -230,7 +230,8 @@ TEST(SinglePrecisionFactor, SolvesLikeCholmodToSinglePrecision) {
   const SinglePrecisionFactor single(factor);
   Eigen::MatrixXd b(n, 3);
   for (Eigen::Index i = 0; i < b.size(); ++i) b.data()[i] = uniform(random);
-  const Eigen::MatrixXd expected = factor.solve(b);
+  Eigen::MatrixXd expected(n, 3);
+  for (int c = 0; c < 3; ++c) expected.col(c) = factor.solve(Eigen::VectorXd(b.col(c)));
   Eigen::MatrixXd computed = b;
   single.solve(computed);
   for (int c = 0; c < 3; ++c)
