@@ -6,7 +6,7 @@
 //                    [--threads 2] [--footprint R] [--encoding srgb|gamma2.2] [--out DIR]
 //                    [--solver auto|cholmod|cg] [--compare-solvers 0|1]
 //                    [--cg-tolerance 1e-5] [--sweep-cg-tolerance 1e-3] [--coarse-spacing 8]
-//                    [--baselines 0|1] [--grey-target single-image|luminance] [--grey-weight 1e-3]
+//                    [--baselines 0|1] [--grey-target single-image|luminance|truth] [--grey-weight 1e-3]
 //                    [--pair-inlier-exponent 4] [--dense-truth STRIDE]
 //
 // facade: ../shared/data/synth-facade (path-traced, real-COLMAP sparse model in sparse/0); the
@@ -24,7 +24,9 @@
 // --cg-tolerance, --sweep-cg-tolerance, --coarse-spacing: LinearSolverOptions of the collection method, to measure
 //   their effect; --baselines 0 leaves out the single-image solver and Color Retinex rows.
 // --grey-target, --grey-weight, --pair-inlier-exponent: IlluminationOptions::grey_target,
-//   grayscale_weight and pair_inlier_exponent.
+//   grayscale_weight and pair_inlier_exponent. --grey-target truth gives each decomposed photo
+//   its true shading as the shading prior (GreyTarget::kShadingPrior): what a perfect
+//   single-image prior would bring.
 // --dense-truth STRIDE (facade): instead of the COLMAP model, the true cameras (sparse_gt) and
 //   dense points from the rendered depth maps, every STRIDE px (what a perfect dense
 //   reconstruction would give; loaded as fused.ply + .vis through LoadOptions::dense_points).
@@ -82,6 +84,14 @@ ImageF mask_of(const ImageF& albedo) {
     mask.data()[i] = a[0] + a[1] + a[2] > 0.0f ? 1.0f : 0.0f;
   }
   return mask;
+}
+
+// A ground-truth layer (albedo/ or shading/) of a photo, at the photo's working geometry.
+ImageF truth_layer(const fs::path& folder, const io::ColmapModel& model, const collection::CollectionPhoto& photo,
+                   const std::string& layer) {
+  return collection::to_working_geometry(
+      io::read_rgb(folder / layer / (fs::path(photo.name).stem().string() + ".exr")),
+      model.cameras.at(model.images.at(photo.image_id).camera_id), photo);
 }
 
 std::string load_average() {
@@ -273,8 +283,11 @@ int main(int argc, char** argv) {
   options.illumination.footprint_radius = std::stoi(args["--footprint"]);
   options.illumination.grayscale_weight = std::stod(args["--grey-weight"]);
   options.illumination.pair_inlier_exponent = std::stod(args["--pair-inlier-exponent"]);
-  options.illumination.grey_target =
-      args["--grey-target"] == "luminance" ? collection::GreyTarget::kLuminance : collection::GreyTarget::kSingleImage;
+  const std::map<std::string, collection::GreyTarget> grey_targets = {
+      {"single-image", collection::GreyTarget::kSingleImage},
+      {"luminance", collection::GreyTarget::kLuminance},
+      {"truth", collection::GreyTarget::kShadingPrior}};
+  options.illumination.grey_target = grey_targets.at(args["--grey-target"]);
   const std::map<std::string, collection::LinearSolverKind> kinds = {
       {"auto", collection::LinearSolverKind::kAuto},
       {"cholmod", collection::LinearSolverKind::kCholmod},
@@ -293,7 +306,18 @@ int main(int argc, char** argv) {
     fs::create_directories(dense);
     load.dense_points = write_dense_truth(folder, model, std::stoi(args["--dense-truth"]), dense / "fused.ply");
   }
-  const collection::PhotoCollection photos = collection::load_photo_collection(model, folder / "images", load);
+  collection::PhotoCollection photos = collection::load_photo_collection(model, folder / "images", load);
+  if (options.illumination.grey_target == collection::GreyTarget::kShadingPrior)
+    for (const int k : photos.decomposed) {
+      ImageF shading = truth_layer(folder, model, photos.photos[k], "shading");
+      // The sky has no true shading: the luminance, as the paper's target, keeps it defined.
+      for (std::size_t i = 0; i < shading.pixel_count(); ++i) {
+        float* s = shading.data() + 3 * i;
+        const float* r = photos.photos[k].radiance.data() + 3 * i;
+        if (s[0] + s[1] + s[2] <= 0.0f) s[0] = s[1] = s[2] = (r[0] + r[1] + r[2]) / 3.0f;
+      }
+      photos.photos[k].shading_prior = std::move(shading);
+    }
   const double load_seconds = seconds_since(begin);
   std::string stage_now;
   const collection::CoherentResult result = collection::decompose_collection(
@@ -305,20 +329,11 @@ int main(int argc, char** argv) {
   const double end_to_end = seconds_since(begin);
   std::printf("load average after: %s\n", load_average().c_str());
 
-  // Ground truth at the working geometry: the camera's distortion removed as for the photos.
   std::vector<ImageF> truth_albedo, truth_shading, masks, radiance;
   for (const int k : photos.decomposed) {
     const collection::CollectionPhoto& photo = photos.photos[k];
-    const std::string stem = fs::path(photo.name).stem().string();
-    const io::ColmapCamera& camera = model.cameras.at(model.images.at(photo.image_id).camera_id);
-    ImageF albedo = io::read_rgb(folder / "albedo" / (stem + ".exr"));
-    ImageF shading = io::read_rgb(folder / "shading" / (stem + ".exr"));
-    if (camera.has_distortion()) {
-      albedo = collection::undistort(albedo, camera);
-      shading = collection::undistort(shading, camera);
-    }
-    truth_albedo.push_back(resize_area(albedo, photo.camera.width, photo.camera.height));
-    truth_shading.push_back(resize_area(shading, photo.camera.width, photo.camera.height));
+    truth_albedo.push_back(truth_layer(folder, model, photo, "albedo"));
+    truth_shading.push_back(truth_layer(folder, model, photo, "shading"));
     masks.push_back(mask_of(truth_albedo.back()));
     radiance.push_back(photo.radiance);
   }

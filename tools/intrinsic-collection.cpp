@@ -1,5 +1,6 @@
 // intrinsic-collection: coherent intrinsic images of the photos of a COLMAP reconstruction
 // (Laffont et al. 2012), and lighting transfer between its photos.
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +22,8 @@
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/io/atomic_file.hpp"
+#include "intrinsic/io/colmap.hpp"
+#include "intrinsic/io/image_io.hpp"
 #include "intrinsic/io/layers.hpp"
 
 namespace fs = std::filesystem;
@@ -30,7 +33,7 @@ using json = nlohmann::ordered_json;
 namespace {
 
 struct Settings {
-  fs::path model, images, output, dense;
+  fs::path model, images, output, dense, shading_prior;
   std::string decompose = "all";
   std::string solver = "auto";
   std::string grey_target = "single-image";
@@ -77,6 +80,21 @@ class StageProgress {
   std::unique_ptr<tools::Progress> bar_;
 };
 
+// The photo's prior from DIR/<photo stem>.exr: the shading.* channels of a layers file (as
+// intrinsic-image writes), or else the image itself (grey or RGB, linear), at the photo file's size.
+void attach_shading_prior(const fs::path& folder, const io::ColmapModel& model, collection::CollectionPhoto& photo) {
+  const fs::path file = folder / (fs::path(photo.name).stem().string() + ".exr");
+  const io::ImageInfo info = io::read_image_info(file);
+  const bool layers = std::find(info.channel_names.begin(), info.channel_names.end(), "shading.R") != info.channel_names.end();
+  const ImageF shading = layers ? io::read_layers(file).shading : io::read_rgb(file);
+  const io::ColmapCamera& camera = model.cameras.at(model.images.at(photo.image_id).camera_id);
+  if (shading.width() != camera.width || shading.height() != camera.height)
+    throw InvalidArgument("--shading-prior: " + file.string() + " is " + std::to_string(shading.width()) + "x" +
+                          std::to_string(shading.height()) + " but the photo is " + std::to_string(camera.width) + "x" +
+                          std::to_string(camera.height));
+  photo.shading_prior = collection::to_working_geometry(shading, camera, photo);
+}
+
 collection::PhotoCollection load(Settings& settings, const std::vector<std::string>& decompose,
                                  collection::LoadSummary& summary) {
   settings.load.encoding = settings.srgb ? ColorEncoding::kSrgb : ColorEncoding::kGamma22;
@@ -88,26 +106,36 @@ collection::PhotoCollection load(Settings& settings, const std::vector<std::stri
       {"cholmod", collection::LinearSolverKind::kCholmod},
       {"cg", collection::LinearSolverKind::kConjugateGradient}};
   settings.options.illumination.linear_solver.kind = kinds.at(settings.solver);
-  settings.options.illumination.grey_target = settings.grey_target == "luminance"
-                                                  ? collection::GreyTarget::kLuminance
-                                                  : collection::GreyTarget::kSingleImage;
+  if (!settings.shading_prior.empty()) settings.grey_target = "shading-prior";
+  const std::map<std::string, collection::GreyTarget> grey_targets = {
+      {"single-image", collection::GreyTarget::kSingleImage},
+      {"luminance", collection::GreyTarget::kLuminance},
+      {"shading-prior", collection::GreyTarget::kShadingPrior}};
+  settings.options.illumination.grey_target = grey_targets.at(settings.grey_target);
   std::cerr << "loading " << settings.model.string() << " and " << settings.images.string() << "\n";
-  return collection::load_photo_collection(settings.model, settings.images, settings.load, &summary);
+  const io::ColmapModel model = io::read_colmap_model(settings.model);
+  collection::PhotoCollection photos = collection::load_photo_collection(model, settings.images, settings.load, &summary);
+  if (!settings.shading_prior.empty())
+    for (const int k : photos.decomposed) attach_shading_prior(settings.shading_prior, model, photos.photos[k]);
+  return photos;
 }
 
 std::map<std::string, std::string> metadata(const Settings& settings, const std::string& photo) {
-  return {{"method", "coherent intrinsic images (Laffont et al. 2012)"},
-          {"photo", photo},
-          {"model", settings.model.string()},
-          {"max_size", std::to_string(settings.load.max_size)},
-          {"encoding", settings.srgb ? "srgb" : "gamma2.2"},
-          {"ambient_occlusion", settings.options.ambient_occlusion ? "on" : "off"},
-          {"sweeps", std::to_string(settings.options.illumination.sweeps)},
-          {"grey_target", settings.grey_target},
-          {"pair_inlier_exponent", (std::ostringstream() << settings.options.illumination.pair_inlier_exponent).str()},
-          {"illumination_normalisation", settings.grey_target == "luminance"
-                                             ? "scale set by the eq. 12 grey term (illumination ~ mean of RGB)"
-                                             : "scale set by the eq. 12 grey term (median grey reflectance ~ 1)"}};
+  std::map<std::string, std::string> meta = {
+      {"method", "coherent intrinsic images (Laffont et al. 2012)"},
+      {"photo", photo},
+      {"model", settings.model.string()},
+      {"max_size", std::to_string(settings.load.max_size)},
+      {"encoding", settings.srgb ? "srgb" : "gamma2.2"},
+      {"ambient_occlusion", settings.options.ambient_occlusion ? "on" : "off"},
+      {"sweeps", std::to_string(settings.options.illumination.sweeps)},
+      {"grey_target", settings.grey_target},
+      {"pair_inlier_exponent", (std::ostringstream() << settings.options.illumination.pair_inlier_exponent).str()},
+      {"illumination_normalisation", settings.grey_target == "luminance"
+                                         ? "scale set by the eq. 12 grey term (illumination ~ mean of RGB)"
+                                         : "scale set by the eq. 12 grey term (median grey reflectance ~ 1)"}};
+  if (!settings.shading_prior.empty()) meta["shading_prior"] = settings.shading_prior.string();
+  return meta;
 }
 
 void write_layers(const fs::path& exr, const ImageF& input, const ImageF& albedo, const ImageF& shading,
@@ -257,6 +285,11 @@ void add_common_options(CLI::App& app, Settings& s) {
                  "single-image solver's shading of the photo) or luminance (the paper's: the mean of RGB, which\n"
                  "leaves the albedo only chromaticity wherever no 3D point constrains it)")
       ->capture_default_str()->check(CLI::IsMember({"single-image", "luminance"}));
+  app.add_option("--shading-prior", s.shading_prior,
+                 "Folder of another method's shading of the photos, DIR/<photo stem>.exr at the photo's size (a\n"
+                 "layers EXR such as intrinsic-image writes, or a grey or RGB linear EXR): the grey term's target\n"
+                 "instead of the single-image solver's shading")
+      ->check(CLI::ExistingDirectory)->excludes("--grey-target");
   app.add_option("--pair-inlier-exponent", s.options.illumination.pair_inlier_exponent,
                  "Each pair's term is weighted by its inlier fraction (its photos that agree with the median\n"
                  "ratio) to this power; 0 gives the paper's uniform weights")

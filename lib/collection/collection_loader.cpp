@@ -42,6 +42,13 @@ float sample_bilinear(const ImageF& image, float x, float y, int c) {
   return (1 - fy) * ((1 - fx) * at(x0, y0) + fx * at(x0 + 1, y0)) + fy * ((1 - fx) * at(x0, y0 + 1) + fx * at(x0 + 1, y0 + 1));
 }
 
+// Undistorted (when the camera has distortion), then area-resized to width x height.
+ImageF resample_to_working(ImageF pixels, const io::ColmapCamera& camera, int width, int height) {
+  if (camera.has_distortion()) pixels = undistort(pixels, camera);
+  if (pixels.width() != width || pixels.height() != height) pixels = resize_area(pixels, width, height);
+  return pixels;
+}
+
 CollectionPhoto load_photo(const io::ColmapModel& model, const io::ColmapImage& image, const std::filesystem::path& file,
                            const LoadOptions& options, bool& undistorted) {
   const io::ColmapCamera& camera = model.cameras.at(image.camera_id);
@@ -51,16 +58,12 @@ CollectionPhoto load_photo(const io::ColmapModel& model, const io::ColmapImage& 
     throw InvalidArgument(file.string() + " is " + std::to_string(pixels.width()) + "x" + std::to_string(pixels.height()) +
                           " but its camera " + std::to_string(camera.id) + " is " + std::to_string(camera.width) + "x" +
                           std::to_string(camera.height));
-  if (camera.has_distortion()) {
-    pixels = undistort(pixels, camera);
-    undistorted = true;
-  }
+  undistorted = undistorted || camera.has_distortion();
   PinholeCamera pinhole = camera.pinhole();
   const double scale = std::min(1.0, static_cast<double>(options.max_size) / std::max(camera.width, camera.height));
   if (scale < 1.0) {
     const int width = std::max(1, static_cast<int>(std::lround(camera.width * scale)));
     const int height = std::max(1, static_cast<int>(std::lround(camera.height * scale)));
-    pixels = resize_area(pixels, width, height);
     pinhole = pinhole.resized(width, height);
   }
   CollectionPhoto photo;
@@ -68,11 +71,19 @@ CollectionPhoto load_photo(const io::ColmapModel& model, const io::ColmapImage& 
   photo.name = image.name;
   photo.camera = pinhole;
   photo.world_from_camera = image.world_from_camera();
-  photo.radiance = std::move(pixels);
+  photo.radiance = resample_to_working(std::move(pixels), camera, pinhole.width, pinhole.height);
   return photo;
 }
 
 }  // namespace
+
+ImageF to_working_geometry(const ImageF& image, const io::ColmapCamera& camera, const CollectionPhoto& photo) {
+  if (image.width() != camera.width || image.height() != camera.height)
+    throw InvalidArgument(photo.name + ": an image of " + std::to_string(image.width()) + "x" +
+                          std::to_string(image.height()) + " for camera " + std::to_string(camera.id) + " of " +
+                          std::to_string(camera.width) + "x" + std::to_string(camera.height));
+  return resample_to_working(image, camera, photo.camera.width, photo.camera.height);
+}
 
 ImageF undistort(const ImageF& image, const io::ColmapCamera& camera) {
   const PinholeCamera pinhole = camera.pinhole();

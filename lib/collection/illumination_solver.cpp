@@ -93,7 +93,7 @@ IlluminationResult solve_illumination(const PhotoCollection& collection, std::sp
       static_cast<std::int64_t>(images),
       [&](std::int64_t first, std::int64_t last) {
         for (std::int64_t k = first; k < last; ++k)
-          systems[k] = std::make_unique<detail::ImageSystem>(collection.photos[collection.decomposed[k]].radiance,
+          systems[k] = std::make_unique<detail::ImageSystem>(collection.photos[collection.decomposed[k]],
                                                              static_cast<int>(k), terms, options);
       },
       1);
@@ -144,7 +144,7 @@ double illumination_energy(const PhotoCollection& collection, std::span<const in
   for (std::size_t k = 0; k < illumination.size(); ++k) {
     const ImageF& radiance = collection.photos[collection.decomposed[k]].radiance;
     const detail::SparseLower base = detail::base_matrix(radiance, options);
-    const Eigen::VectorXd grey = detail::grey_target(radiance, options.grey_target);
+    const Eigen::VectorXd grey = detail::grey_target(collection.photos[collection.decomposed[k]], options.grey_target);
     for (int c = 0; c < 3; ++c) {
       const Eigen::VectorXd s = detail::channel_vector(illumination[k], c);
       Eigen::VectorXd y;
@@ -173,7 +173,7 @@ std::vector<ImageF> solve_illumination_jointly(const PhotoCollection& collection
   for (std::size_t k = 0; k < images; ++k) {
     const ImageF& radiance = collection.photos[collection.decomposed[k]].radiance;
     bases[k] = detail::base_matrix(radiance, options);
-    greys[k] = detail::grey_target(radiance, options.grey_target);
+    greys[k] = detail::grey_target(collection.photos[collection.decomposed[k]], options.grey_target);
     illumination[k] = ImageF(radiance.width(), radiance.height(), 3);
   }
   for (int c = 0; c < 3; ++c) {

@@ -109,7 +109,8 @@ GridStencil<double> base_stencil(const ImageF& radiance, const IlluminationOptio
   return base;
 }
 
-Eigen::VectorXd grey_target(const ImageF& radiance, GreyTarget target) {
+Eigen::VectorXd grey_target(const CollectionPhoto& photo, GreyTarget target) {
+  const ImageF& radiance = photo.radiance;
   const Eigen::Index n = static_cast<Eigen::Index>(radiance.pixel_count());
   Eigen::VectorXd luminance(n);
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -118,14 +119,23 @@ Eigen::VectorXd grey_target(const ImageF& radiance, GreyTarget target) {
   }
   if (target == GreyTarget::kLuminance) return luminance;
 
-  solver::IntrinsicProblem problem;
-  problem.image = radiance;
-  const ImageF shading = solver::decompose(problem).shading;
+  ImageF shading;
+  if (target == GreyTarget::kSingleImage) {
+    solver::IntrinsicProblem problem;
+    problem.image = radiance;
+    shading = solver::decompose(problem).shading;
+  } else {
+    require(!photo.shading_prior.empty(),
+            "GreyTarget::kShadingPrior: photo " + photo.name + " has no shading prior");
+    shading = photo.shading_prior;
+  }
+  const int channels = shading.channels();
   Eigen::VectorXd grey(n);
   std::vector<double> reflectance;
   reflectance.reserve(static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) {
-    grey[i] = shading.data()[i];
+    const float* s = shading.data() + i * channels;
+    grey[i] = channels == 1 ? s[0] : (static_cast<double>(s[0]) + s[1] + s[2]) / 3.0;
     if (luminance[i] > 0.0 && grey[i] > 0.0) reflectance.push_back(luminance[i] / grey[i]);
   }
   if (reflectance.empty()) return luminance;  // a black photo: nothing to scale by
@@ -197,15 +207,17 @@ void set_interleaved(ImageF& image, const Eigen::VectorXd& values) {
 
 }  // namespace
 
-ImageSystem::ImageSystem(const ImageF& radiance, int slot, const CollectionTerms& terms, const IlluminationOptions& options)
+ImageSystem::ImageSystem(const CollectionPhoto& photo, int slot, const CollectionTerms& terms,
+                         const IlluminationOptions& options)
     : terms_(terms),
       options_(options),
       slot_(slot),
-      width_(radiance.width()),
-      height_(radiance.height()),
-      direct_(options.linear_solver.direct(radiance.pixel_count())),
-      base_(base_stencil(radiance, options)),
-      grey_(grey_target(radiance, options.grey_target)) {
+      width_(photo.radiance.width()),
+      height_(photo.radiance.height()),
+      direct_(options.linear_solver.direct(photo.radiance.pixel_count())),
+      base_(base_stencil(photo.radiance, options)),
+      grey_(grey_target(photo, options.grey_target)) {
+  const ImageF& radiance = photo.radiance;
   const Eigen::Index n = static_cast<Eigen::Index>(radiance.pixel_count());
   const std::vector<Footprint>& footprints = terms.footprints[slot];
   std::vector<Eigen::Triplet<double>> triplets;

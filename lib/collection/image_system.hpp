@@ -55,7 +55,8 @@ SparseLower base_matrix(const ImageF& radiance, const IlluminationOptions& optio
 // The same as a stencil.
 GridStencil<double> base_stencil(const ImageF& radiance, const IlluminationOptions& options);
 // The eq. 12 target G per pixel (see GreyTarget).
-Eigen::VectorXd grey_target(const ImageF& radiance, GreyTarget target);
+// Throws InvalidArgument for kShadingPrior when the photo has no prior.
+Eigen::VectorXd grey_target(const CollectionPhoto& photo, GreyTarget target);
 // Adds w_pair · eq. 8 of channel c as lower-triangle triplets, pixel indices shifted by `offset`.
 void add_pair_triplets(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, int channel,
                        double weight, std::vector<Eigen::Triplet<double>>& triplets, Eigen::Index offset = 0);
@@ -77,7 +78,7 @@ double coherence_energy(const CollectionTerms& terms, std::span<const ImageF> il
 // spd_solve.hpp), so that the shared matrix and preconditioner are read once for all three.
 class ImageSystem {
  public:
-  ImageSystem(const ImageF& radiance, int slot, const CollectionTerms& terms, const IlluminationOptions& options);
+  ImageSystem(const CollectionPhoto& photo, int slot, const CollectionTerms& terms, const IlluminationOptions& options);
   ~ImageSystem();
   ImageSystem(const ImageSystem&) = delete;
   ImageSystem& operator=(const ImageSystem&) = delete;

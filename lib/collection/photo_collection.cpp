@@ -27,6 +27,12 @@ void validate_photo(const CollectionPhoto& photo, std::size_t index) {
   require(photo.radiance.channels() == 3, what + ": radiance must have 3 channels");
   require(photo.radiance.same_size(photo.camera.width, photo.camera.height),
           what + ": radiance size differs from its camera's");
+  if (!photo.shading_prior.empty()) {
+    require(photo.shading_prior.channels() == 1 || photo.shading_prior.channels() == 3,
+            what + ": shading prior must have 1 or 3 channels");
+    require(photo.shading_prior.same_size(photo.camera.width, photo.camera.height),
+            what + ": shading prior size differs from its camera's");
+  }
 }
 
 }  // namespace

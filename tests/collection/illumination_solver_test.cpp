@@ -218,6 +218,53 @@ TEST(IlluminationSolver, TheSingleImageGreyTargetKeepsTheAlbedoOfUnconstrainedPi
   EXPECT_LT(error_single_image, 0.5 * error_luminance) << error_single_image << " vs " << error_luminance;
 }
 
+TEST(IlluminationSolver, AShadingPriorDecidesTheUnconstrainedPixels) {
+  // The sparse points of the test above. With each photo's true illumination as its prior the
+  // albedo is close to the truth; with the truth times a horizontal ramp of e^0.6 across the
+  // image, the pixels no pair reaches take the ramp into their albedo. The ramp's log has a
+  // variance of 0.6^2 / 12 = 0.03 over the image, the error measure's units.
+  CollectionSpec spec;
+  spec.width = 64;
+  spec.height = 48;
+  spec.focal = 54.0f;
+  spec.point_spacing = 1.5;
+  test::RenderedCollection rendered = render_collection(spec);
+  auto solve_with_priors = [&](float ramp) {
+    for (std::size_t k = 0; k < rendered.photos.size(); ++k) {
+      ImageF prior = rendered.true_illumination[k];
+      for (int y = 0; y < prior.height(); ++y)
+        for (int x = 0; x < prior.width(); ++x)
+          for (int c = 0; c < prior.channels(); ++c)
+            prior(x, y, c) *= std::exp(ramp * static_cast<float>(x) / static_cast<float>(prior.width()));
+      rendered.photos[k].shading_prior = prior;
+    }
+    Problem problem{rendered.collection({0, 2, 5}), {}, {}};
+    problem.points = resample_points(problem.collection).selected;
+    const auto normals = estimate_normals(problem.collection);
+    const auto pairs = sample_candidate_pairs(problem.collection.points, normals, problem.points);
+    problem.ratios = estimate_reflectance_ratios(problem.collection, pairs.pairs).reliable;
+    EXPECT_FALSE(problem.ratios.empty());
+    IlluminationOptions options;
+    options.grey_target = GreyTarget::kShadingPrior;
+    return solved_reflectance_error(rendered, problem, options);
+  };
+  const double error_truth = solve_with_priors(0.0f);
+  const double error_ramp = solve_with_priors(0.6f);
+  EXPECT_LT(error_truth, 2e-3);
+  EXPECT_GT(error_ramp, 0.5 * 0.03) << error_ramp << " vs " << error_truth;
+}
+
+TEST(IlluminationSolver, AMissingOrMisshapenShadingPriorIsAnError) {
+  const CollectionSpec spec = tiny_spec();
+  test::RenderedCollection rendered = render_collection(spec);
+  Problem problem = make_problem(spec, {0, 2});
+  IlluminationOptions prior;
+  prior.grey_target = GreyTarget::kShadingPrior;
+  EXPECT_THROW(solve_illumination(problem.collection, problem.points, problem.ratios, prior), InvalidArgument);
+  rendered.photos[0].shading_prior = ImageF(spec.width - 1, spec.height, 1, 1.0f);
+  EXPECT_THROW(rendered.collection({0, 2}), InvalidArgument);
+}
+
 TEST(IlluminationSolver, PairsWhosePhotosDisagreePullLess) {
   // Every third reliable pair gets a wrong ratio (off by a factor e^0.7) and the inlier fraction
   // of a pair that only just passed the reliability test (half its photos near the median). The

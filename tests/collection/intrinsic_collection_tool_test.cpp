@@ -1,6 +1,7 @@
 // End-to-end runs of the intrinsic-collection tool on a collection the test writes.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -108,6 +109,68 @@ TEST(IntrinsicCollectionTool, ChoosesTheGreyTarget) {
   EXPECT_NE(err.find("--grey-target"), std::string::npos) << err;
   EXPECT_NE(run(dir, base + " -o " + (dir / "bad").string() + " --pair-inlier-exponent -1", &err), 0);
   EXPECT_NE(err.find("--pair-inlier-exponent"), std::string::npos) << err;
+}
+
+TEST(IntrinsicCollectionTool, TakesAnotherMethodsShadingAsThePrior) {
+  // photo_2's true illumination as the prior (a layers file), then the same times a ramp of e^0.6
+  // from left to right (a plain RGB EXR): the ramp lands in the albedo where no pair reaches.
+  TempDir dir;
+  write_collection(dir);
+  const auto rendered = test::render_collection({.photos = 6, .width = 48, .height = 36, .focal = 40.0f});
+  const ImageF& truth = rendered.true_illumination[2];
+  io::IntrinsicLayers prior;
+  prior.input = rendered.photos[2].radiance;
+  prior.albedo = rendered.true_albedo[2];
+  prior.shading = truth;
+  std::filesystem::create_directories(dir / "truth");
+  io::write_layers(dir / "truth" / "photo_2.exr", prior);
+  ImageF ramp = truth;
+  for (int y = 0; y < ramp.height(); ++y)
+    for (int x = 0; x < ramp.width(); ++x)
+      for (int c = 0; c < 3; ++c) ramp(x, y, c) *= std::exp(0.6f * static_cast<float>(x) / static_cast<float>(ramp.width()));
+  std::filesystem::create_directories(dir / "ramp");
+  io::write_exr(dir / "ramp" / "photo_2.exr", ramp, {}, false);
+
+  const std::string common =
+      "--model " + (dir / "model").string() + " --images " + (dir / "images").string() + " --no-previews";
+  const std::string base = common + " --decompose photo_2.exr";
+  std::string err;
+  ASSERT_EQ(run(dir, base + " -o " + (dir / "with_truth").string() + " --shading-prior " + (dir / "truth").string(), &err), 0)
+      << err;
+  ASSERT_EQ(run(dir, base + " -o " + (dir / "with_ramp").string() + " --shading-prior " + (dir / "ramp").string(), &err), 0)
+      << err;
+  const io::IntrinsicLayers with_truth = io::read_layers(dir / "with_truth" / "photo_2.exr");
+  const io::IntrinsicLayers with_ramp = io::read_layers(dir / "with_ramp" / "photo_2.exr");
+  EXPECT_EQ(with_truth.metadata.at("grey_target"), "shading-prior");
+  EXPECT_EQ(with_truth.metadata.at("shading_prior"), (dir / "truth").string());
+  // Mean log albedo ratio (truth prior / ramp prior) in the right quarter minus the left quarter:
+  // 0.45 if all of the ramp went into the albedo, 0 if the prior were ignored. This collection's
+  // points are dense (one every 0.25 m), so the pairs hold back part of it (0.26 measured).
+  double left = 0.0, right = 0.0;
+  int left_count = 0, right_count = 0;
+  for (int y = 0; y < 36; ++y)
+    for (int x = 0; x < 48; ++x) {
+      if (x >= 12 && x < 36) continue;
+      const double d = std::log(with_truth.albedo(x, y, 1) / with_ramp.albedo(x, y, 1));
+      (x < 12 ? left : right) += d;
+      ++(x < 12 ? left_count : right_count);
+    }
+  EXPECT_GT(right / right_count - left / left_count, 0.15);
+
+  EXPECT_NE(run(dir, base + " -o " + (dir / "bad").string() + " --shading-prior " + (dir / "ramp").string() +
+                         " --grey-target luminance",
+                &err),
+            0);
+  EXPECT_NE(err.find("--grey-target"), std::string::npos) << err;
+  EXPECT_NE(run(dir, common + " -o " + (dir / "bad").string() + " --decompose photo_3.exr --shading-prior " +
+                         (dir / "ramp").string(),
+                &err),
+            0);
+  EXPECT_NE(err.find((dir / "ramp" / "photo_3.exr").string()), std::string::npos) << err;
+  io::write_exr(dir / "ramp" / "photo_2.exr", ImageF(47, 36, 3, 1.0f), {}, false);
+  EXPECT_NE(run(dir, base + " -o " + (dir / "bad").string() + " --shading-prior " + (dir / "ramp").string(), &err), 0);
+  EXPECT_NE(err.find("47x36"), std::string::npos) << err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
 }
 
 TEST(IntrinsicCollectionTool, ReportsMissingImagesAndUnknownPhotos) {

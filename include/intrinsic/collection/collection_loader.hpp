@@ -51,6 +51,12 @@ PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::f
 PhotoCollection load_photo_collection(const std::filesystem::path& model_dir, const std::filesystem::path& images_dir,
                                       const LoadOptions& options = {}, LoadSummary* summary = nullptr);
 
+// An image at a photo's original geometry (its camera's size and distortion), such as another
+// method's decomposition of the photo's file or ground truth, brought to the photo's working
+// geometry as load_photo_collection brings the photo: undistorted, then area-resized to
+// photo.camera's size. Throws InvalidArgument when the image is not the camera's size.
+ImageF to_working_geometry(const ImageF& image, const io::ColmapCamera& camera, const CollectionPhoto& photo);
+
 // A photo resampled onto the camera without distortion (the same focal lengths and principal
 // point), bilinearly; pixels whose source lies outside the photo are black.
 ImageF undistort(const ImageF& image, const io::ColmapCamera& camera);

@@ -36,7 +36,12 @@ namespace intrinsic::collection {
 //                 photos at 640 px) it halves the LMSE of kLuminance (0.106 to 0.054, the
 //                 single-image solver alone: 0.053) and keeps the cross-view spread at 0.46x the
 //                 single-image solver's (bench/RESULTS.md).
-enum class GreyTarget { kLuminance, kSingleImage };
+//   kShadingPrior the photo's CollectionPhoto::shading_prior, scaled as kSingleImage: the grey
+//                 shading of whatever single-image method the caller trusts more. With the true
+//                 shading of the rendered facade as the prior, the LMSE is 0.72x the
+//                 single-image solver's (0.0378 against 0.0525): how far a better prior alone
+//                 could take the method there (bench/RESULTS.md).
+enum class GreyTarget { kLuminance, kSingleImage, kShadingPrior };
 
 struct IlluminationOptions {
   double pairwise_weight = 1.0;

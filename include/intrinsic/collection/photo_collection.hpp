@@ -20,6 +20,9 @@ struct CollectionPhoto {
   PinholeCamera camera;
   Rigid3d world_from_camera = Rigid3d::Identity();
   ImageF radiance;  // 3 channels, linear, camera.width x camera.height
+  // Optional: another method's shading of this photo (1 channel, or 3 whose mean is taken), at
+  // the camera's size: the grey term's target with GreyTarget::kShadingPrior.
+  ImageF shading_prior;
 
   Eigen::Vector3f centre() const { return world_from_camera.translation().cast<float>(); }
   // The pixel (x + y·width) nearest to the projection of a world point, or -1 when the point is
