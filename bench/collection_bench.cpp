@@ -7,7 +7,7 @@
 //                    [--solver auto|cholmod|cg] [--compare-solvers 0|1]
 //                    [--cg-tolerance 1e-5] [--sweep-cg-tolerance 1e-3] [--coarse-spacing 8]
 //                    [--baselines 0|1] [--grey-target single-image|luminance|truth] [--grey-weight 1e-3]
-//                    [--pair-inlier-exponent 4] [--dense-truth STRIDE]
+//                    [--pair-inlier-exponent 4] [--dense-truth STRIDE] [--reference-rows 0|1]
 //
 // facade: ../shared/data/synth-facade (path-traced, real-COLMAP sparse model in sparse/0); the
 //   first N of its ground-truth views are decomposed, every photo is used for the ratios.
@@ -26,7 +26,10 @@
 // --grey-target, --grey-weight, --pair-inlier-exponent: IlluminationOptions::grey_target,
 //   grayscale_weight and pair_inlier_exponent. --grey-target truth gives each decomposed photo
 //   its true shading as the shading prior (GreyTarget::kShadingPrior): what a perfect
-//   single-image prior would bring.
+//   single-image prior would bring. --reference-rows 1 adds, as a scale for the LMSE, the true
+//   illumination box-blurred over 3x3, 5x5 and 9x9 pixels with albedo = photo / it (the renders
+//   carry Monte-Carlo noise in the image and in the true shading alike, so a smooth
+//   illumination leaves it in the albedo).
 // --dense-truth STRIDE (facade): instead of the COLMAP model, the true cameras (sparse_gt) and
 //   dense points from the rendered depth maps, every STRIDE px (what a perfect dense
 //   reconstruction would give; loaded as fused.ply + .vis through LoadOptions::dense_points).
@@ -92,6 +95,27 @@ ImageF truth_layer(const fs::path& folder, const io::ColmapModel& model, const c
   return collection::to_working_geometry(
       io::read_rgb(folder / layer / (fs::path(photo.name).stem().string() + ".exr")),
       model.cameras.at(model.images.at(photo.image_id).camera_id), photo);
+}
+
+// Mean over the (2r+1)² window clipped to the image, per channel (separable).
+ImageF box_blur(const ImageF& image, int r) {
+  ImageF rows = image, out = image;
+  const int w = image.width(), h = image.height();
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < image.channels(); ++c) {
+        double sum = 0.0;
+        for (int i = std::max(0, x - r); i <= std::min(w - 1, x + r); ++i) sum += image(i, y, c);
+        rows(x, y, c) = static_cast<float>(sum / (std::min(w - 1, x + r) - std::max(0, x - r) + 1));
+      }
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < image.channels(); ++c) {
+        double sum = 0.0;
+        for (int j = std::max(0, y - r); j <= std::min(h - 1, y + r); ++j) sum += rows(x, j, c);
+        out(x, y, c) = static_cast<float>(sum / (std::min(h - 1, y + r) - std::max(0, y - r) + 1));
+      }
+  return out;
 }
 
 std::string load_average() {
@@ -238,6 +262,7 @@ int main(int argc, char** argv) {
                                              {"--solver", "auto"}, {"--compare-solvers", "0"},
                                              {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-3"},
                                              {"--coarse-spacing", "8"}, {"--baselines", "1"}, {"--dense-truth", "0"},
+                                             {"--reference-rows", "0"},
                                              {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"},
                                              {"--pair-inlier-exponent", "4"}};
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -353,6 +378,15 @@ int main(int argc, char** argv) {
       m.shading.push_back(r.shading);
     }
     m.seconds = seconds_since(start);
+    methods.push_back(std::move(m));
+  }
+  for (const int r : {1, 2, 4}) {
+    if (args["--reference-rows"] != "1") break;
+    Method m{"true illumination, " + std::to_string(2 * r + 1) + "x" + std::to_string(2 * r + 1) + " box blur", {}, {}, 0.0};
+    for (std::size_t k = 0; k < radiance.size(); ++k) {
+      m.shading.push_back(box_blur(truth_shading[k], r));
+      m.albedo.push_back(collection::reflectance_from_illumination(radiance[k], m.shading.back()));
+    }
     methods.push_back(std::move(m));
   }
 

@@ -88,11 +88,11 @@ void attach_shading_prior(const fs::path& folder, const io::ColmapModel& model, 
   const bool layers = std::find(info.channel_names.begin(), info.channel_names.end(), "shading.R") != info.channel_names.end();
   const ImageF shading = layers ? io::read_layers(file).shading : io::read_rgb(file);
   const io::ColmapCamera& camera = model.cameras.at(model.images.at(photo.image_id).camera_id);
-  if (shading.width() != camera.width || shading.height() != camera.height)
-    throw InvalidArgument("--shading-prior: " + file.string() + " is " + std::to_string(shading.width()) + "x" +
-                          std::to_string(shading.height()) + " but the photo is " + std::to_string(camera.width) + "x" +
-                          std::to_string(camera.height));
-  photo.shading_prior = collection::to_working_geometry(shading, camera, photo);
+  try {
+    photo.shading_prior = collection::to_working_geometry(shading, camera, photo);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument("--shading-prior " + file.string() + ": " + e.what());
+  }
 }
 
 collection::PhotoCollection load(Settings& settings, const std::vector<std::string>& decompose,

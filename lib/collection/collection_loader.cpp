@@ -58,7 +58,7 @@ CollectionPhoto load_photo(const io::ColmapModel& model, const io::ColmapImage& 
     throw InvalidArgument(file.string() + " is " + std::to_string(pixels.width()) + "x" + std::to_string(pixels.height()) +
                           " but its camera " + std::to_string(camera.id) + " is " + std::to_string(camera.width) + "x" +
                           std::to_string(camera.height));
-  undistorted = undistorted || camera.has_distortion();
+  if (camera.has_distortion()) undistorted = true;
   PinholeCamera pinhole = camera.pinhole();
   const double scale = std::min(1.0, static_cast<double>(options.max_size) / std::max(camera.width, camera.height));
   if (scale < 1.0) {

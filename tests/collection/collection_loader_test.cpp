@@ -63,6 +63,29 @@ TEST(CollectionLoader, ResizesToMaxSizeAndScalesTheCamera) {
   EXPECT_EQ(collection.decomposed.size(), 3u);
 }
 
+TEST(CollectionLoader, BringsAnotherImageOfAPhotoToItsWorkingGeometry) {
+  // Cameras with radial distortion and photos resized to half: an image at the photo file's
+  // geometry (here the file itself) comes out as the loader's photo, pixel for pixel.
+  const auto rendered = test::render_collection({.photos = 3, .width = 48, .height = 36, .focal = 40.0f});
+  TempDir dir;
+  io::ColmapModel model = write_collection(rendered, dir);
+  for (auto& [id, camera] : model.cameras) {
+    camera.params = {camera.params[0], camera.params[2], camera.params[3], -0.1};
+    camera.model = io::ColmapCameraModel::kSimpleRadial;
+  }
+  LoadOptions options;
+  options.max_size = 24;
+  LoadSummary summary;
+  const PhotoCollection collection = load_photo_collection(model, dir.path(), options, &summary);
+  EXPECT_TRUE(summary.undistorted);
+  for (const CollectionPhoto& photo : collection.photos) {
+    const io::ColmapCamera& camera = model.cameras.at(model.images.at(photo.image_id).camera_id);
+    const ImageF working = to_working_geometry(io::read_rgb(dir / photo.name), camera, photo);
+    EXPECT_EQ(intrinsic::test::max_abs_difference(working, photo.radiance), 0.0) << photo.name;
+    EXPECT_THROW(to_working_geometry(ImageF(47, 36, 3), camera, photo), InvalidArgument);
+  }
+}
+
 TEST(CollectionLoader, ClearErrorsForMissingImagesEmptyModelsAndUnknownNames) {
   const auto rendered = test::render_collection({.photos = 3, .width = 32, .height = 24, .focal = 27.0f});
   TempDir dir;

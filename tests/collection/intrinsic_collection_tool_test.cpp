@@ -170,6 +170,7 @@ TEST(IntrinsicCollectionTool, TakesAnotherMethodsShadingAsThePrior) {
   io::write_exr(dir / "ramp" / "photo_2.exr", ImageF(47, 36, 3, 1.0f), {}, false);
   EXPECT_NE(run(dir, base + " -o " + (dir / "bad").string() + " --shading-prior " + (dir / "ramp").string(), &err), 0);
   EXPECT_NE(err.find("47x36"), std::string::npos) << err;
+  EXPECT_NE(err.find((dir / "ramp" / "photo_2.exr").string()), std::string::npos) << err;
   EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
 }
 
