@@ -97,26 +97,24 @@ ImageF truth_layer(const fs::path& folder, const io::ColmapModel& model, const c
       model.cameras.at(model.images.at(photo.image_id).camera_id), photo);
 }
 
-// Mean over the (2r+1)² window clipped to the image, per channel (separable).
-ImageF box_blur(const ImageF& image, int r) {
-  ImageF rows = image, out = image;
-  const int w = image.width(), h = image.height();
+// Mean over the 2r+1 pixels along x (or y) clipped to the image, per channel.
+ImageF box_blur_axis(const ImageF& image, int r, bool along_x) {
+  ImageF out = image;
+  const int w = image.width(), h = image.height(), n = along_x ? w : h;
   for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
+    for (int x = 0; x < w; ++x) {
+      const int at = along_x ? x : y, first = std::max(0, at - r), last = std::min(n - 1, at + r);
       for (int c = 0; c < image.channels(); ++c) {
         double sum = 0.0;
-        for (int i = std::max(0, x - r); i <= std::min(w - 1, x + r); ++i) sum += image(i, y, c);
-        rows(x, y, c) = static_cast<float>(sum / (std::min(w - 1, x + r) - std::max(0, x - r) + 1));
+        for (int i = first; i <= last; ++i) sum += along_x ? image(i, y, c) : image(x, i, c);
+        out(x, y, c) = static_cast<float>(sum / (last - first + 1));
       }
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      for (int c = 0; c < image.channels(); ++c) {
-        double sum = 0.0;
-        for (int j = std::max(0, y - r); j <= std::min(h - 1, y + r); ++j) sum += rows(x, j, c);
-        out(x, y, c) = static_cast<float>(sum / (std::min(h - 1, y + r) - std::max(0, y - r) + 1));
-      }
+    }
   return out;
 }
+
+// Mean over the (2r+1)² window clipped to the image, per channel.
+ImageF box_blur(const ImageF& image, int r) { return box_blur_axis(box_blur_axis(image, r, true), r, false); }
 
 std::string load_average() {
   std::ifstream in("/proc/loadavg");

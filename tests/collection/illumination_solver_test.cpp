@@ -194,21 +194,33 @@ double solved_reflectance_error(const test::RenderedCollection& rendered, const 
                            solve_illumination(problem.collection, problem.points, problem.ratios, options).illumination);
 }
 
-TEST(IlluminationSolver, TheSingleImageGreyTargetKeepsTheAlbedoOfUnconstrainedPixels) {
-  // Points every 1.5 m on a ground of 1 m patches: most pixels are constrained by no pair. With
-  // the paper's luminance target their illumination is the luminance, so the patches' brightness
-  // lands in the illumination; the single-image target keeps it in the reflectance.
+// Points every 1.5 m on a ground of 1 m patches: most pixels are constrained by no pair.
+CollectionSpec sparse_spec() {
   CollectionSpec spec;
   spec.width = 64;
   spec.height = 48;
   spec.focal = 54.0f;
   spec.point_spacing = 1.5;
-  const test::RenderedCollection rendered = render_collection(spec);
+  return spec;
+}
+
+// Photos 0, 2 and 5 of a rendered collection decomposed, with the points, pairs and ratios that
+// the pipeline finds in it.
+Problem pipeline_problem(const test::RenderedCollection& rendered) {
   Problem problem{rendered.collection({0, 2, 5}), {}, {}};
   problem.points = resample_points(problem.collection).selected;
   const auto normals = estimate_normals(problem.collection);
   const auto pairs = sample_candidate_pairs(problem.collection.points, normals, problem.points);
   problem.ratios = estimate_reflectance_ratios(problem.collection, pairs.pairs).reliable;
+  return problem;
+}
+
+TEST(IlluminationSolver, TheSingleImageGreyTargetKeepsTheAlbedoOfUnconstrainedPixels) {
+  // On the sparse points, with the paper's luminance target the unconstrained pixels'
+  // illumination is the luminance, so the patches' brightness lands in the illumination; the
+  // single-image target keeps it in the reflectance.
+  const test::RenderedCollection rendered = render_collection(sparse_spec());
+  const Problem problem = pipeline_problem(rendered);
   ASSERT_FALSE(problem.ratios.empty());
   IlluminationOptions luminance, single_image;
   luminance.grey_target = GreyTarget::kLuminance;
@@ -219,16 +231,11 @@ TEST(IlluminationSolver, TheSingleImageGreyTargetKeepsTheAlbedoOfUnconstrainedPi
 }
 
 TEST(IlluminationSolver, AShadingPriorDecidesTheUnconstrainedPixels) {
-  // The sparse points of the test above. With each photo's true illumination as its prior the
-  // albedo is close to the truth; with the truth times a horizontal ramp of e^0.6 across the
-  // image, the pixels no pair reaches take the ramp into their albedo. The ramp's log has a
-  // variance of 0.6^2 / 12 = 0.03 over the image, the error measure's units.
-  CollectionSpec spec;
-  spec.width = 64;
-  spec.height = 48;
-  spec.focal = 54.0f;
-  spec.point_spacing = 1.5;
-  test::RenderedCollection rendered = render_collection(spec);
+  // On the sparse points, with each photo's true illumination as its prior the albedo is close
+  // to the truth; with the truth times a horizontal ramp of e^0.6 across the image, the pixels
+  // no pair reaches take the ramp into their albedo. The ramp's log has a variance of
+  // 0.6^2 / 12 = 0.03 over the image, the error measure's units.
+  test::RenderedCollection rendered = render_collection(sparse_spec());
   auto solve_with_priors = [&](float ramp) {
     for (std::size_t k = 0; k < rendered.photos.size(); ++k) {
       ImageF prior = rendered.true_illumination[k];
@@ -238,11 +245,7 @@ TEST(IlluminationSolver, AShadingPriorDecidesTheUnconstrainedPixels) {
             prior(x, y, c) *= std::exp(ramp * static_cast<float>(x) / static_cast<float>(prior.width()));
       rendered.photos[k].shading_prior = prior;
     }
-    Problem problem{rendered.collection({0, 2, 5}), {}, {}};
-    problem.points = resample_points(problem.collection).selected;
-    const auto normals = estimate_normals(problem.collection);
-    const auto pairs = sample_candidate_pairs(problem.collection.points, normals, problem.points);
-    problem.ratios = estimate_reflectance_ratios(problem.collection, pairs.pairs).reliable;
+    const Problem problem = pipeline_problem(rendered);
     EXPECT_FALSE(problem.ratios.empty());
     IlluminationOptions options;
     options.grey_target = GreyTarget::kShadingPrior;
