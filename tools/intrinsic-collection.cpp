@@ -276,7 +276,7 @@ void add_common_options(CLI::App& app, Settings& s) {
       ->check(CLI::ExistingFile);
   app.add_flag("--skip-missing-images", s.skip_missing, "Leave out registered images whose file is missing instead of failing");
   app.add_option("--sweeps", s.options.illumination.sweeps, "Block Gauss-Seidel sweeps after the initialisation")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()->check(tools::kNonNegativeNumber);
   app.add_option("--seed", s.options.pairs.seed, "Seed of the pair sampling")->capture_default_str();
   app.add_option("--solver", s.solver, "Per-image linear solver: auto (CHOLMOD for small photos, else PCG), cholmod, cg")
       ->capture_default_str()->check(CLI::IsMember({"auto", "cholmod", "cg"}));
@@ -293,7 +293,7 @@ void add_common_options(CLI::App& app, Settings& s) {
   app.add_option("--pair-inlier-exponent", s.options.illumination.pair_inlier_exponent,
                  "Each pair's term is weighted by its inlier fraction (its photos that agree with the median\n"
                  "ratio) to this power; 0 gives the paper's uniform weights")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()->check(tools::kNonNegativeNumber);
   app.add_flag("!--no-previews", s.previews, "Do not write the sRGB PNG previews");
 }
 

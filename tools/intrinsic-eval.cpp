@@ -171,7 +171,7 @@ int main(int argc, char** argv) {
   whdr->add_option("--judgements", judgements, "The photo's judgement JSON file")->required()->check(CLI::ExistingFile);
   whdr->add_option("--delta", delta, "Ratio threshold between 'equal' and 'darker'")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(tools::kNonNegativeNumber);
 
   return intrinsic::tools::run_tool(app, argc, argv, [&] {
     if (image->parsed()) {

@@ -239,25 +239,25 @@ int main(int argc, char** argv) {
   app.add_option("--poses", settings.poses, "track: ICP against the model; groundtruth: the sequence's poses")
       ->check(CLI::IsMember({"track", "groundtruth"}))
       ->capture_default_str();
-  app.add_option("--voxel-size", settings.voxel_size, "Voxel edge, metres")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--voxel-size", settings.voxel_size, "Voxel edge, metres")->check(tools::kPositiveNumber)->capture_default_str();
   app.add_option("--truncation", settings.truncation, "TSDF truncation, metres (default: 4 voxels)")
-      ->check(CLI::PositiveNumber);
+      ->check(tools::kPositiveNumber);
   app.add_option("--depth-scale", settings.depth_scale,
                  "Depth PNG units per metre (default: camera.json's, else 5000 for TUM, 1000 otherwise)")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--depth-min", settings.depth_min, "Nearest depth used, metres")->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(tools::kPositiveNumber);
+  app.add_option("--depth-min", settings.depth_min, "Nearest depth used, metres")->check(tools::kPositiveNumber)->capture_default_str();
   app.add_option("--depth-max", settings.depth_max, "Farthest depth used (integration, tracking, ray casting), metres")
-      ->check(CLI::PositiveNumber)
+      ->check(tools::kPositiveNumber)
       ->capture_default_str();
   app.add_option("--intrinsics", settings.intrinsics, "fx,fy,cx,cy overriding the sequence's camera file");
   app.add_option("--frames", settings.frames, "Frames A:B (B excluded; either may be left out)");
   app.add_option("--max-blocks", settings.max_blocks, "Capacity of the volume in 8^3-voxel blocks")
-      ->check(CLI::PositiveNumber)
+      ->check(tools::kPositiveNumber)
       ->capture_default_str();
   app.add_option("--max-memory", settings.max_memory_mb,
                  "Capacity of the volume in MB (10^6 bytes) of voxels, blocks and hash (default: no bound beyond "
                  "--max-blocks)")
-      ->check(CLI::PositiveNumber);
+      ->check(tools::kPositiveNumber);
   tools::add_threads_option(app);
   return tools::run_tool(app, argc, argv, [&] { return run(settings); });
 }

@@ -136,5 +136,15 @@ TEST_F(IntrinsicRgbdTool, ErrorsNameTheProblem) {
   EXPECT_FALSE(std::filesystem::exists(output_ / "b" / "mesh.ply"));
 }
 
+TEST_F(IntrinsicRgbdTool, NumberOptionsStateTheirBound) {
+  // Rejected while parsing, before the sequence is read.
+  test::ToolRun result = run("-o " + (output_ / "c").string() + " --reconstruct-only --voxel-size 0");
+  EXPECT_NE(result.status, 0);
+  EXPECT_NE(result.err.find("--voxel-size: must be > 0, got 0"), std::string::npos) << result.err;
+  result = run("-o " + (output_ / "c").string() + " --reconstruct-only --threads -1");
+  EXPECT_NE(result.status, 0);
+  EXPECT_NE(result.err.find("--threads: must be >= 0, got -1"), std::string::npos) << result.err;
+}
+
 }  // namespace
 }  // namespace intrinsic::tracking

@@ -2,10 +2,29 @@
 
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "intrinsic/core/parallel.hpp"
 
 namespace intrinsic::tools {
+namespace {
+
+// A number > 0, or >= 0 when zero is allowed.
+CLI::Validator sign_check(bool zero_allowed) {
+  const std::string rule = zero_allowed ? "must be >= 0" : "must be > 0";
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        double value = 0.0;
+        if (!CLI::detail::lexical_cast(text, value)) return "must be a number, got " + text;
+        return value > 0.0 || (zero_allowed && value == 0.0) ? "" : rule + ", got " + text;
+      },
+      zero_allowed ? "NONNEGATIVE" : "POSITIVE");
+}
+
+}  // namespace
+
+const CLI::Validator kPositiveNumber = sign_check(false);
+const CLI::Validator kNonNegativeNumber = sign_check(true);
 
 int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
   try {
@@ -26,7 +45,7 @@ void add_threads_option(CLI::App& app) {
          "--threads", [](int threads) { set_thread_count(threads); },
          "Worker threads (0 = all cores)")
       ->default_val(0)
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegativeNumber);
 }
 
 }  // namespace intrinsic::tools

@@ -11,6 +11,11 @@ namespace intrinsic::tools {
 // exit code: body's result, or non-zero on any error.
 int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& body);
 
+// Number checks for options, like CLI11's PositiveNumber and NonNegativeNumber, whose messages
+// spell out the largest double as the range's upper end; these say "must be > 0, got 0".
+extern const CLI::Validator kPositiveNumber;
+extern const CLI::Validator kNonNegativeNumber;
+
 // Adds --threads N (0 = all cores, the default) and applies it before the body runs.
 void add_threads_option(CLI::App& app);
 
