@@ -331,16 +331,8 @@ int main(int argc, char** argv) {
   }
   collection::PhotoCollection photos = collection::load_photo_collection(model, folder / "images", load);
   if (options.illumination.grey_target == collection::GreyTarget::kShadingPrior)
-    for (const int k : photos.decomposed) {
-      ImageF shading = truth_layer(folder, model, photos.photos[k], "shading");
-      // The sky has no true shading: the luminance, as the paper's target, keeps it defined.
-      for (std::size_t i = 0; i < shading.pixel_count(); ++i) {
-        float* s = shading.data() + 3 * i;
-        const float* r = photos.photos[k].radiance.data() + 3 * i;
-        if (s[0] + s[1] + s[2] <= 0.0f) s[0] = s[1] = s[2] = (r[0] + r[1] + r[2]) / 3.0f;
-      }
-      photos.photos[k].shading_prior = std::move(shading);
-    }
+    for (const int k : photos.decomposed)  // the sky, 0 in the truth, takes the luminance (grey_target)
+      photos.photos[k].shading_prior = truth_layer(folder, model, photos.photos[k], "shading");
   const double load_seconds = seconds_since(begin);
   std::string stage_now;
   const collection::CoherentResult result = collection::decompose_collection(

@@ -119,23 +119,26 @@ Eigen::VectorXd grey_target(const CollectionPhoto& photo, GreyTarget target) {
   }
   if (target == GreyTarget::kLuminance) return luminance;
 
-  ImageF shading;
+  ImageF single_image;
+  const ImageF* shading = &photo.shading_prior;
   if (target == GreyTarget::kSingleImage) {
     solver::IntrinsicProblem problem;
     problem.image = radiance;
-    shading = solver::decompose(problem).shading;
+    single_image = solver::decompose(problem).shading;
+    shading = &single_image;
   } else {
     require(!photo.shading_prior.empty(),
             "GreyTarget::kShadingPrior: photo " + photo.name + " has no shading prior");
-    shading = photo.shading_prior;
   }
-  const int channels = shading.channels();
+  const int channels = shading->channels();
   Eigen::VectorXd grey(n);
   std::vector<double> reflectance;
   reflectance.reserve(static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) {
-    const float* s = shading.data() + i * channels;
+    const float* s = shading->data() + i * channels;
     grey[i] = channels == 1 ? s[0] : (static_cast<double>(s[0]) + s[1] + s[2]) / 3.0;
+    // No shading known there (a prior's sky or masked pixels): the luminance, as kLuminance.
+    if (!(grey[i] > 0.0)) grey[i] = luminance[i];
     if (luminance[i] > 0.0 && grey[i] > 0.0) reflectance.push_back(luminance[i] / grey[i]);
   }
   if (reflectance.empty()) return luminance;  // a black photo: nothing to scale by

@@ -37,7 +37,8 @@ namespace intrinsic::collection {
 //                 single-image solver alone: 0.053) and keeps the cross-view spread at 0.46x the
 //                 single-image solver's (bench/RESULTS.md).
 //   kShadingPrior the photo's CollectionPhoto::shading_prior, scaled as kSingleImage: the grey
-//                 shading of whatever single-image method the caller trusts more. With the true
+//                 shading of whatever single-image method the caller trusts more. Pixels where
+//                 it is not positive (sky, masked out) take the luminance. With the true
 //                 shading of the rendered facade as the prior, the LMSE is 0.72x the
 //                 single-image solver's (0.0378 against 0.0525): how far a better prior alone
 //                 could take the method there (bench/RESULTS.md).
