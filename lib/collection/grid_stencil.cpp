@@ -1,8 +1,12 @@
 #include "grid_stencil.hpp"
 
 #include <algorithm>
+#include <cstring>
+#include <type_traits>
+#include <utility>
 
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/core/lanes.hpp"
 #include "intrinsic/core/parallel.hpp"
 
 namespace intrinsic::collection::detail {
@@ -22,6 +26,71 @@ template <typename Scalar>
 void GridStencil<Scalar>::add_to_diagonal(Scalar value) {
   for (Scalar& v : values_[0]) v += value;
 }
+
+namespace {
+
+using intrinsic::detail::Lanes;
+
+// Lane t of the m-th vector of W doubles over W pixels' K interleaved channels belongs to pixel
+// (m W + t) / K: `lanes` (one value per pixel) spread to match.
+template <int W, int K, int M, std::size_t... T>
+[[gnu::always_inline]] inline void spread(const typename Lanes<W>::Doubles& lanes, typename Lanes<W>::Doubles& out,
+                                          std::index_sequence<T...>) {
+  out = __builtin_shufflevector(lanes, lanes, static_cast<int>((M * W + T) / K)...);
+}
+
+// y (+)= S x at the interior pixels [first, first + count) of a row (all 25 neighbours inside
+// the grid, count a multiple of W), W pixels at a time. Each pixel's couplings are summed in
+// the order of the scalar loop in multiply_rows, so both give the same bits.
+template <int W, int K, typename Scalar>
+[[gnu::always_inline]] inline void interior_lanes(const std::array<const Scalar*, 13>& c,
+                                                  const std::array<std::int64_t, 13>& offset, const double* x, double* y,
+                                                  std::int64_t first, std::int64_t count, bool accumulate) {
+  using Doubles = typename Lanes<W>::Doubles;
+  using Stored = std::conditional_t<std::is_same_v<Scalar, float>, typename Lanes<W>::Floats, Doubles>;
+  for (std::int64_t i = first; i < first + count; i += W) {
+    std::array<Doubles, K> sum;
+    for (int m = 0; m < K; ++m) {
+      if (accumulate)
+        std::memcpy(&sum[m], y + i * K + m * W, sizeof(Doubles));
+      else
+        sum[m] = Doubles{};
+    }
+    const auto add = [&](const Scalar* coefficients, std::int64_t neighbour) {
+      Stored stored;
+      std::memcpy(&stored, coefficients, sizeof stored);
+      const Doubles v = __builtin_convertvector(stored, Doubles);
+      const auto add_vector = [&]<int M>(std::integral_constant<int, M>) {
+        Doubles in, spread_v;
+        std::memcpy(&in, x + neighbour * K + M * W, sizeof in);
+        spread<W, K, M>(v, spread_v, std::make_index_sequence<W>{});
+        sum[M] += spread_v * in;
+      };
+      [&]<int... M>(std::integer_sequence<int, M...>) {
+        (add_vector(std::integral_constant<int, M>{}), ...);
+      }(std::make_integer_sequence<int, K>{});
+    };
+    for (int s = 0; s < 13; ++s) {
+      add(c[s] + i, i + offset[s]);
+      if (s != 0) add(c[s] + i - offset[s], i - offset[s]);
+    }
+    for (int m = 0; m < K; ++m) std::memcpy(y + i * K + m * W, &sum[m], sizeof(Doubles));
+  }
+}
+
+template <int K, typename Scalar>
+void interior_baseline(const std::array<const Scalar*, 13>& c, const std::array<std::int64_t, 13>& offset,
+                       const double* x, double* y, std::int64_t first, std::int64_t count, bool accumulate) {
+  interior_lanes<2, K>(c, offset, x, y, first, count, accumulate);
+}
+template <int K, typename Scalar>
+INTRINSIC_TARGET_AVX2 void interior_avx2(const std::array<const Scalar*, 13>& c,
+                                         const std::array<std::int64_t, 13>& offset, const double* x, double* y,
+                                         std::int64_t first, std::int64_t count, bool accumulate) {
+  interior_lanes<4, K>(c, offset, x, y, first, count, accumulate);
+}
+
+}  // namespace
 
 template <typename Scalar>
 template <int K>
@@ -52,6 +121,9 @@ void GridStencil<Scalar>::multiply_rows(const double* x, double* y, int row_begi
     }
     for (int k = 0; k < K; ++k) y[i * K + k] = sum[k];
   };
+  // Interior pixels in vector lanes: 4 with AVX2, 2 otherwise.
+  const auto interior = intrinsic::detail::use_avx2() ? &interior_avx2<K, Scalar> : &interior_baseline<K, Scalar>;
+  const int lanes = intrinsic::detail::use_avx2() ? 4 : 2;
   for (int row = row_begin; row < row_end; ++row) {
     const std::int64_t first = row * w;
     int column = 0;
@@ -61,8 +133,12 @@ void GridStencil<Scalar>::multiply_rows(const double* x, double* y, int row_begi
     };
     const bool interior_row = row >= 2 && row + 2 < height_;
     for (; column < std::min(2, width_); ++column) pixel(first + column, checked);
-    if (interior_row)
+    if (interior_row) {
+      const int vectorised = std::max(0, width_ - 4) / lanes * lanes;
+      interior(c, offset, x, y, first + column, vectorised, accumulate);
+      column += vectorised;
       for (; column + 2 < width_; ++column) pixel(first + column, [](int, int) { return true; });
+    }
     for (; column < width_; ++column) pixel(first + column, checked);
   }
 }

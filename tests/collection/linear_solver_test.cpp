@@ -1,10 +1,12 @@
 // The CG preconditioner's parts (lib/collection internals): the coarse Galerkin matrix against
-// its definition, Πᵀ A Π with Π built explicitly; the stencil product against the dense matrix;
+// its definition, Πᵀ A Π with Π built explicitly; the stencil product against the dense matrix
+// (and its AVX2 path against the baseline's);
 // the incomplete Cholesky factor against hand elimination; CHOLMOD's factor on two threads at once
 // against the same factor on one.
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cstring>
 #include <random>
 #include <thread>
 #include <vector>
@@ -12,6 +14,7 @@
 #include <Eigen/Dense>
 
 #include "grid_stencil.hpp"
+#include "intrinsic/core/lanes.hpp"
 #include "spd_solve.hpp"
 
 namespace intrinsic::collection::detail {
@@ -170,8 +173,43 @@ TEST(GridStencil, ProductMatchesTheDenseMatrix) {
     for (const auto& [width, height] : {std::pair{23, 17}, std::pair{9, 6}, std::pair{4, 4}, std::pair{1, 7}}) {
       expect_product_matches_dense<double, 1>(width, height, accumulate);
       expect_product_matches_dense<double, 3>(width, height, accumulate);
+      expect_product_matches_dense<float, 1>(width, height, accumulate);
       expect_product_matches_dense<float, 3>(width, height, accumulate);
     }
+}
+
+// The interior pixels run in vector lanes, 4 with AVX2 and 2 on the baseline, each pixel's sum
+// in the same order: both paths give the same bits. Widths leave remainders on both paths.
+template <typename Scalar, int K>
+void expect_paths_give_the_same_bits(int width, int height) {
+  std::mt19937 random(11);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  GridStencil<Scalar> stencil(width, height);
+  for (int s = 0; s < GridStencil<Scalar>::kSlots; ++s)
+    for (std::int64_t i = 0; i < stencil.pixels(); ++i) stencil.coefficient(s, i) = static_cast<Scalar>(uniform(random));
+  std::vector<double> x(static_cast<std::size_t>(stencil.pixels()) * K), y0(x.size());
+  for (double& v : x) v = uniform(random);
+  for (double& v : y0) v = uniform(random);
+  for (const bool accumulate : {false, true}) {
+    std::vector<double> avx2 = y0, baseline = y0;
+    stencil.template multiply<K>(x.data(), avx2.data(), accumulate);
+    {
+      const intrinsic::detail::ScopedBaselineIsa scoped;
+      stencil.template multiply<K>(x.data(), baseline.data(), accumulate);
+    }
+    EXPECT_EQ(0, std::memcmp(avx2.data(), baseline.data(), avx2.size() * sizeof(double)))
+        << width << "x" << height << ", K " << K << (accumulate ? ", accumulating" : "");
+  }
+}
+
+TEST(GridStencil, Avx2AndBaselinePathsGiveTheSameBits) {
+  if (!intrinsic::detail::use_avx2()) GTEST_SKIP() << "the AVX2 path is not taken on this machine";
+  for (const auto& [width, height] : {std::pair{23, 17}, std::pair{70, 9}, std::pair{7, 5}}) {
+    expect_paths_give_the_same_bits<double, 1>(width, height);
+    expect_paths_give_the_same_bits<double, 3>(width, height);
+    expect_paths_give_the_same_bits<float, 1>(width, height);
+    expect_paths_give_the_same_bits<float, 3>(width, height);
+  }
 }
 
 TEST(GridStencil, SparseLowerWithExtraEntriesIsTheSum) {

@@ -8,7 +8,7 @@
 
 namespace intrinsic::detail {
 
-// 4 lanes fill an SSE2 register, the baseline of x86-64; 8 an AVX2 register. Comparisons give
+// 4 float lanes fill an SSE2 register, the baseline of x86-64; 8 an AVX2 register. Comparisons give
 // lane masks of -1 / 0. A kernel is written once as an always-inlined template over N and
 // instantiated in two functions, one compiled for the baseline and one for AVX2 (marked
 // INTRINSIC_TARGET_AVX2, so that nothing else in the program needs AVX2), and the caller picks
@@ -21,10 +21,12 @@ namespace intrinsic::detail {
 #define INTRINSIC_TARGET_AVX2
 #endif
 
+// N lanes of each type (2 or 4 doubles fill the two registers).
 template <int N>
 struct Lanes {
   // (typedefs: GCC drops the attribute from alias declarations of a dependent size)
   typedef float Floats __attribute__((vector_size(N * sizeof(float))));
+  typedef double Doubles __attribute__((vector_size(N * sizeof(double))));
   typedef std::int32_t Ints __attribute__((vector_size(N * sizeof(std::int32_t))));
   typedef std::int16_t Shorts __attribute__((vector_size(N * sizeof(std::int16_t))));
   typedef std::uint8_t Bytes __attribute__((vector_size(N)));
