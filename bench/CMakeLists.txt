@@ -20,6 +20,11 @@ add_executable(bench_synth_render synth_render_bench.cpp)
 target_link_libraries(bench_synth_render PRIVATE intrinsic_synth benchmark::benchmark_main)
 intrinsic_set_warnings(bench_synth_render)
 
+add_executable(bench_collection_kernels collection_kernels_bench.cpp)
+target_link_libraries(bench_collection_kernels PRIVATE intrinsic_collection benchmark::benchmark_main)
+target_include_directories(bench_collection_kernels PRIVATE ${PROJECT_SOURCE_DIR}/lib/collection)
+intrinsic_set_warnings(bench_collection_kernels)
+
 add_executable(bench_collection collection_bench.cpp)
 target_link_libraries(bench_collection PRIVATE intrinsic_collection intrinsic_solver intrinsic_eval intrinsic_synth intrinsic_io)
 intrinsic_set_warnings(bench_collection)

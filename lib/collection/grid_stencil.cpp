@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cstring>
-#include <type_traits>
 #include <utility>
 
 #include "intrinsic/core/error.hpp"
@@ -39,6 +38,13 @@ template <int W, int K, int M, std::size_t... T>
   out = __builtin_shufflevector(lanes, lanes, static_cast<int>((M * W + T) / K)...);
 }
 
+// W coefficients from p as doubles. (Built lane by lane from an index pack: GCC makes one
+// vcvtps2pd of this, but two halves and a vinsertf128 of __builtin_convertvector.)
+template <typename Doubles, typename Scalar, std::size_t... T>
+[[gnu::always_inline]] inline void load_lanes(const Scalar* p, Doubles& out, std::index_sequence<T...>) {
+  out = Doubles{static_cast<double>(p[T])...};
+}
+
 // y (+)= S x at the interior pixels [first, first + count) of a row (all 25 neighbours inside
 // the grid, count a multiple of W), W pixels at a time. Each pixel's couplings are summed in
 // the order of the scalar loop in multiply_rows, so both give the same bits.
@@ -47,7 +53,6 @@ template <int W, int K, typename Scalar>
                                                   const std::array<std::int64_t, 13>& offset, const double* x, double* y,
                                                   std::int64_t first, std::int64_t count, bool accumulate) {
   using Doubles = typename Lanes<W>::Doubles;
-  using Stored = std::conditional_t<std::is_same_v<Scalar, float>, typename Lanes<W>::Floats, Doubles>;
   for (std::int64_t i = first; i < first + count; i += W) {
     std::array<Doubles, K> sum;
     for (int m = 0; m < K; ++m) {
@@ -57,9 +62,8 @@ template <int W, int K, typename Scalar>
         sum[m] = Doubles{};
     }
     const auto add = [&](const Scalar* coefficients, std::int64_t neighbour) {
-      Stored stored;
-      std::memcpy(&stored, coefficients, sizeof stored);
-      const Doubles v = __builtin_convertvector(stored, Doubles);
+      Doubles v;
+      load_lanes(coefficients, v, std::make_index_sequence<W>{});
       const auto add_vector = [&]<int M>(std::integral_constant<int, M>) {
         Doubles in, spread_v;
         std::memcpy(&in, x + neighbour * K + M * W, sizeof in);
