@@ -1,20 +1,30 @@
-// The per-photo illumination solve's grid-stencil product (lib/collection/grid_stencil.hpp), the
-// operator that CG and its preconditioner apply on every iteration, at 640x480 on one thread:
-// its AVX2 path against its baseline (SSE2) path. Run with --benchmark_repetitions=9
+// Two kernels of the per-photo illumination solve that CG's every iteration runs, on one thread:
+// - the grid-stencil product (lib/collection/grid_stencil.hpp) at 640x480, its AVX2 path against
+//   its baseline (SSE2) path;
+// - the preconditioner's coarse-grid solve (SinglePrecisionFactor, lib/collection/spd_solve.hpp)
+//   on a grid of the coarse size of a 640x480 photo, its three channels together against one at
+//   a time.
+// Run with --benchmark_repetitions=9
 // --benchmark_enable_random_interleaving=true --benchmark_report_aggregates_only=true for
 // medians that the machine's slow phases touch alike.
 #include <benchmark/benchmark.h>
 
+#include <array>
+#include <cmath>
 #include <optional>
 #include <random>
 #include <vector>
 
 #include "grid_stencil.hpp"
 #include "intrinsic/core/lanes.hpp"
+#include "spd_solve.hpp"
 
 namespace {
 
+using intrinsic::collection::detail::CholeskyFactor;
 using intrinsic::collection::detail::GridStencil;
+using intrinsic::collection::detail::SinglePrecisionFactor;
+using intrinsic::collection::detail::SparseLower;
 
 // Args: 1 for the AVX2 path (where the CPU has it), 0 for the baseline.
 template <typename Scalar, int K>
@@ -44,5 +54,64 @@ void BM_StencilProduct(benchmark::State& state) {
 BENCHMARK(BM_StencilProduct<float, 3>)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StencilProduct<double, 3>)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StencilProduct<float, 1>)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+
+// A coarse grid like a 640x480 photo's (nodes every 8 pixels, 4 unknowns per node), couplings
+// within two nodes in x and y, made definite by the diagonal.
+SparseLower coarse_grid_matrix() {
+  constexpr int kNodesX = 81, kNodesY = 61, kUnknowns = 4;
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  const Eigen::Index n = kNodesX * kNodesY * kUnknowns;
+  std::vector<Eigen::Triplet<double>> triplets;
+  Eigen::VectorXd row_sum = Eigen::VectorXd::Zero(n);
+  for (int y = 0; y < kNodesY; ++y)
+    for (int x = 0; x < kNodesX; ++x)
+      for (int dy = 0; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+          if ((dy == 0 && dx < 0) || x + dx < 0 || x + dx >= kNodesX || y + dy >= kNodesY) continue;
+          for (int a = 0; a < kUnknowns; ++a)
+            for (int b = 0; b < kUnknowns; ++b) {
+              const Eigen::Index i = (x + y * kNodesX) * kUnknowns + a, j = (x + dx + (y + dy) * kNodesX) * kUnknowns + b;
+              if (j <= i) continue;
+              const double v = uniform(random);
+              triplets.emplace_back(j, i, v);
+              row_sum[i] += std::abs(v);
+              row_sum[j] += std::abs(v);
+            }
+        }
+  for (Eigen::Index i = 0; i < n; ++i) triplets.emplace_back(i, i, row_sum[i] + 0.1);
+  SparseLower lower(n, n);
+  lower.setFromTriplets(triplets.begin(), triplets.end());
+  return lower;
+}
+
+// Args: 1 to solve the three right-hand sides together, 0 one at a time.
+void BM_CoarseSolve(benchmark::State& state) {
+  const bool together = state.range(0) != 0;
+  const SparseLower lower = coarse_grid_matrix();
+  CholeskyFactor factor(CholeskyFactor::Ordering::kNestedDissection);
+  factor.factorize(lower);
+  const SinglePrecisionFactor single(factor);
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  const Eigen::MatrixXd b = Eigen::MatrixXd::NullaryExpr(lower.rows(), 3, [&] { return uniform(random); });
+  Eigen::MatrixXd x;
+  std::array<Eigen::MatrixXd, 3> columns;
+  for (auto _ : state) {
+    if (together) {
+      x = b;
+      single.solve(x);
+      benchmark::DoNotOptimize(x.data());
+    } else {
+      for (int c = 0; c < 3; ++c) {
+        columns[static_cast<std::size_t>(c)] = b.col(c);
+        single.solve(columns[static_cast<std::size_t>(c)]);
+        benchmark::DoNotOptimize(columns[static_cast<std::size_t>(c)].data());
+      }
+    }
+  }
+}
+
+BENCHMARK(BM_CoarseSolve)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
 }  // namespace

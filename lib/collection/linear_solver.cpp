@@ -118,46 +118,60 @@ SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
 
 namespace {
 
-// Σ a[r]·b[r] in 8 partial sums, so that the additions do not each wait on the last (the
-// compiler keeps a single sum's order, and so its latency).
-double dot(const float* a, const double* b, int n) {
-  std::array<double, 8> partial{};
+// Σ a[r]·b_j[r] for C vectors b_j at once, each in 8 partial sums, so that the additions do not
+// each wait on the last (the compiler keeps a single sum's order, and so its latency); a's
+// values are loaded once for all C.
+template <int C>
+std::array<double, C> dots(const float* a, const std::array<const double*, C>& b, int n) {
+  std::array<std::array<double, 8>, C> partial{};
   int r = 0;
   for (; r + 8 <= n; r += 8)
-    for (int k = 0; k < 8; ++k) partial[k] += static_cast<double>(a[r + k]) * b[r + k];
-  double sum = ((partial[0] + partial[4]) + (partial[1] + partial[5])) + ((partial[2] + partial[6]) + (partial[3] + partial[7]));
-  for (; r < n; ++r) sum += static_cast<double>(a[r]) * b[r];
+    for (int k = 0; k < 8; ++k) {
+      const double v = a[r + k];
+      for (int j = 0; j < C; ++j) partial[j][k] += v * b[j][r + k];
+    }
+  std::array<double, C> sum;
+  for (int j = 0; j < C; ++j) {
+    const std::array<double, 8>& p = partial[j];
+    sum[j] = ((p[0] + p[4]) + (p[1] + p[5])) + ((p[2] + p[6]) + (p[3] + p[7]));
+    for (int t = r; t < n; ++t) sum[j] += static_cast<double>(a[t]) * b[j][t];
+  }
   return sum;
 }
 
 }  // namespace
 
-void SinglePrecisionFactor::solve(Eigen::MatrixXd& b) const {
-  const Eigen::Index n = static_cast<Eigen::Index>(permutation_.size()), count = b.cols();
-  permuted_.resize(n, count);
-  for (Eigen::Index k = 0; k < n; ++k) permuted_.row(k) = b.row(permutation_[static_cast<std::size_t>(k)]);
-  gathered_.resize(widest_, count);
+template <int C>
+void SinglePrecisionFactor::solve_columns(double* const* columns, double* const* work) const {
   // L y = P b, supernode by supernode: its own columns by forward substitution, then the rows
-  // below them, gathered by column and scattered back.
+  // below them, gathered by column and scattered back. Each value of L serves all C right-hand
+  // sides; each one sees the operations of a solve of its own, in the same order.
   for (const Supernode& node : supernodes_) {
     const float* block = values_.data() + node.values;
     const int* rows = rows_.data() + node.row_start;
     const int below = node.rows - node.columns;
-    for (Eigen::Index j = 0; j < count; ++j) {
-      double* y = permuted_.col(j).data();
-      double* own = y + node.first_column;
-      double* update = gathered_.col(j).data();
-      std::fill(update, update + below, 0.0);
-      for (int c = 0; c < node.columns; ++c) {
-        const float* column = block + static_cast<std::size_t>(c) * node.rows;
-        const double v = own[c] / column[c];
-        own[c] = v;
-        for (int r = c + 1; r < node.columns; ++r) own[r] -= static_cast<double>(column[r]) * v;
-        const float* lower = column + node.columns;
-        for (int r = 0; r < below; ++r) update[r] += static_cast<double>(lower[r]) * v;
-      }
-      for (int r = 0; r < below; ++r) y[rows[node.columns + r]] -= update[r];
+    std::array<double*, C> own, update;
+    for (int j = 0; j < C; ++j) {
+      own[j] = columns[j] + node.first_column;
+      update[j] = work[j];
+      std::fill(update[j], update[j] + below, 0.0);
     }
+    for (int c = 0; c < node.columns; ++c) {
+      const float* column = block + static_cast<std::size_t>(c) * node.rows;
+      std::array<double, C> v;
+      for (int j = 0; j < C; ++j) own[j][c] = v[j] = own[j][c] / column[c];
+      for (int r = c + 1; r < node.columns; ++r) {
+        const double l = column[r];
+        for (int j = 0; j < C; ++j) own[j][r] -= l * v[j];
+      }
+      const float* lower = column + node.columns;
+      for (int r = 0; r < below; ++r) {
+        const double l = lower[r];
+        for (int j = 0; j < C; ++j) update[j][r] += l * v[j];
+      }
+    }
+    for (int j = 0; j < C; ++j)
+      for (int r = 0; r < below; ++r) columns[j][rows[node.columns + r]] -= update[j][r];
   }
   // Lᵀ z = y, supernodes in reverse: the rows below first (already solved), then the own columns
   // by back substitution.
@@ -165,18 +179,41 @@ void SinglePrecisionFactor::solve(Eigen::MatrixXd& b) const {
     const float* block = values_.data() + node->values;
     const int* rows = rows_.data() + node->row_start;
     const int below = node->rows - node->columns;
-    for (Eigen::Index j = 0; j < count; ++j) {
-      double* y = permuted_.col(j).data();
-      double* own = y + node->first_column;
-      double* solved = gathered_.col(j).data();
-      for (int r = 0; r < below; ++r) solved[r] = y[rows[node->columns + r]];
-      for (int c = node->columns - 1; c >= 0; --c) {
-        const float* column = block + static_cast<std::size_t>(c) * node->rows;
-        const double sum = dot(column + c + 1, own + c + 1, node->columns - c - 1) +
-                           dot(column + node->columns, solved, below);
-        own[c] = (own[c] - sum) / column[c];
-      }
+    std::array<double*, C> own;
+    std::array<const double*, C> solved;
+    for (int j = 0; j < C; ++j) {
+      own[j] = columns[j] + node->first_column;
+      for (int r = 0; r < below; ++r) work[j][r] = columns[j][rows[node->columns + r]];
+      solved[j] = work[j];
     }
+    for (int c = node->columns - 1; c >= 0; --c) {
+      const float* column = block + static_cast<std::size_t>(c) * node->rows;
+      std::array<const double*, C> tail;
+      for (int j = 0; j < C; ++j) tail[j] = own[j] + c + 1;
+      const std::array<double, C> in_node = dots<C>(column + c + 1, tail, node->columns - c - 1);
+      const std::array<double, C> in_rows_below = dots<C>(column + node->columns, solved, below);
+      for (int j = 0; j < C; ++j) own[j][c] = (own[j][c] - (in_node[j] + in_rows_below[j])) / column[c];
+    }
+  }
+}
+
+void SinglePrecisionFactor::solve(Eigen::MatrixXd& b) const {
+  const Eigen::Index n = static_cast<Eigen::Index>(permutation_.size()), count = b.cols();
+  permuted_.resize(n, count);
+  for (Eigen::Index k = 0; k < n; ++k) permuted_.row(k) = b.row(permutation_[static_cast<std::size_t>(k)]);
+  gathered_.resize(widest_, count);
+  // The preconditioner's three channels together; any other count a column at a time.
+  Eigen::Index j = 0;
+  if (count == 3) {
+    const std::array<double*, 3> columns = {permuted_.col(0).data(), permuted_.col(1).data(), permuted_.col(2).data()};
+    const std::array<double*, 3> work = {gathered_.col(0).data(), gathered_.col(1).data(), gathered_.col(2).data()};
+    solve_columns<3>(columns.data(), work.data());
+    j = 3;
+  }
+  for (; j < count; ++j) {
+    double* column = permuted_.col(j).data();
+    double* work = gathered_.col(j).data();
+    solve_columns<1>(&column, &work);
   }
   for (Eigen::Index k = 0; k < n; ++k) b.row(permutation_[static_cast<std::size_t>(k)]) = permuted_.row(k);
 }

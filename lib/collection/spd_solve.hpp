@@ -55,6 +55,10 @@ class SinglePrecisionFactor {
   void solve(Eigen::MatrixXd& b) const;
 
  private:
+  // solve() on C columns of the permuted right-hand sides, with C work arrays of widest_.
+  template <int C>
+  void solve_columns(double* const* columns, double* const* work) const;
+
   struct Supernode {
     int first_column = 0, columns = 0;  // L's columns first_column .. + columns
     int rows = 0;                       // its rows in rows_, from row_start; its own columns first

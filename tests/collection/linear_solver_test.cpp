@@ -274,6 +274,18 @@ TEST(SinglePrecisionFactor, SolvesLikeCholmodToSinglePrecision) {
   single.solve(computed);
   for (int c = 0; c < 3; ++c)
     EXPECT_LT((computed.col(c) - expected.col(c)).norm(), 1e-5 * expected.col(c).norm()) << "column " << c;
+  // Three columns are solved together, any other count one at a time: the same bits.
+  for (int c = 0; c < 3; ++c) {
+    Eigen::MatrixXd alone = b.col(c);
+    single.solve(alone);
+    EXPECT_EQ(0, std::memcmp(alone.data(), computed.col(c).data(), static_cast<std::size_t>(n) * sizeof(double)))
+        << "column " << c;
+  }
+  Eigen::MatrixXd four(n, 4);
+  four << b, b.col(1);
+  single.solve(four);
+  EXPECT_EQ(0, std::memcmp(four.data(), computed.data(), static_cast<std::size_t>(3 * n) * sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(four.col(3).data(), computed.col(1).data(), static_cast<std::size_t>(n) * sizeof(double)));
 }
 
 // The photos' threads factorise and solve at once. A BLAS that is not safe for concurrent calls
