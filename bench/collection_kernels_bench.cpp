@@ -2,15 +2,12 @@
 // - the grid-stencil product (lib/collection/grid_stencil.hpp) at 640x480, its AVX2 path against
 //   its baseline (SSE2) path;
 // - the preconditioner's coarse-grid solve (SinglePrecisionFactor, lib/collection/spd_solve.hpp)
-//   on a grid of the coarse size of a 640x480 photo, its three channels together against one at
-//   a time.
-// Run with --benchmark_repetitions=9
-// --benchmark_enable_random_interleaving=true --benchmark_report_aggregates_only=true for
-// medians that the machine's slow phases touch alike.
+//   on the coarse grid of a 640x480 photo, its three channels together against one at a time.
+// Run with --benchmark_repetitions=9 --benchmark_enable_random_interleaving=true
+// --benchmark_report_aggregates_only=true for medians that the machine's slow phases touch alike.
 #include <benchmark/benchmark.h>
 
 #include <array>
-#include <cmath>
 #include <optional>
 #include <random>
 #include <vector>
@@ -22,7 +19,9 @@
 namespace {
 
 using intrinsic::collection::detail::CholeskyFactor;
+using intrinsic::collection::detail::galerkin_coarse_matrix;
 using intrinsic::collection::detail::GridStencil;
+using intrinsic::collection::detail::matting_laplacian_stencil;
 using intrinsic::collection::detail::SinglePrecisionFactor;
 using intrinsic::collection::detail::SparseLower;
 
@@ -48,41 +47,29 @@ void BM_StencilProduct(benchmark::State& state) {
     stencil.template multiply_rows<K>(x.data(), y.data(), 0, kHeight, false);
     benchmark::DoNotOptimize(y.data());
   }
-  state.counters["pixels/s"] = benchmark::Counter(static_cast<double>(stencil.pixels()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["pixels/s"] =
+      benchmark::Counter(static_cast<double>(stencil.pixels()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 BENCHMARK(BM_StencilProduct<float, 3>)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StencilProduct<double, 3>)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StencilProduct<float, 1>)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
-// A coarse grid like a 640x480 photo's (nodes every 8 pixels, 4 unknowns per node), couplings
-// within two nodes in x and y, made definite by the diagonal.
+// The coarse-grid matrix of a 640x480 photo's preconditioner (nodes every 8 pixels, 4
+// unknowns per node): the Galerkin product of the matting Laplacian of a random RGB guide plus
+// the grey term's diagonal (weight 10⁻³).
 SparseLower coarse_grid_matrix() {
-  constexpr int kNodesX = 81, kNodesY = 61, kUnknowns = 4;
+  constexpr int kWidth = 640, kHeight = 480, kSpacing = 8;
   std::mt19937 random(5);
-  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
-  const Eigen::Index n = kNodesX * kNodesY * kUnknowns;
-  std::vector<Eigen::Triplet<double>> triplets;
-  Eigen::VectorXd row_sum = Eigen::VectorXd::Zero(n);
-  for (int y = 0; y < kNodesY; ++y)
-    for (int x = 0; x < kNodesX; ++x)
-      for (int dy = 0; dy <= 2; ++dy)
-        for (int dx = -2; dx <= 2; ++dx) {
-          if ((dy == 0 && dx < 0) || x + dx < 0 || x + dx >= kNodesX || y + dy >= kNodesY) continue;
-          for (int a = 0; a < kUnknowns; ++a)
-            for (int b = 0; b < kUnknowns; ++b) {
-              const Eigen::Index i = (x + y * kNodesX) * kUnknowns + a, j = (x + dx + (y + dy) * kNodesX) * kUnknowns + b;
-              if (j <= i) continue;
-              const double v = uniform(random);
-              triplets.emplace_back(j, i, v);
-              row_sum[i] += std::abs(v);
-              row_sum[j] += std::abs(v);
-            }
-        }
-  for (Eigen::Index i = 0; i < n; ++i) triplets.emplace_back(i, i, row_sum[i] + 0.1);
-  SparseLower lower(n, n);
-  lower.setFromTriplets(triplets.begin(), triplets.end());
-  return lower;
+  std::uniform_real_distribution<float> uniform(0.1f, 0.9f);
+  intrinsic::ImageF guide(kWidth, kHeight, 3);
+  for (int y = 0; y < kHeight; ++y)
+    for (int x = 0; x < kWidth; ++x)
+      for (int c = 0; c < 3; ++c) guide(x, y, c) = uniform(random);
+  GridStencil<double> stencil = matting_laplacian_stencil(guide, 1e-6);
+  stencil.add_to_diagonal(1e-3);
+  const SparseLower none(stencil.pixels(), stencil.pixels());
+  return galerkin_coarse_matrix(stencil, none, guide, kSpacing);
 }
 
 // Args: 1 to solve the three right-hand sides together, 0 one at a time.
