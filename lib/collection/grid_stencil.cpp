@@ -45,6 +45,22 @@ template <typename Doubles, typename Scalar, std::size_t... T>
   out = Doubles{static_cast<double>(p[T])...};
 }
 
+// sum[M] += the coefficients v spread to vector M times vector M of the neighbours' channels at
+// `in`, for every M < K.
+template <int W, int K, int... M>
+[[gnu::always_inline]] inline void add_coupling(const typename Lanes<W>::Doubles& v, const double* in,
+                                                std::array<typename Lanes<W>::Doubles, K>& sum,
+                                                std::integer_sequence<int, M...>) {
+  using Doubles = typename Lanes<W>::Doubles;
+  const auto add_vector = [&](auto m) {
+    Doubles neighbours, spread_v;
+    std::memcpy(&neighbours, in + m.value * W, sizeof neighbours);
+    spread<W, K, m.value>(v, spread_v, std::make_index_sequence<W>{});
+    sum[m.value] += spread_v * neighbours;
+  };
+  (add_vector(std::integral_constant<int, M>{}), ...);
+}
+
 // y (+)= S x at the interior pixels [first, first + count) of a row (all 25 neighbours inside
 // the grid, count a multiple of W), W pixels at a time. Each pixel's couplings are summed in
 // the order of the scalar loop in multiply_rows, so both give the same bits.
@@ -64,15 +80,7 @@ template <int W, int K, typename Scalar>
     const auto add = [&](const Scalar* coefficients, std::int64_t neighbour) {
       Doubles v;
       load_lanes(coefficients, v, std::make_index_sequence<W>{});
-      const auto add_vector = [&]<int M>(std::integral_constant<int, M>) {
-        Doubles in, spread_v;
-        std::memcpy(&in, x + neighbour * K + M * W, sizeof in);
-        spread<W, K, M>(v, spread_v, std::make_index_sequence<W>{});
-        sum[M] += spread_v * in;
-      };
-      [&]<int... M>(std::integer_sequence<int, M...>) {
-        (add_vector(std::integral_constant<int, M>{}), ...);
-      }(std::make_integer_sequence<int, K>{});
+      add_coupling<W, K>(v, x + neighbour * K, sum, std::make_integer_sequence<int, K>{});
     };
     for (int s = 0; s < 13; ++s) {
       add(c[s] + i, i + offset[s]);
@@ -82,16 +90,19 @@ template <int W, int K, typename Scalar>
   }
 }
 
+// Pixels per step: 4 doubles fill an AVX2 register, 2 an SSE2 one.
+constexpr int kAvx2Lanes = 4, kBaselineLanes = 2;
+
 template <int K, typename Scalar>
 void interior_baseline(const std::array<const Scalar*, 13>& c, const std::array<std::int64_t, 13>& offset,
                        const double* x, double* y, std::int64_t first, std::int64_t count, bool accumulate) {
-  interior_lanes<2, K>(c, offset, x, y, first, count, accumulate);
+  interior_lanes<kBaselineLanes, K>(c, offset, x, y, first, count, accumulate);
 }
 template <int K, typename Scalar>
 INTRINSIC_TARGET_AVX2 void interior_avx2(const std::array<const Scalar*, 13>& c,
                                          const std::array<std::int64_t, 13>& offset, const double* x, double* y,
                                          std::int64_t first, std::int64_t count, bool accumulate) {
-  interior_lanes<4, K>(c, offset, x, y, first, count, accumulate);
+  interior_lanes<kAvx2Lanes, K>(c, offset, x, y, first, count, accumulate);
 }
 
 }  // namespace
@@ -125,9 +136,10 @@ void GridStencil<Scalar>::multiply_rows(const double* x, double* y, int row_begi
     }
     for (int k = 0; k < K; ++k) y[i * K + k] = sum[k];
   };
-  // Interior pixels in vector lanes: 4 with AVX2, 2 otherwise.
-  const auto interior = intrinsic::detail::use_avx2() ? &interior_avx2<K, Scalar> : &interior_baseline<K, Scalar>;
-  const int lanes = intrinsic::detail::use_avx2() ? 4 : 2;
+  // Interior pixels in vector lanes.
+  const bool avx2 = intrinsic::detail::use_avx2();
+  const auto interior = avx2 ? &interior_avx2<K, Scalar> : &interior_baseline<K, Scalar>;
+  const int lanes = avx2 ? kAvx2Lanes : kBaselineLanes;
   for (int row = row_begin; row < row_end; ++row) {
     const std::int64_t first = row * w;
     int column = 0;
