@@ -10,11 +10,20 @@
 #include <type_traits>
 
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/core/lanes.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "voxel_kernels.hpp"
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 namespace intrinsic::volume {
 namespace {
+
+using intrinsic::detail::floor_lanes;
+using intrinsic::detail::Lanes;
+using intrinsic::detail::use_avx2;
 
 // Per pixel, the camera-z interval where a ray can meet the surface. A hit lies in a surface
 // cell: 8 observed voxel centres around it with both signs among them (the trilinear field
@@ -270,96 +279,309 @@ class RangeImage {
   std::vector<float> inverse_near_, far_;  // the near end kept as 1 / depth (0: none)
 };
 
-// One pixel's ray, marched a step at a time. Each step's voxel load depends on the previous
-// step's value, so a lone ray waits on memory at every step; a thread keeps several rays in
-// flight and advances them in turn, letting their loads overlap.
-struct RayMarch {
-  Eigen::Vector3f origin;     // in voxel units
-  Eigen::Vector3f direction;  // in voxel units per metre of camera z
-  float z = 0.0f, z_end = 0.0f;
-  float voxel_step = 0.0f;  // camera z per voxel along the ray
-  float previous_z = 0.0f, previous_tsdf = 0.0f;
-  bool have_previous = false;
-  float tsdf = 0.0f;  // at z, once the march has crossed the surface
-  int x = 0, y = 0;
+// The rays a thread marches together, one per lane, stored as arrays of lanes so that a step
+// advances all of them as vectors. Each step's voxel load depends on the previous step's value:
+// a lone ray would wait on memory at every step, and its steps are mostly index arithmetic.
+struct MarchLanes {
+  // Measured on 640x480 frames with AVX2: 16 (2 vectors, whose steps overlap) against 8, 24, 32.
+  static constexpr int kCount = 16;
+  // In voxel units per metre of camera z (the ray from the camera centre, in voxel units).
+  alignas(32) std::array<float, kCount> direction_x, direction_y, direction_z;
+  alignas(32) std::array<float, kCount> z, z_end;  // the next sample's camera z, and where to stop
+  alignas(32) std::array<float, kCount> voxel_step;  // camera z per voxel along the ray
+  // The last sample in front of the surface, while have_previous; at a crossing, tsdf is the
+  // value at z, the first sample at or behind it.
+  alignas(32) std::array<float, kCount> previous_z, previous_tsdf, tsdf;
+  alignas(32) std::array<std::int32_t, kCount> have_previous;  // -1 / 0
+  alignas(32) std::array<std::int32_t, kCount> marching;       // -1: the lane's ray is being marched
+  Eigen::Vector3f direction(int r) const { return {direction_x[r], direction_y[r], direction_z[r]}; }
+};
+
+// The blocks the marching rays looked up lately, as detail::BlockCache (direct-mapped by the low
+// 2 bits of each block coordinate) but with its entries as arrays, so that a vector step looks
+// up all its lanes at once. A block outside the hash's range is kept as unallocated.
+struct LaneBlockCache {
+  static constexpr int kSlots = 64;
+  LaneBlockCache() {
+    x.fill(std::numeric_limits<std::int32_t>::min());  // a coordinate no voxel's block has
+    y = z = x;
+    index.fill(-1);
+  }
+  static int slot(int bx, int by, int bz) { return (bx & 3) | ((by & 3) << 2) | ((bz & 3) << 4); }
+  std::int32_t find(const BlockHash& hash, const Eigen::Vector3i& block) {
+    const int s = slot(block.x(), block.y(), block.z());
+    if (x[s] == block.x() && y[s] == block.y() && z[s] == block.z()) return index[s];
+    return fill(hash, s, block);
+  }
+  std::int32_t fill(const BlockHash& hash, int s, const Eigen::Vector3i& block) {
+    x[s] = block.x();
+    y[s] = block.y();
+    z[s] = block.z();
+    index[s] = BlockHash::in_range(block) ? hash.find(BlockHash::pack(block)) : -1;
+    return index[s];
+  }
+  alignas(32) std::array<std::int32_t, kSlots> x, y, z, index;
 };
 
 enum class Step { kMarching, kCrossed, kMissed };
 
-// Advances the march by one sample: past an unallocated block, by a voxel through unobserved
-// ones, else by a fraction of the TSDF distance; stops at the first + to - crossing.
+// Advances lane r's march by one sample: past an unallocated block, by a voxel through
+// unobserved ones, else by a fraction of the TSDF distance; stops at the first + to - crossing.
 template <typename T>
-Step advance(const detail::GridView<T>& view, detail::BlockCache& cache, RayMarch& m, float truncation_voxels,
-             float step_fraction) {
-  if (!(m.z <= m.z_end)) return Step::kMissed;
-  const Eigen::Vector3f q = m.origin + m.z * m.direction;
+Step advance(const detail::GridView<T>& view, LaneBlockCache& cache, MarchLanes& m, int r,
+             const Eigen::Vector3f& origin, float truncation_voxels, float step_fraction) {
+  float& z = m.z[r];
+  if (!(z <= m.z_end[r])) return Step::kMissed;
+  const Eigen::Vector3f direction = m.direction(r);
+  const Eigen::Vector3f q = origin + z * direction;
   const Eigen::Vector3i voxel = detail::floor_vector(q);
   const Eigen::Vector3i block = TsdfVolume::block_of(voxel);
-  const std::int64_t block_index = cache.find(*view.hash, block);
+  const std::int32_t block_index = cache.find(*view.hash, block);
   if (block_index < 0) {
     // Skip to where the ray leaves this unallocated block.
     float exit = std::numeric_limits<float>::infinity();
     for (int a = 0; a < 3; ++a) {
-      if (m.direction[a] == 0.0f) continue;
-      const float face = static_cast<float>((block[a] + (m.direction[a] > 0.0f ? 1 : 0)) * kBlockSide);
-      exit = std::min(exit, (face - q[a]) / m.direction[a]);
+      if (direction[a] == 0.0f) continue;
+      const float face = static_cast<float>((block[a] + (direction[a] > 0.0f ? 1 : 0)) * kBlockSide);
+      exit = std::min(exit, (face - q[a]) / direction[a]);
     }
-    m.z += std::max(exit, 0.0f) + 1e-3f * m.voxel_step;
-    m.have_previous = false;
+    z += std::max(exit, 0.0f) + 1e-3f * m.voxel_step[r];
+    m.have_previous[r] = 0;
     return Step::kMarching;
   }
-  const auto i = static_cast<std::size_t>(block_index * kBlockVoxels + TsdfVolume::local_index(voxel));
+  const auto i = static_cast<std::size_t>(block_index) * kBlockVoxels + static_cast<std::size_t>(TsdfVolume::local_index(voxel));
   if (!detail::observed(view, i)) {
-    m.z += m.voxel_step;
-    m.have_previous = false;
+    z += m.voxel_step[r];
+    m.have_previous[r] = 0;
     return Step::kMarching;
   }
   const float tsdf = detail::decode(view.tsdf[i]);
   if (tsdf <= 0.0f) {
-    if (!m.have_previous) return Step::kMissed;  // entered behind a surface: seen from its back
-    m.tsdf = tsdf;
+    if (!m.have_previous[r]) return Step::kMissed;  // entered behind a surface: seen from its back
+    m.tsdf[r] = tsdf;
     return Step::kCrossed;
   }
-  m.previous_z = m.z;
-  m.previous_tsdf = tsdf;
-  m.have_previous = true;
-  m.z += std::max(1.0f, step_fraction * tsdf * truncation_voxels) * m.voxel_step;
+  m.previous_z[r] = z;
+  m.previous_tsdf[r] = tsdf;
+  m.have_previous[r] = -1;
+  z += std::max(1.0f, step_fraction * tsdf * truncation_voxels) * m.voxel_step[r];
   return Step::kMarching;
 }
 
+// Advances every marching lane by one sample (advance()); bit r of `crossed` / `missed` is set
+// where lane r crossed the surface / missed it, and the lane stops marching.
+template <typename T>
+void march_scalar(const detail::GridView<T>& view, LaneBlockCache& cache, MarchLanes& m, const Eigen::Vector3f& origin,
+                  float truncation_voxels, float step_fraction, unsigned& crossed, unsigned& missed) {
+  crossed = missed = 0;
+  for (int r = 0; r < MarchLanes::kCount; ++r) {
+    if (!m.marching[r]) continue;
+    const Step step = advance(view, cache, m, r, origin, truncation_voxels, step_fraction);
+    if (step == Step::kMarching) continue;
+    m.marching[r] = 0;
+    (step == Step::kCrossed ? crossed : missed) |= 1u << r;
+  }
+}
+
+#if defined(__x86_64__)
+// The AVX2 kernels: march_scalar and refine_scalar with 8 lanes to a vector, every lane computing
+// what the scalar rules compute for its ray, in the same order, so that both paths give the same
+// bits. Cache entries and voxels are gathered; the rare lanes that miss a cache, and the
+// crossings that need bisection, are handled one at a time.
+using Floats8 = Lanes<8>::Floats;
+using Ints8 = Lanes<8>::Ints;
+
+// out[k] = the 32-bit word at byte offset 4 index[k] from base where mask[k] is set, else 0
+// (lanes not set read nothing).
+INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline Ints8 gather_words(const void* base, const Ints8& index,
+                                                                      const Ints8& mask) {
+  return reinterpret_cast<Ints8>(_mm256_mask_i32gather_epi32(_mm256_setzero_si256(), static_cast<const int*>(base),
+                                                             reinterpret_cast<__m256i>(index),
+                                                             reinterpret_cast<__m256i>(mask), 4));
+}
+INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline unsigned lane_bits(const Ints8& mask) {
+  return static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(mask)));
+}
+// Whether each voxel in `mask` counts as observed (detail::observed), given its stored TSDF's test.
+template <typename T>
+INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline Ints8 observed_lanes(const detail::GridView<T>& view,
+                                                                        const Ints8& voxels, const Ints8& mask,
+                                                                        const Ints8& stored_observed) {
+  if (view.min_weight <= 1) return mask & stored_observed;
+  // The weight byte, cut out of the aligned word holding it.
+  const Ints8 words = gather_words(view.weight, voxels >> 2, mask);
+  return mask & (((words >> ((voxels & 3) << 3)) & 0xFF) >= view.min_weight);
+}
+// The decoded TSDF of the voxels in `mask`, and whether each counts as observed. An int16 value
+// is cut out of the aligned 32-bit word holding it, which lies inside the channel (a multiple of
+// a block's 512 voxels long).
+INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline void load_voxels(const detail::GridView<std::int16_t>& view,
+                                                                    const Ints8& voxels, const Ints8& mask,
+                                                                    Floats8& tsdf, Ints8& observed) {
+  const Ints8 words = gather_words(view.tsdf, voxels >> 1, mask);
+  const Ints8 value = (words << (16 - ((voxels & 1) << 4))) >> 16;  // sign-extended
+  tsdf = __builtin_convertvector(value, Floats8) * (1.0f / kTsdfScale);
+  observed = observed_lanes(view, voxels, mask, value != detail::kUnobserved<std::int16_t>);
+}
+INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline void load_voxels(const detail::GridView<float>& view,
+                                                                    const Ints8& voxels, const Ints8& mask,
+                                                                    Floats8& tsdf, Ints8& observed) {
+  tsdf = reinterpret_cast<Floats8>(gather_words(view.tsdf, voxels, mask));
+  observed = observed_lanes(view, voxels, mask, tsdf != detail::kUnobserved<float>);
+}
+
+template <typename T>
+INTRINSIC_TARGET_AVX2 void march_avx2(const detail::GridView<T>& view, LaneBlockCache& cache, MarchLanes& m,
+                                      const Eigen::Vector3f& origin, float truncation_voxels, float step_fraction,
+                                      unsigned& crossed, unsigned& missed) {
+  static_assert(MarchLanes::kCount % 8 == 0);
+  crossed = missed = 0;
+  for (int first = 0; first < MarchLanes::kCount; first += 8) {
+    auto load = [first](const auto& lanes, auto& v) { std::memcpy(&v, lanes.data() + first, sizeof v); };
+    auto store = [first](const auto& v, auto& lanes) { std::memcpy(lanes.data() + first, &v, sizeof v); };
+    Floats8 z, z_end, step, dx, dy, dz, previous_z, previous_tsdf, crossed_tsdf;
+    Ints8 marching, have_previous;
+    load(m.marching, marching);
+    load(m.z, z);
+    load(m.z_end, z_end);
+    load(m.voxel_step, step);
+    load(m.direction_x, dx);
+    load(m.direction_y, dy);
+    load(m.direction_z, dz);
+    load(m.have_previous, have_previous);
+    load(m.previous_z, previous_z);
+    load(m.previous_tsdf, previous_tsdf);
+    load(m.tsdf, crossed_tsdf);
+    const Ints8 live = marching & (z <= z_end);
+    Ints8 stopped = marching & ~live;
+    const Floats8 qx = origin.x() + z * dx, qy = origin.y() + z * dy, qz = origin.z() + z * dz;
+    Ints8 vx, vy, vz;
+    floor_lanes(qx, vx);
+    floor_lanes(qy, vy);
+    floor_lanes(qz, vz);
+    const Ints8 bx = vx >> 3, by = vy >> 3, bz = vz >> 3;
+    const Ints8 slot = (bx & 3) | ((by & 3) << 2) | ((bz & 3) << 4);
+    Ints8 block = gather_words(cache.index.data(), slot, live);
+    const Ints8 cached = (gather_words(cache.x.data(), slot, live) == bx) &
+                         (gather_words(cache.y.data(), slot, live) == by) &
+                         (gather_words(cache.z.data(), slot, live) == bz);
+    // One lane at a time: two lanes may share a slot.
+    for (unsigned bits = lane_bits(live & ~cached); bits; bits &= bits - 1) {
+      const int k = std::countr_zero(bits);
+      block[k] = cache.fill(*view.hash, slot[k], {bx[k], by[k], bz[k]});
+    }
+    // Unallocated: skip to where the ray leaves the block.
+    const Ints8 skip = live & (block < 0);
+    Floats8 exit = Floats8{} + std::numeric_limits<float>::infinity();
+    auto leave = [&](const Ints8& b, const Floats8& q, const Floats8& d) {
+      const Floats8 face = __builtin_convertvector((b + (d > 0.0f ? Ints8{} + 1 : Ints8{})) * kBlockSide, Floats8);
+      const Floats8 t = (face - q) / d;
+      exit = (d != 0.0f) & (t < exit) ? t : exit;
+    };
+    leave(bx, qx, dx);
+    leave(by, qy, dy);
+    leave(bz, qz, dz);
+    const Floats8 skipped_z = z + ((exit < 0.0f ? Floats8{} : exit) + 1e-3f * step);
+    // Allocated: the voxel's value.
+    const Ints8 allocated = live & ~skip;
+    const Ints8 voxel = (block << 9) | (vx & 7) | ((vy & 7) << 3) | ((vz & 7) << 6);
+    Floats8 tsdf;
+    Ints8 observed;
+    load_voxels(view, voxel, allocated, tsdf, observed);
+    const Ints8 unobserved = allocated & ~observed;
+    const Ints8 behind = allocated & observed & (tsdf <= 0.0f);
+    const Ints8 in_front = allocated & observed & ~(tsdf <= 0.0f);
+    stopped |= behind & ~have_previous;  // entered behind a surface: seen from its back
+    const Ints8 crossing = behind & have_previous;
+    const Floats8 advanced = step_fraction * tsdf * truncation_voxels;
+    const Floats8 stepped_z = z + (advanced < 1.0f ? Floats8{} + 1.0f : advanced) * step;
+    previous_z = in_front ? z : previous_z;
+    previous_tsdf = in_front ? tsdf : previous_tsdf;
+    crossed_tsdf = crossing ? tsdf : crossed_tsdf;
+    z = skip ? skipped_z : (unobserved ? z + step : (in_front ? stepped_z : z));
+    have_previous = (skip | unobserved) ? Ints8{} : (in_front ? Ints8{} - 1 : have_previous);
+    marching &= ~(stopped | crossing);
+    store(marching, m.marching);
+    store(z, m.z);
+    store(have_previous, m.have_previous);
+    store(previous_z, m.previous_z);
+    store(previous_tsdf, m.previous_tsdf);
+    store(crossed_tsdf, m.tsdf);
+    crossed |= lane_bits(crossing) << first;
+    missed |= lane_bits(stopped) << first;
+  }
+}
+#else
+template <typename T>
+void march_avx2(const detail::GridView<T>& view, LaneBlockCache& cache, MarchLanes& m, const Eigen::Vector3f& origin,
+                float truncation_voxels, float step_fraction, unsigned& crossed, unsigned& missed) {
+  march_scalar(view, cache, m, origin, truncation_voxels, step_fraction, crossed, missed);
+}
+#endif
+
 // The cells a thread gathered lately, direct-mapped by their first corner. A voxel spans several
 // pixels, so neighbouring rays meet the surface in the same cells and most gathers are answered
-// here, without the block lookups and the 8 loads.
+// here, without the block lookups and the 8 loads. The entries' first corners and values are
+// arrays, so that the vector refinement looks up all its lanes at once; the corners' indices,
+// which only the attributes need, are kept apart and asked for by indices().
 class CellCache {
  public:
+  static constexpr int kSlots = 1024;
+  CellCache() : index_(kSlots) {
+    first_x_.fill(std::numeric_limits<std::int32_t>::min());  // none yet
+    first_y_ = first_z_ = first_x_;
+    observed_.fill(0);
+  }
+  static int slot(int x, int y, int z) {
+    return static_cast<int>((static_cast<std::uint32_t>(x) * 73856093u ^ static_cast<std::uint32_t>(y) * 19349663u ^
+                             static_cast<std::uint32_t>(z) * 83492791u) &
+                            (kSlots - 1));
+  }
+  // The cell around q (detail::locate_cell) with its corners' values; false when a corner is
+  // unobserved (detail::load_cell).
   template <typename T>
   bool gather(const detail::GridView<T>& view, detail::BlockCache& blocks, const Eigen::Vector3f& q, detail::Cell& cell) {
     detail::locate_cell(q, cell);
     const Eigen::Vector3i& v = cell.first;
-    Entry& entry = entries_[(static_cast<std::uint32_t>(v.x()) * 73856093u ^ static_cast<std::uint32_t>(v.y()) * 19349663u ^
-                             static_cast<std::uint32_t>(v.z()) * 83492791u) &
-                            (kSlots - 1)];
-    if (entry.first == v) {
-      cell.index = entry.index;
-      cell.tsdf = entry.tsdf;
-      return entry.observed;
-    }
-    entry.first = v;
-    entry.observed = detail::load_cell(view, blocks, cell);
-    entry.index = cell.index;
-    entry.tsdf = cell.tsdf;
-    return entry.observed;
+    const int s = slot(v.x(), v.y(), v.z());
+    if (first_x_[s] != v.x() || first_y_[s] != v.y() || first_z_[s] != v.z()) return fill(view, blocks, s, cell);
+    for (int c = 0; c < 8; ++c) cell.tsdf[c] = tsdf_[c][s];
+    return observed_[s] != 0;
+  }
+  // Loads cell.first's corners into slot s.
+  template <typename T>
+  bool fill(const detail::GridView<T>& view, detail::BlockCache& blocks, int s, detail::Cell& cell) {
+    first_x_[s] = cell.first.x();
+    first_y_[s] = cell.first.y();
+    first_z_[s] = cell.first.z();
+    const bool observed = detail::load_cell(view, blocks, cell);
+    observed_[s] = observed ? -1 : 0;
+    for (int c = 0; c < 8; ++c) tsdf_[c][s] = cell.tsdf[c];
+    if (observed) index_[static_cast<std::size_t>(s)] = cell.index;
+    return observed;
+  }
+  // Fills the corners' indices of a cell whose corners are all observed: from its entry if it is
+  // still cached, else from the blocks.
+  void indices(const BlockHash& hash, detail::BlockCache& blocks, detail::Cell& cell) const {
+    const Eigen::Vector3i& v = cell.first;
+    const int s = slot(v.x(), v.y(), v.z());
+    if (first_x_[s] == v.x() && first_y_[s] == v.y() && first_z_[s] == v.z())
+      cell.index = index_[static_cast<std::size_t>(s)];
+    else
+      detail::cell_indices(hash, blocks, cell);
   }
 
+  // Entries by slot: first corner, -1 where all 8 corners are observed, corner c's value.
+  const std::int32_t* first_x() const { return first_x_.data(); }
+  const std::int32_t* first_y() const { return first_y_.data(); }
+  const std::int32_t* first_z() const { return first_z_.data(); }
+  const std::int32_t* observed() const { return observed_.data(); }
+  const float* tsdf(int c) const { return tsdf_[c].data(); }
+
  private:
-  static constexpr std::uint32_t kSlots = 256;
-  struct Entry {
-    Eigen::Vector3i first = Eigen::Vector3i::Constant(std::numeric_limits<int>::min());  // none yet
-    bool observed = false;
-    std::array<std::int64_t, 8> index;
-    std::array<float, 8> tsdf;
-  };
-  std::array<Entry, kSlots> entries_;
+  alignas(32) std::array<std::int32_t, kSlots> first_x_, first_y_, first_z_, observed_;
+  alignas(32) std::array<std::array<float, kSlots>, 8> tsdf_{};
+  std::vector<std::array<std::int64_t, 8>> index_;
 };
 
 enum class Crossing { kSurface, kNone, kUnknown };
@@ -378,105 +600,255 @@ struct Refinement {
 // past the nearest-voxel crossing (a ray grazing a surface's rim), and the march goes on from
 // there.
 template <typename T>
-Crossing bisect(const detail::GridView<T>& view, detail::BlockCache& cache, CellCache& cells, RayMarch& m,
-                float tolerance, Refinement& r) {
+Crossing bisect(const detail::GridView<T>& view, detail::BlockCache& cache, CellCache& cells, MarchLanes& m, int r,
+                const Eigen::Vector3f& origin, float tolerance, Refinement& out) {
+  const Eigen::Vector3f direction = m.direction(r);
+  const float voxel_step = m.voxel_step[r];
   auto value_at = [&](float z, float& f) {
-    if (!cells.gather(view, cache, m.origin + z * m.direction, r.cell)) return false;
-    f = detail::interpolate(r.cell);
+    if (!cells.gather(view, cache, origin + z * direction, out.cell)) return false;
+    f = detail::interpolate(out.cell);
     return true;
   };
-  float f = 0.0f, front = m.previous_z, back = m.z;
-  for (int moves = 0;; ++moves, back += m.voxel_step) {
+  float f = 0.0f, front = m.previous_z[r], back = m.z[r];
+  for (int moves = 0;; ++moves, back += voxel_step) {
     if (!value_at(back, f)) return Crossing::kUnknown;
     if (f <= 0.0f) break;
     if (moves == 2) {
-      m.previous_z = back;
-      m.previous_tsdf = f;
-      m.z = back + m.voxel_step;
+      m.previous_z[r] = back;
+      m.previous_tsdf[r] = f;
+      m.z[r] = back + voxel_step;
       return Crossing::kNone;
     }
     front = back;
   }
-  for (int moves = 0;; ++moves, front -= m.voxel_step) {
+  for (int moves = 0;; ++moves, front -= voxel_step) {
     if (!value_at(front, f)) return Crossing::kUnknown;
     if (f > 0.0f) break;
     if (moves == 2) return Crossing::kUnknown;
     back = front;
   }
   float zc = back;
-  while (back - front > 0.01f * m.voxel_step) {
+  while (back - front > 0.01f * voxel_step) {
     zc = 0.5f * (front + back);
     if (!value_at(zc, f)) return Crossing::kUnknown;
     if (std::abs(f) < tolerance) break;
     (f > 0.0f ? front : back) = zc;
   }
-  r.z = zc;
+  out.z = zc;
   return Crossing::kSurface;
 }
 
-// The surface points of the crossings of rays[crossed[0..count)], each between its ray's
-// previous_z and z: a secant estimate from the nearest-voxel values, then Newton steps along the
-// ray on the trilinear field until it is within 1% of a voxel of zero; where Newton leaves the
-// bracket or does not settle in 4 steps, bisect. kSurface fills z (camera depth) and the cell at
-// the surface point; kUnknown: a corner of a cell needed is unobserved. Each step runs over all
-// the crossings in turn: one crossing's steps form a chain (a division, a cell lookup, an
-// interpolation), and the chains of different rays overlap.
-template <typename T, std::size_t N>
-void refine(const detail::GridView<T>& view, detail::BlockCache& cache, CellCache& cells, std::array<RayMarch, N>& rays,
-            const std::array<int, N>& crossed, int count, float truncation_voxels, std::array<Refinement, N>& out) {
-  const float tolerance = 0.01f / truncation_voxels;  // 1% of a voxel, in TSDF units
+// The surface points of the crossings of the lanes in `crossed` (bit r: lane r), each between
+// its ray's previous_z and z: a secant estimate from the nearest-voxel values, then Newton steps
+// along the ray on the trilinear field until it is within `tolerance` of zero; where Newton
+// leaves the bracket or does not settle in 4 steps, bisect. kSurface fills out[r].z (camera depth)
+// and the cell at the surface point (its corners' values, not their indices); kUnknown: a corner
+// of a cell needed is unobserved. Each step runs over all the crossings in turn: one crossing's
+// steps form a chain (a division, a cell lookup, an interpolation), and the chains of different
+// rays overlap.
+template <typename T>
+void refine_scalar(const detail::GridView<T>& view, detail::BlockCache& cache, CellCache& cells, MarchLanes& m,
+                   const Eigen::Vector3f& origin, unsigned crossed, float tolerance,
+                   std::array<Refinement, MarchLanes::kCount>& out) {
   enum class Phase { kNewton, kSettled, kBisect, kUnknown };
-  std::array<Phase, N> phase{};
-  for (int k = 0; k < count; ++k) {
-    const RayMarch& m = rays[crossed[k]];
+  std::array<Phase, MarchLanes::kCount> phase{};
+  auto each = [crossed](auto&& body) {
+    for (unsigned bits = crossed; bits; bits &= bits - 1) body(std::countr_zero(bits));
+  };
+  each([&](int k) {
     Refinement& r = out[k];
-    r.z = m.previous_z + (m.z - m.previous_z) * m.previous_tsdf / (m.previous_tsdf - m.tsdf);
-    phase[k] = cells.gather(view, cache, m.origin + r.z * m.direction, r.cell) ? Phase::kNewton : Phase::kUnknown;
+    r.z = m.previous_z[k] + (m.z[k] - m.previous_z[k]) * m.previous_tsdf[k] / (m.previous_tsdf[k] - m.tsdf[k]);
+    phase[k] = cells.gather(view, cache, origin + r.z * m.direction(k), r.cell) ? Phase::kNewton : Phase::kUnknown;
     if (phase[k] == Phase::kNewton) r.f = detail::interpolate(r.cell);
-  }
+  });
   bool stepping = true;
   for (int iteration = 0; iteration < 4 && stepping; ++iteration) {
     stepping = false;
-    for (int k = 0; k < count; ++k) {
-      if (phase[k] != Phase::kNewton) continue;
-      const RayMarch& m = rays[crossed[k]];
+    each([&](int k) {
+      if (phase[k] != Phase::kNewton) return;
       Refinement& r = out[k];
       if (std::abs(r.f) < tolerance) {
         phase[k] = Phase::kSettled;
-        continue;
+        return;
       }
-      const float slope = detail::interpolant_gradient(r.cell).dot(m.direction);
+      const Eigen::Vector3f direction = m.direction(k);
+      const float slope = detail::interpolant_gradient(r.cell).dot(direction);
       if (!(slope < 0.0f)) {
         phase[k] = Phase::kBisect;
-        continue;
+        return;
       }
       r.z -= r.f / slope;
-      if (!(r.z > m.previous_z - m.voxel_step && r.z < m.z + m.voxel_step)) {
+      if (!(r.z > m.previous_z[k] - m.voxel_step[k] && r.z < m.z[k] + m.voxel_step[k])) {
         phase[k] = Phase::kBisect;
-        continue;
+        return;
       }
       stepping = true;
       // Still inside the same cell: only the position within it changes.
-      const Eigen::Vector3f fraction = (m.origin + r.z * m.direction).array() - 0.5f - r.cell.first.cast<float>().array();
+      const Eigen::Vector3f q = origin + r.z * direction;
+      const Eigen::Vector3f fraction = q.array() - 0.5f - r.cell.first.cast<float>().array();
       if (fraction.minCoeff() >= 0.0f && fraction.maxCoeff() <= 1.0f) {
         r.cell.fraction = fraction;
         r.f = detail::interpolate(r.cell);
-      } else if (cells.gather(view, cache, m.origin + r.z * m.direction, r.cell)) {
+      } else if (cells.gather(view, cache, q, r.cell)) {
         r.f = detail::interpolate(r.cell);
       } else {
         phase[k] = Phase::kUnknown;
       }
-    }
+    });
   }
-  for (int k = 0; k < count; ++k) {
+  each([&](int k) {
     if (phase[k] == Phase::kSettled)
       out[k].result = Crossing::kSurface;
     else if (phase[k] == Phase::kUnknown)
       out[k].result = Crossing::kUnknown;
     else  // kBisect, or kNewton not settled in 4 steps
-      out[k].result = bisect(view, cache, cells, rays[crossed[k]], tolerance, out[k]);
+      out[k].result = bisect(view, cache, cells, m, k, origin, tolerance, out[k]);
+  });
+}
+
+#if defined(__x86_64__)
+// The cells around the points (qx, qy, qz) of the lanes in `mask`, as CellCache::gather: their
+// first corners, the points' fractions in them, the corners' values, and -1 where all corners are
+// observed. Lanes whose cell is not cached load it one at a time (two lanes may share a slot).
+template <typename T>
+INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline void gather_cells(
+    const detail::GridView<T>& view, detail::BlockCache& blocks, CellCache& cells, const Ints8& mask,
+    const Floats8& qx, const Floats8& qy, const Floats8& qz, Ints8& first_x, Ints8& first_y, Ints8& first_z,
+    Floats8& fx, Floats8& fy, Floats8& fz, std::array<Floats8, 8>& values, Ints8& observed) {
+  const Floats8 sx = qx - 0.5f, sy = qy - 0.5f, sz = qz - 0.5f;
+  floor_lanes(sx, first_x);
+  floor_lanes(sy, first_y);
+  floor_lanes(sz, first_z);
+  fx = sx - __builtin_convertvector(first_x, Floats8);
+  fy = sy - __builtin_convertvector(first_y, Floats8);
+  fz = sz - __builtin_convertvector(first_z, Floats8);
+  typedef std::uint32_t Unsigned8 __attribute__((vector_size(32)));
+  const Ints8 slot = reinterpret_cast<Ints8>(
+      (reinterpret_cast<Unsigned8>(first_x) * 73856093u ^ reinterpret_cast<Unsigned8>(first_y) * 19349663u ^
+       reinterpret_cast<Unsigned8>(first_z) * 83492791u) &
+      static_cast<std::uint32_t>(CellCache::kSlots - 1));
+  const Ints8 cached = (gather_words(cells.first_x(), slot, mask) == first_x) &
+                       (gather_words(cells.first_y(), slot, mask) == first_y) &
+                       (gather_words(cells.first_z(), slot, mask) == first_z);
+  observed = gather_words(cells.observed(), slot, mask);
+  for (int c = 0; c < 8; ++c) values[c] = reinterpret_cast<Floats8>(gather_words(cells.tsdf(c), slot, mask));
+  for (unsigned bits = lane_bits(mask & ~cached); bits; bits &= bits - 1) {
+    const int k = std::countr_zero(bits);
+    detail::Cell cell;
+    cell.first = {first_x[k], first_y[k], first_z[k]};
+    observed[k] = cells.fill(view, blocks, slot[k], cell) ? -1 : 0;
+    for (int c = 0; c < 8; ++c) values[c][k] = cell.tsdf[c];
   }
 }
+
+// detail::interpolate and detail::interpolant_gradient, lane by lane.
+INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline Floats8 interpolate_lanes(const std::array<Floats8, 8>& v,
+                                                                             const Floats8& fx, const Floats8& fy,
+                                                                             const Floats8& fz) {
+  const Floats8 x00 = v[0] + fx * (v[1] - v[0]), x10 = v[2] + fx * (v[3] - v[2]);
+  const Floats8 x01 = v[4] + fx * (v[5] - v[4]), x11 = v[6] + fx * (v[7] - v[6]);
+  const Floats8 y0 = x00 + fy * (x10 - x00), y1 = x01 + fy * (x11 - x01);
+  return y0 + fz * (y1 - y0);
+}
+INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline Floats8 lerp_lanes(const Floats8& a, const Floats8& b,
+                                                                      const Floats8& t) {
+  return a + t * (b - a);
+}
+
+// refine_scalar's Newton steps with 8 lanes in AVX2 vectors, each lane computing what it would;
+// the crossings whose steps leave the bracket or do not settle are bisected one at a time.
+template <typename T>
+INTRINSIC_TARGET_AVX2 void refine_avx2(const detail::GridView<T>& view, detail::BlockCache& blocks, CellCache& cells,
+                                       MarchLanes& m, const Eigen::Vector3f& origin, unsigned crossed, float tolerance,
+                                       std::array<Refinement, MarchLanes::kCount>& out) {
+  for (int first = 0; first < MarchLanes::kCount; first += 8) {
+    const unsigned group = (crossed >> first) & 0xFFu;
+    if (!group) continue;
+    auto load = [first](const auto& lanes, auto& v) { std::memcpy(&v, lanes.data() + first, sizeof v); };
+    Floats8 z, previous_z, previous_tsdf, tsdf, dx, dy, dz, step;
+    load(m.z, z);
+    load(m.previous_z, previous_z);
+    load(m.previous_tsdf, previous_tsdf);
+    load(m.tsdf, tsdf);
+    load(m.direction_x, dx);
+    load(m.direction_y, dy);
+    load(m.direction_z, dz);
+    load(m.voxel_step, step);
+    Ints8 mask;
+    for (int k = 0; k < 8; ++k) mask[k] = (group >> k) & 1u ? -1 : 0;
+    Floats8 rz = previous_z + (z - previous_z) * previous_tsdf / (previous_tsdf - tsdf);
+    Ints8 first_x, first_y, first_z, observed;
+    Floats8 fx, fy, fz;
+    std::array<Floats8, 8> v;
+    gather_cells(view, blocks, cells, mask, origin.x() + rz * dx, origin.y() + rz * dy, origin.z() + rz * dz, first_x,
+                 first_y, first_z, fx, fy, fz, v, observed);
+    Ints8 newton = mask & observed, unknown = mask & ~observed, settled{};
+    Floats8 f = interpolate_lanes(v, fx, fy, fz);
+    for (int iteration = 0; iteration < 4 && lane_bits(newton); ++iteration) {
+      const Ints8 close = newton & (((f < 0.0f) ? -f : f) < tolerance);
+      settled |= close;
+      newton &= ~close;
+      const Floats8 gx = lerp_lanes(lerp_lanes(v[1] - v[0], v[3] - v[2], fy), lerp_lanes(v[5] - v[4], v[7] - v[6], fy), fz);
+      const Floats8 gy = lerp_lanes(lerp_lanes(v[2] - v[0], v[3] - v[1], fx), lerp_lanes(v[6] - v[4], v[7] - v[5], fx), fz);
+      const Floats8 gz = lerp_lanes(lerp_lanes(v[4] - v[0], v[5] - v[1], fx), lerp_lanes(v[6] - v[2], v[7] - v[3], fx), fy);
+      const Floats8 slope = gx * dx + (gy * dy + gz * dz);  // Eigen's order for a 3-vector's dot
+      const Floats8 next_z = rz - f / slope;
+      const Ints8 stepped = newton & (slope < 0.0f) & (next_z > previous_z - step) & (next_z < z + step);
+      newton = stepped;  // the others are bisected
+      rz = stepped ? next_z : rz;
+      const Floats8 qx = origin.x() + rz * dx, qy = origin.y() + rz * dy, qz = origin.z() + rz * dz;
+      // Still inside the same cell: only the position within it changes.
+      const Floats8 nx = qx - 0.5f - __builtin_convertvector(first_x, Floats8);
+      const Floats8 ny = qy - 0.5f - __builtin_convertvector(first_y, Floats8);
+      const Floats8 nz = qz - 0.5f - __builtin_convertvector(first_z, Floats8);
+      const Ints8 inside = (nx >= 0.0f) & (ny >= 0.0f) & (nz >= 0.0f) & (nx <= 1.0f) & (ny <= 1.0f) & (nz <= 1.0f);
+      const Ints8 same = stepped & inside;
+      fx = same ? nx : fx;
+      fy = same ? ny : fy;
+      fz = same ? nz : fz;
+      const Ints8 moved = stepped & ~inside;
+      if (lane_bits(moved)) {
+        Ints8 mx, my, mz, moved_observed;
+        Floats8 mfx, mfy, mfz;
+        std::array<Floats8, 8> mv;
+        gather_cells(view, blocks, cells, moved, qx, qy, qz, mx, my, mz, mfx, mfy, mfz, mv, moved_observed);
+        first_x = moved ? mx : first_x;
+        first_y = moved ? my : first_y;
+        first_z = moved ? mz : first_z;
+        fx = moved ? mfx : fx;
+        fy = moved ? mfy : fy;
+        fz = moved ? mfz : fz;
+        for (int c = 0; c < 8; ++c) v[c] = moved ? mv[c] : v[c];
+        unknown |= moved & ~moved_observed;
+        newton &= ~(moved & ~moved_observed);
+      }
+      f = newton ? interpolate_lanes(v, fx, fy, fz) : f;
+    }
+    for (unsigned bits = group; bits; bits &= bits - 1) {
+      const int k = std::countr_zero(bits), r = first + k;
+      Refinement& refined = out[r];
+      refined.z = rz[k];
+      refined.f = f[k];
+      refined.cell.first = {first_x[k], first_y[k], first_z[k]};
+      refined.cell.fraction = {fx[k], fy[k], fz[k]};
+      for (int c = 0; c < 8; ++c) refined.cell.tsdf[c] = v[c][k];
+      if (settled[k])
+        refined.result = Crossing::kSurface;
+      else if (unknown[k])
+        refined.result = Crossing::kUnknown;
+      else  // left the bracket, or not settled in 4 steps
+        refined.result = bisect(view, blocks, cells, m, r, origin, tolerance, refined);
+    }
+  }
+}
+#else
+template <typename T>
+void refine_avx2(const detail::GridView<T>& view, detail::BlockCache& blocks, CellCache& cells, MarchLanes& m,
+                 const Eigen::Vector3f& origin, unsigned crossed, float tolerance,
+                 std::array<Refinement, MarchLanes::kCount>& out) {
+  refine_scalar(view, blocks, cells, m, origin, crossed, tolerance, out);
+}
+#endif
 
 template <typename T>
 std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume, const PinholeCamera& camera,
@@ -493,20 +865,25 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
   const Eigen::Vector3f ray_y = rotation * (camera.ray(0.0f, 1.0f) - camera.ray(0.0f, 0.0f));
   const float truncation_voxels = volume.options().truncation * inv_voxel;
   const float max_step_voxels = std::max(1.0f, options.step_fraction * truncation_voxels);
-  // Measured on 640x480 frames: 8 rays in flight per thread (6, 12 and 16 were no faster).
-  constexpr int kRaysInFlight = 8;
+  const bool avx2 = use_avx2();
+  const auto march = avx2 ? &march_avx2<T> : &march_scalar<T>;
+  const auto refine = avx2 ? &refine_avx2<T> : &refine_scalar<T>;
+  const float tolerance = 0.01f / truncation_voxels;  // 1% of a voxel, in TSDF units
+  constexpr int kRaysInFlight = MarchLanes::kCount;
   return parallel_reduce(
       camera.height, std::int64_t{0},
       [&](std::int64_t first, std::int64_t last) {
-        std::array<RayMarch, kRaysInFlight> rays;
-        detail::BlockCache blocks;  // shared by the rays: neighbouring rays cross the same blocks
+        MarchLanes lanes{};
+        std::array<int, kRaysInFlight> pixel_x{}, pixel_y{};
+        LaneBlockCache lane_blocks;
+        detail::BlockCache blocks;  // the refinement's: neighbouring rays cross the same blocks
         CellCache cells;
         std::int64_t hits = 0;
         const std::int64_t pixel_end = last * camera.width;
         std::int64_t next_pixel = first * camera.width;
-        // Starts the next pixel with a non-empty range on `ray`; false when none is left. Every
+        // Starts the next pixel with a non-empty range on lane r; false when none is left. Every
         // output pixel is written, hit or not, so buffers can be reused uncleared.
-        auto start = [&](RayMarch& ray) {
+        auto start = [&](int r) {
           while (next_pixel < pixel_end) {
             const auto x = static_cast<int>(next_pixel % camera.width), y = static_cast<int>(next_pixel / camera.width);
             ++next_pixel;
@@ -520,78 +897,79 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
             }
             const auto [z_near, z_far] = ranges.range(x, y);
             if (!(z_near <= z_far)) continue;
-            ray.origin = origin;
-            ray.direction = ray_0 + static_cast<float>(x) * ray_x + static_cast<float>(y) * ray_y;
-            ray.voxel_step = 1.0f / ray.direction.norm();
+            const Eigen::Vector3f direction = ray_0 + static_cast<float>(x) * ray_x + static_cast<float>(y) * ray_y;
+            const float voxel_step = 1.0f / direction.norm();
             // Start a voxel before the nearest surface cell; end a step past the farthest, where
             // a sample behind it can still land.
-            ray.z = std::max(z_near - ray.voxel_step, options.min_depth);
-            ray.z_end = std::min(z_far + (1.0f + max_step_voxels) * ray.voxel_step, options.max_depth);
-            if (!(ray.z <= ray.z_end)) continue;
-            ray.have_previous = false;
-            ray.x = x;
-            ray.y = y;
+            const float z = std::max(z_near - voxel_step, options.min_depth);
+            const float z_end = std::min(z_far + (1.0f + max_step_voxels) * voxel_step, options.max_depth);
+            if (!(z <= z_end)) continue;
+            lanes.direction_x[r] = direction.x();
+            lanes.direction_y[r] = direction.y();
+            lanes.direction_z[r] = direction.z();
+            lanes.voxel_step[r] = voxel_step;
+            lanes.z[r] = z;
+            lanes.z_end[r] = z_end;
+            lanes.have_previous[r] = 0;
+            pixel_x[r] = x;
+            pixel_y[r] = y;
             return true;
           }
           return false;
         };
         // Writes the surface point of a refined crossing.
-        auto finish = [&](const RayMarch& ray, const Refinement& r) {
-          const Eigen::Vector3f gradient = detail::interpolant_gradient(r.cell);
+        auto finish = [&](int r, const Refinement& refined) {
+          const Eigen::Vector3f gradient = detail::interpolant_gradient(refined.cell);
           const float norm = gradient.norm();
           if (!(norm > 1e-6f)) return;
           ++hits;
-          out.depth(ray.x, ray.y) = r.z;
-          Eigen::Map<Eigen::Vector3f>(out.vertices.pixel(ray.x, ray.y)) =
-              (ray.origin + r.z * ray.direction) * volume.voxel_size();
-          Eigen::Map<Eigen::Vector3f>(out.normals.pixel(ray.x, ray.y)) = gradient / norm;
+          const int x = pixel_x[r], y = pixel_y[r];
+          out.depth(x, y) = refined.z;
+          Eigen::Map<Eigen::Vector3f>(out.vertices.pixel(x, y)) = (origin + refined.z * lanes.direction(r)) * volume.voxel_size();
+          Eigen::Map<Eigen::Vector3f>(out.normals.pixel(x, y)) = gradient / norm;
           if (attributes) {
+            detail::Cell corners = refined.cell;
+            cells.indices(*view.hash, blocks, corners);
             VoxelSample sample;
-            detail::interpolate_attributes(view, r.cell, sample);
-            Eigen::Map<Eigen::Vector3f>(out.log_reflectance.pixel(ray.x, ray.y)) = sample.log_reflectance;
-            out.reflectance_weight(ray.x, ray.y) = sample.reflectance_weight;
-            out.stroke_id(ray.x, ray.y) = sample.stroke_id;
+            detail::interpolate_attributes(view, corners, sample);
+            Eigen::Map<Eigen::Vector3f>(out.log_reflectance.pixel(x, y)) = sample.log_reflectance;
+            out.reflectance_weight(x, y) = sample.reflectance_weight;
+            out.stroke_id(x, y) = sample.stroke_id;
           }
         };
-        // Slots march until they cross; crossed slots wait until no slot marches, and are then
-        // refined together.
-        enum class Slot { kMarching, kCrossed, kDone };
-        std::array<Slot, kRaysInFlight> slots{};
+        // Lanes march until they cross; crossed lanes wait until no lane marches, and are then
+        // refined together. A lane that misses takes the next pixel at once.
         int marching = 0;
-        auto next = [&](int r) {  // the slot's next ray, if any
-          slots[r] = start(rays[r]) ? Slot::kMarching : Slot::kDone;
-          marching += slots[r] == Slot::kMarching;
+        auto next = [&](int r) {  // lane r's next ray, if any
+          lanes.marching[r] = start(r) ? -1 : 0;
+          marching += lanes.marching[r] != 0;
         };
         for (int r = 0; r < kRaysInFlight; ++r) next(r);
-        std::array<int, kRaysInFlight> crossed{};
         std::array<Refinement, kRaysInFlight> refined;
-        int crossed_count = 0;
-        while (marching > 0 || crossed_count > 0) {
-          for (int r = 0; r < kRaysInFlight; ++r) {
-            if (slots[r] != Slot::kMarching) continue;
-            const Step result = advance(view, blocks, rays[r], truncation_voxels, options.step_fraction);
-            if (result == Step::kMarching) continue;
-            --marching;
-            if (result == Step::kMissed) {
-              next(r);
-              continue;
+        unsigned crossed = 0;
+        while (marching > 0 || crossed) {
+          if (marching > 0) {
+            unsigned crossed_bits, missed_bits;
+            march(view, lane_blocks, lanes, origin, truncation_voxels, options.step_fraction, crossed_bits, missed_bits);
+            for (; missed_bits; missed_bits &= missed_bits - 1) {
+              --marching;
+              next(std::countr_zero(missed_bits));
             }
-            slots[r] = Slot::kCrossed;
-            crossed[crossed_count++] = r;
+            marching -= std::popcount(crossed_bits);
+            crossed |= crossed_bits;
+            if (marching > 0) continue;
           }
-          if (marching > 0) continue;
-          refine(view, blocks, cells, rays, crossed, crossed_count, truncation_voxels, refined);
-          for (int k = 0; k < crossed_count; ++k) {
-            const int r = crossed[k];
-            if (refined[k].result == Crossing::kNone) {  // marches on past the rim
-              slots[r] = Slot::kMarching;
+          refine(view, blocks, cells, lanes, origin, crossed, tolerance, refined);
+          for (; crossed; crossed &= crossed - 1) {
+            const int r = std::countr_zero(crossed);
+            if (refined[r].result == Crossing::kNone) {  // marches on past the rim (bisect moved z)
+              lanes.marching[r] = -1;
               ++marching;
               continue;
             }
-            if (refined[k].result == Crossing::kSurface) finish(rays[r], refined[k]);
+            if (refined[r].result == Crossing::kSurface) finish(r, refined[r]);
             next(r);
           }
-          crossed_count = 0;
         }
         return hits;
       },

@@ -160,14 +160,13 @@ inline void locate_cell(const Eigen::Vector3f& q, Cell& cell) {
   cell.fraction = {sx - static_cast<float>(x), sy - static_cast<float>(y), sz - static_cast<float>(z)};
 }
 
-// Fills the corners' indices and TSDF values of the cell at cell.first; false when a corner is
-// unallocated or observed fewer than min_weight times. Written in plain integers: it runs for
-// every ray-cast hit and every Newton step that leaves its cell.
-template <typename T>
-bool load_cell(const GridView<T>& view, BlockCache& cache, Cell& cell) {
+// Fills the corners' indices of the cell at cell.first; false when a corner's block is not
+// allocated. Written in plain integers: it runs for every ray-cast hit and every Newton step
+// that leaves its cell.
+inline bool cell_indices(const BlockHash& hash, BlockCache& cache, Cell& cell) {
   const int x = cell.first.x(), y = cell.first.y(), z = cell.first.z();
   const int lx = x & 7, ly = y & 7, lz = z & 7;
-  const std::int64_t block = cache.find(*view.hash, {x >> 3, y >> 3, z >> 3});
+  const std::int64_t block = cache.find(hash, {x >> 3, y >> 3, z >> 3});
   if (block < 0) return false;
   // Bit a set: the corners one step along axis a lie in the + neighbour block.
   const int spans = (lx == 7 ? 1 : 0) | (ly == 7 ? 2 : 0) | (lz == 7 ? 4 : 0);
@@ -175,20 +174,28 @@ bool load_cell(const GridView<T>& view, BlockCache& cache, Cell& cell) {
     static constexpr std::array<int, 8> kStep = {0, 1, 8, 9, 64, 65, 72, 73};
     const std::int64_t base = block * kBlockVoxels + (lx | (ly << 3) | (lz << 6));
     for (int c = 0; c < 8; ++c) cell.index[c] = base + kStep[c];
-  } else {
-    // Blocks by slot (the corner offset's bits, masked by spans), each looked up once.
-    std::array<std::int64_t, 8> blocks{};
-    blocks[0] = block;
-    for (int slot = 1; slot < 8; ++slot) {
-      if ((slot & spans) != slot) continue;
-      blocks[slot] = cache.find(*view.hash, {(x >> 3) + (slot & 1), (y >> 3) + ((slot >> 1) & 1), (z >> 3) + (slot >> 2)});
-      if (blocks[slot] < 0) return false;
-    }
-    for (int c = 0; c < 8; ++c) {
-      const int local = ((lx + (c & 1)) & 7) | (((ly + ((c >> 1) & 1)) & 7) << 3) | (((lz + (c >> 2)) & 7) << 6);
-      cell.index[c] = blocks[c & spans] * kBlockVoxels + local;
-    }
+    return true;
   }
+  // Blocks by slot (the corner offset's bits, masked by spans), each looked up once.
+  std::array<std::int64_t, 8> blocks{};
+  blocks[0] = block;
+  for (int slot = 1; slot < 8; ++slot) {
+    if ((slot & spans) != slot) continue;
+    blocks[slot] = cache.find(hash, {(x >> 3) + (slot & 1), (y >> 3) + ((slot >> 1) & 1), (z >> 3) + (slot >> 2)});
+    if (blocks[slot] < 0) return false;
+  }
+  for (int c = 0; c < 8; ++c) {
+    const int local = ((lx + (c & 1)) & 7) | (((ly + ((c >> 1) & 1)) & 7) << 3) | (((lz + (c >> 2)) & 7) << 6);
+    cell.index[c] = blocks[c & spans] * kBlockVoxels + local;
+  }
+  return true;
+}
+
+// Fills the corners' indices and TSDF values of the cell at cell.first; false when a corner is
+// unallocated or observed fewer than min_weight times.
+template <typename T>
+bool load_cell(const GridView<T>& view, BlockCache& cache, Cell& cell) {
+  if (!cell_indices(*view.hash, cache, cell)) return false;
   for (int c = 0; c < 8; ++c) {
     const auto i = static_cast<std::size_t>(cell.index[c]);
     if (!observed(view, i)) return false;

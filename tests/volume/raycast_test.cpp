@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <optional>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "intrinsic/core/lanes.hpp"
 #include "support/analytic_scene.hpp"
 
 namespace intrinsic::volume {
@@ -263,6 +265,55 @@ TEST(Raycast, InterpolatesAttributes) {
   RaycastOptions geometry_only;
   geometry_only.attributes = false;
   EXPECT_TRUE(raycast(volume, camera, corner_views()[0], geometry_only).log_reflectance.empty());
+}
+
+// The march and the Newton steps run as AVX2 vectors where the CPU has them, each lane computing
+// what the scalar (baseline) rules compute for its ray, in the same order: both paths give the
+// same images, bit for bit. Covered: both storages, attributes that change from pixel to pixel,
+// min_weight above 1, views from outside and from inside the fused region, and grazing rays
+// (the ball's rim) whose Newton steps leave the bracket and are bisected.
+TEST(Raycast, Avx2AndBaselinePathsGiveTheSameBits) {
+  if (!intrinsic::detail::use_avx2()) GTEST_SKIP() << "the AVX2 path is not taken on this machine";
+  const AnalyticScene scene = corner_scene();
+  const PinholeCamera camera = test::small_camera();
+  ImageF reflectance(camera.width, camera.height, 3);
+  ImageU8 strokes(camera.width, camera.height, 1);
+  for (int y = 0; y < camera.height; ++y)
+    for (int x = 0; x < camera.width; ++x) {
+      for (int c = 0; c < 3; ++c) reflectance(x, y, c) = -0.01f * static_cast<float>((x + 2 * y + c) % 37);
+      strokes(x, y) = static_cast<std::uint8_t>((x / 16 + y / 16) % 3);
+    }
+  const std::vector<Rigid3f> views = corner_views();
+  const std::vector<Rigid3f> poses = {views[0], views[2], test::look_at({0.6f, -0.9f, 1.1f}, {-0.35f, 0.3f, 0.25f}),
+                                      test::look_at({0.05f, -0.15f, 0.45f}, {-0.3f, 0.4f, 0.3f})};
+  auto same = [](const auto& a, const auto& b) {
+    return a.same_size(b.width(), b.height()) && a.channels() == b.channels() &&
+           std::memcmp(a.data(), b.data(), a.size() * sizeof(*a.data())) == 0;
+  };
+  for (const TsdfPrecision precision : {TsdfPrecision::kInt16, TsdfPrecision::kFloat32}) {
+    TsdfVolume volume(VolumeOptions{.tsdf_precision = precision});
+    for (const Rigid3f& pose : {views[0], views[0], views[1], views[2]})
+      volume.integrate(scene.render_depth(camera, pose), camera, pose, {&reflectance, &strokes});
+    for (const int min_weight : {1, 2}) {
+      RaycastOptions options;
+      options.min_weight = min_weight;
+      for (const Rigid3f& pose : poses) {
+        const RaycastResult avx2 = raycast(volume, camera, pose, options);
+        const RaycastResult baseline = [&] {
+          const intrinsic::detail::ScopedBaselineIsa scoped;
+          return raycast(volume, camera, pose, options);
+        }();
+        ASSERT_GT(avx2.hits, 10000);
+        EXPECT_EQ(avx2.hits, baseline.hits);
+        EXPECT_TRUE(same(avx2.depth, baseline.depth));
+        EXPECT_TRUE(same(avx2.vertices, baseline.vertices));
+        EXPECT_TRUE(same(avx2.normals, baseline.normals));
+        EXPECT_TRUE(same(avx2.log_reflectance, baseline.log_reflectance));
+        EXPECT_TRUE(same(avx2.reflectance_weight, baseline.reflectance_weight));
+        EXPECT_TRUE(same(avx2.stroke_id, baseline.stroke_id));
+      }
+    }
+  }
 }
 
 TEST(Raycast, EmptyVolumeHasNoSurface) {
