@@ -879,21 +879,30 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
         detail::BlockCache blocks;  // the refinement's: neighbouring rays cross the same blocks
         CellCache cells;
         std::int64_t hits = 0;
-        const std::int64_t pixel_end = last * camera.width;
-        std::int64_t next_pixel = first * camera.width;
-        // Starts the next pixel with a non-empty range on lane r; false when none is left. Every
-        // output pixel is written, hit or not, so buffers can be reused uncleared.
+        // The next pixel to start, row by row. Each row's outputs are cleared (no surface) as it is
+        // entered, so that buffers can be reused uncleared; finish() writes the hits.
+        int next_x = 0, next_y = static_cast<int>(first);
+        const int y_end = static_cast<int>(last);
+        auto clear_row = [&](auto& image, int y) {
+          std::fill(image.row(y), image.row(y) + camera.width * image.channels(), 0);
+        };
+        // Starts the next pixel with a non-empty range on lane r; false when none is left.
         auto start = [&](int r) {
-          while (next_pixel < pixel_end) {
-            const auto x = static_cast<int>(next_pixel % camera.width), y = static_cast<int>(next_pixel / camera.width);
-            ++next_pixel;
-            out.depth(x, y) = 0.0f;
-            Eigen::Map<Eigen::Vector3f>(out.vertices.pixel(x, y)).setZero();
-            Eigen::Map<Eigen::Vector3f>(out.normals.pixel(x, y)).setZero();
-            if (attributes) {
-              Eigen::Map<Eigen::Vector3f>(out.log_reflectance.pixel(x, y)).setZero();
-              out.reflectance_weight(x, y) = 0.0f;
-              out.stroke_id(x, y) = 0;
+          while (next_y < y_end) {
+            const int x = next_x, y = next_y;
+            if (x == 0) {
+              clear_row(out.depth, y);
+              clear_row(out.vertices, y);
+              clear_row(out.normals, y);
+              if (attributes) {
+                clear_row(out.log_reflectance, y);
+                clear_row(out.reflectance_weight, y);
+                clear_row(out.stroke_id, y);
+              }
+            }
+            if (++next_x == camera.width) {
+              next_x = 0;
+              ++next_y;
             }
             const auto [z_near, z_far] = ranges.range(x, y);
             if (!(z_near <= z_far)) continue;

@@ -316,6 +316,30 @@ TEST(Raycast, Avx2AndBaselinePathsGiveTheSameBits) {
   }
 }
 
+// Every pixel of a reused result is written: a ray-cast into the buffers of another view's (with
+// surfaces where this one has none) equals a ray-cast into fresh ones.
+TEST(Raycast, ReusedBuffersHoldOnlyTheNewView) {
+  const PinholeCamera camera = test::small_camera();
+  ImageF reflectance(camera.width, camera.height, 3, -1.0f);
+  ImageU8 strokes(camera.width, camera.height, 1, 4);
+  const TsdfVolume volume = fused_corner({}, {&reflectance, &strokes});
+  const Rigid3f close_up = test::look_at({0.05f, -0.15f, 0.45f}, {-0.3f, 0.4f, 0.3f});
+  RaycastResult reused = raycast(volume, camera, corner_views()[0]);
+  raycast(volume, camera, close_up, {}, reused);
+  const RaycastResult fresh = raycast(volume, camera, close_up);
+  ASSERT_GT(fresh.hits, 1000);
+  EXPECT_EQ(reused.hits, fresh.hits);
+  auto same = [](const auto& a, const auto& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(*a.data())) == 0;
+  };
+  EXPECT_TRUE(same(reused.depth, fresh.depth));
+  EXPECT_TRUE(same(reused.vertices, fresh.vertices));
+  EXPECT_TRUE(same(reused.normals, fresh.normals));
+  EXPECT_TRUE(same(reused.log_reflectance, fresh.log_reflectance));
+  EXPECT_TRUE(same(reused.reflectance_weight, fresh.reflectance_weight));
+  EXPECT_TRUE(same(reused.stroke_id, fresh.stroke_id));
+}
+
 TEST(Raycast, EmptyVolumeHasNoSurface) {
   const TsdfVolume volume;
   const RaycastResult cast = raycast(volume, test::small_camera(), Rigid3f::Identity());
