@@ -44,6 +44,15 @@ std::unique_lock<std::mutex> blas_turn() {
   return needs_turns ? std::unique_lock<std::mutex>(mutex) : std::unique_lock<std::mutex>();
 }
 
+// CHOLMOD's nested-dissection ordering runs METIS, which seeds and draws its random numbers
+// through the C library's one rand() state. Two orderings at once drew from each other's
+// sequence and got other orderings than alone (so other roundings: the facade's CG counts moved
+// from run to run); orderings take turns, each then reseeding as when alone.
+std::unique_lock<std::mutex> ordering_turn() {
+  static std::mutex mutex;
+  return std::unique_lock<std::mutex>(mutex);
+}
+
 }  // namespace
 
 // Eigen's wrapper, with its factor in view for SinglePrecisionFactor.
@@ -71,6 +80,8 @@ void CholeskyFactor::factorize(const SparseLower& lower) {
     impl_->llt.cholmod().nmethods = 1;
     impl_->llt.cholmod().method[0].ordering = impl_->nested_dissection ? CHOLMOD_NESDIS : CHOLMOD_AMD;
     impl_->llt.cholmod().postorder = 1;
+    const std::unique_lock<std::mutex> ordering =
+        impl_->nested_dissection ? ordering_turn() : std::unique_lock<std::mutex>();
     impl_->llt.analyzePattern(lower);
     impl_->analysed = true;
   }

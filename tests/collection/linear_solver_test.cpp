@@ -288,24 +288,25 @@ TEST(SinglePrecisionFactor, SolvesLikeCholmodToSinglePrecision) {
   EXPECT_EQ(0, std::memcmp(four.col(3).data(), computed.col(1).data(), static_cast<std::size_t>(n) * sizeof(double)));
 }
 
+// A 2-D grid Laplacian plus a diagonal: large enough for CHOLMOD's supernodes, and so BLAS.
+SparseLower grid_matrix(int side, double diagonal) {
+  std::vector<Eigen::Triplet<double>> triplets;
+  for (int y = 0; y < side; ++y)
+    for (int x = 0; x < side; ++x) {
+      const int i = x + y * side;
+      triplets.emplace_back(i, i, 4.0 + diagonal);
+      if (x + 1 < side) triplets.emplace_back(i + 1, i, -1.0);
+      if (y + 1 < side) triplets.emplace_back(i + side, i, -1.0);
+    }
+  SparseLower lower(side * side, side * side);
+  lower.setFromTriplets(triplets.begin(), triplets.end());
+  return lower;
+}
+
 // The photos' threads factorise and solve at once. A BLAS that is not safe for concurrent calls
 // (single-threaded OpenBLAS) gave other results there, or no factor; ctest also runs this test
 // against each BLAS library it finds installed (tests/collection/CMakeLists.txt).
 TEST(CholeskyFactor, TwoThreadsAtOnceGiveTheOneThreadResults) {
-  // A 2-D grid Laplacian plus a diagonal: large enough for CHOLMOD's supernodes, and so BLAS.
-  const auto grid_matrix = [](int side, double diagonal) {
-    std::vector<Eigen::Triplet<double>> triplets;
-    for (int y = 0; y < side; ++y)
-      for (int x = 0; x < side; ++x) {
-        const int i = x + y * side;
-        triplets.emplace_back(i, i, 4.0 + diagonal);
-        if (x + 1 < side) triplets.emplace_back(i + 1, i, -1.0);
-        if (y + 1 < side) triplets.emplace_back(i + side, i, -1.0);
-      }
-    SparseLower lower(side * side, side * side);
-    lower.setFromTriplets(triplets.begin(), triplets.end());
-    return lower;
-  };
   const std::array<SparseLower, 2> matrices = {grid_matrix(90, 0.01), grid_matrix(90, 0.5)};
   const Eigen::VectorXd rhs = Eigen::VectorXd::LinSpaced(matrices[0].rows(), -1.0, 1.0);
   std::array<Eigen::VectorXd, 2> expected;
@@ -334,6 +335,33 @@ TEST(CholeskyFactor, TwoThreadsAtOnceGiveTheOneThreadResults) {
     EXPECT_FALSE(failed[k]) << "matrix " << k;
     EXPECT_LT(worst[k], 1e-12 * expected[k].cwiseAbs().maxCoeff()) << "matrix " << k;
   }
+}
+
+// The nested-dissection ordering runs METIS, whose random numbers come from the C library's one
+// rand() state: two photos ordered at once drew from each other's sequence, and got another
+// ordering (and so other rounding) than alone, now and then (1 of 11 runs of the facade benchmark
+// ended with other CG counts). The orderings take turns, so that the factor of a matrix is the
+// same, bit for bit, on any thread at any time.
+TEST(CholeskyFactor, NestedDissectionGivesTheSameBitsOnTwoThreadsAtOnce) {
+  const SparseLower matrix = grid_matrix(60, 0.1);
+  const Eigen::VectorXd rhs = Eigen::VectorXd::LinSpaced(matrix.rows(), -1.0, 1.0);
+  const auto solve = [&] {
+    CholeskyFactor factor(CholeskyFactor::Ordering::kNestedDissection);
+    factor.factorize(matrix);
+    return factor.solve(rhs);
+  };
+  const Eigen::VectorXd expected = solve();
+  std::array<int, 2> differing{};
+  std::array<std::thread, 2> threads;
+  for (int k = 0; k < 2; ++k)
+    threads[k] = std::thread([&, k] {
+      for (int round = 0; round < 40; ++round)
+        if (std::memcmp(solve().data(), expected.data(), sizeof(double) * static_cast<std::size_t>(expected.size())) != 0)
+          ++differing[k];
+    });
+  for (std::thread& thread : threads) thread.join();
+  EXPECT_EQ(differing[0], 0);
+  EXPECT_EQ(differing[1], 0);
 }
 
 }  // namespace
