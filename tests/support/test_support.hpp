@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstring>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -43,6 +44,12 @@ struct ToolRun {
 
 // Runs `tool arguments` through the shell, capturing its output in files under `dir`.
 ToolRun run_tool(const std::string& tool, const std::string& arguments, const TempDir& dir);
+
+// Whether two images have the same shape and the same bits in every channel.
+template <typename T>
+bool bit_identical(const Image<T>& a, const Image<T>& b) {
+  return a.same_shape(b) && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
 
 // Largest absolute element-wise difference of two same-shaped images.
 double max_abs_difference(const ImageF& a, const ImageF& b);

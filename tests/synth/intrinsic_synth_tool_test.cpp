@@ -1,5 +1,4 @@
 // End-to-end runs of the intrinsic-synth tool.
-#include <cstring>
 
 #include <gtest/gtest.h>
 
@@ -20,7 +19,7 @@ test::ToolRun run_tool(const test::TempDir& dir, const std::string& arguments) {
 
 bool same_pixels(const fs::path& a, const fs::path& b) {
   const ImageF x = io::read_image(a, ColorEncoding::kLinear), y = io::read_image(b, ColorEncoding::kLinear);
-  return x.same_shape(y) && std::memcmp(x.data(), y.data(), x.size() * sizeof(float)) == 0;
+  return test::bit_identical(x, y);
 }
 
 TEST(IntrinsicSynthTool, HelpNamesBothCommands) {

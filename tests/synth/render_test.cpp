@@ -1,26 +1,23 @@
 #include "intrinsic/synth/render.hpp"
 
 #include <cmath>
-#include <cstring>
 
 #include <gtest/gtest.h>
 
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/synth/presets.hpp"
+#include "support/test_support.hpp"
 
 namespace intrinsic::synth {
 namespace {
+
+using test::bit_identical;
 
 using Eigen::Vector2d;
 using Eigen::Vector3d;
 using Eigen::Vector3f;
 
 constexpr int kWidth = 160, kHeight = 120;
-
-template <typename T>
-bool bit_identical(const Image<T>& a, const Image<T>& b) {
-  return a.same_shape(b) && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
-}
 
 struct Shot {
   const char* name;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <optional>
 #include <vector>
 
@@ -10,6 +9,7 @@
 
 #include "intrinsic/core/lanes.hpp"
 #include "support/analytic_scene.hpp"
+#include "support/test_support.hpp"
 
 namespace intrinsic::volume {
 namespace {
@@ -267,6 +267,17 @@ TEST(Raycast, InterpolatesAttributes) {
   EXPECT_TRUE(raycast(volume, camera, corner_views()[0], geometry_only).log_reflectance.empty());
 }
 
+// Every image of two ray-casts, bit for bit.
+void expect_same_images(const RaycastResult& a, const RaycastResult& b) {
+  EXPECT_EQ(a.hits, b.hits);
+  EXPECT_TRUE(test::bit_identical(a.depth, b.depth));
+  EXPECT_TRUE(test::bit_identical(a.vertices, b.vertices));
+  EXPECT_TRUE(test::bit_identical(a.normals, b.normals));
+  EXPECT_TRUE(test::bit_identical(a.log_reflectance, b.log_reflectance));
+  EXPECT_TRUE(test::bit_identical(a.reflectance_weight, b.reflectance_weight));
+  EXPECT_TRUE(test::bit_identical(a.stroke_id, b.stroke_id));
+}
+
 // The march and the Newton steps run as AVX2 vectors where the CPU has them, each lane computing
 // what the scalar (baseline) rules compute for its ray, in the same order: both paths give the
 // same images, bit for bit. Covered: both storages, attributes that change from pixel to pixel,
@@ -286,10 +297,6 @@ TEST(Raycast, Avx2AndBaselinePathsGiveTheSameBits) {
   const std::vector<Rigid3f> views = corner_views();
   const std::vector<Rigid3f> poses = {views[0], views[2], test::look_at({0.6f, -0.9f, 1.1f}, {-0.35f, 0.3f, 0.25f}),
                                       test::look_at({0.05f, -0.15f, 0.45f}, {-0.3f, 0.4f, 0.3f})};
-  auto same = [](const auto& a, const auto& b) {
-    return a.same_size(b.width(), b.height()) && a.channels() == b.channels() &&
-           std::memcmp(a.data(), b.data(), a.size() * sizeof(*a.data())) == 0;
-  };
   for (const TsdfPrecision precision : {TsdfPrecision::kInt16, TsdfPrecision::kFloat32}) {
     TsdfVolume volume(VolumeOptions{.tsdf_precision = precision});
     for (const Rigid3f& pose : {views[0], views[0], views[1], views[2]})
@@ -304,13 +311,7 @@ TEST(Raycast, Avx2AndBaselinePathsGiveTheSameBits) {
           return raycast(volume, camera, pose, options);
         }();
         ASSERT_GT(avx2.hits, 10000);
-        EXPECT_EQ(avx2.hits, baseline.hits);
-        EXPECT_TRUE(same(avx2.depth, baseline.depth));
-        EXPECT_TRUE(same(avx2.vertices, baseline.vertices));
-        EXPECT_TRUE(same(avx2.normals, baseline.normals));
-        EXPECT_TRUE(same(avx2.log_reflectance, baseline.log_reflectance));
-        EXPECT_TRUE(same(avx2.reflectance_weight, baseline.reflectance_weight));
-        EXPECT_TRUE(same(avx2.stroke_id, baseline.stroke_id));
+        expect_same_images(avx2, baseline);
       }
     }
   }
@@ -328,16 +329,7 @@ TEST(Raycast, ReusedBuffersHoldOnlyTheNewView) {
   raycast(volume, camera, close_up, {}, reused);
   const RaycastResult fresh = raycast(volume, camera, close_up);
   ASSERT_GT(fresh.hits, 1000);
-  EXPECT_EQ(reused.hits, fresh.hits);
-  auto same = [](const auto& a, const auto& b) {
-    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(*a.data())) == 0;
-  };
-  EXPECT_TRUE(same(reused.depth, fresh.depth));
-  EXPECT_TRUE(same(reused.vertices, fresh.vertices));
-  EXPECT_TRUE(same(reused.normals, fresh.normals));
-  EXPECT_TRUE(same(reused.log_reflectance, fresh.log_reflectance));
-  EXPECT_TRUE(same(reused.reflectance_weight, fresh.reflectance_weight));
-  EXPECT_TRUE(same(reused.stroke_id, fresh.stroke_id));
+  expect_same_images(reused, fresh);
 }
 
 TEST(Raycast, EmptyVolumeHasNoSurface) {
