@@ -565,7 +565,7 @@ class CellCache {
   void indices(const BlockHash& hash, detail::BlockCache& blocks, detail::Cell& cell) const {
     const Eigen::Vector3i& v = cell.first;
     const int s = slot(v.x(), v.y(), v.z());
-    if (first_x_[s] == v.x() && first_y_[s] == v.y() && first_z_[s] == v.z())
+    if (first_x_[s] == v.x() && first_y_[s] == v.y() && first_z_[s] == v.z() && observed_[s])
       cell.index = index_[static_cast<std::size_t>(s)];
     else
       detail::cell_indices(hash, blocks, cell);
