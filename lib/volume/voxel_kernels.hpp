@@ -161,8 +161,7 @@ inline void locate_cell(const Eigen::Vector3f& q, Cell& cell) {
 }
 
 // Fills the corners' indices of the cell at cell.first; false when a corner's block is not
-// allocated. Written in plain integers: it runs for every ray-cast hit and every Newton step
-// that leaves its cell.
+// allocated. Written in plain integers: it runs for each cell the ray caster's cell cache misses.
 inline bool cell_indices(const BlockHash& hash, BlockCache& cache, Cell& cell) {
   const int x = cell.first.x(), y = cell.first.y(), z = cell.first.z();
   const int lx = x & 7, ly = y & 7, lz = z & 7;
