@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "intrinsic/core/lanes.hpp"
+#include "intrinsic/core/parallel.hpp"
 #include "support/analytic_scene.hpp"
 #include "support/test_support.hpp"
 
@@ -315,6 +316,22 @@ TEST(Raycast, Avx2AndBaselinePathsGiveTheSameBits) {
       }
     }
   }
+}
+
+// Each thread starts its rays with empty caches, so the images must not depend on how rows are
+// shared among threads.
+TEST(Raycast, SameOutputForAnyThreadCount) {
+  const TsdfVolume volume = fused_corner();
+  const PinholeCamera camera = test::small_camera();
+  const Rigid3f pose = corner_views()[1];
+  auto run = [&](int threads) {
+    const ScopedThreadCount scoped(threads);
+    return raycast(volume, camera, pose);
+  };
+  const RaycastResult one = run(1);
+  ASSERT_GT(one.hits, 10000);
+  expect_same_images(one, run(2));
+  expect_same_images(one, run(3));
 }
 
 // Every pixel of a reused result is written: a ray-cast into the buffers of another view's (with
