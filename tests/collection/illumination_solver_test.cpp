@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "collection/scene_fixture.hpp"
+#include "intrinsic/core/parallel.hpp"
 #include "intrinsic/collection/pair_sampling.hpp"
 #include "intrinsic/collection/point_normals.hpp"
 #include "intrinsic/collection/point_resampling.hpp"
@@ -113,6 +114,29 @@ TEST(IlluminationSolver, IterativeAndDirectSolversAgree) {
     EXPECT_GT(b.summary.cg_iterations, 0);
     for (std::size_t k = 0; k < a.illumination.size(); ++k)
       EXPECT_LT(intrinsic::test::max_abs_difference(a.illumination[k], b.illumination[k]), 1e-5) << "grey " << grey;
+  }
+}
+
+// The photos of a sweep's initialisation are solved at once on the threads there are: the result
+// must not depend on how many. (Photos this small seldom order their coarse grids at the same
+// moment; the orderings' shared random state is tested by CholeskyFactor's
+// NestedDissectionGivesTheSameBitsOnTwoThreadsAtOnce.)
+TEST(IlluminationSolver, SameBitsForAnyThreadCount) {
+  const Problem problem = make_problem(tiny_spec(), {0, 1, 3, 4});
+  IlluminationOptions options;
+  options.linear_solver.kind = LinearSolverKind::kConjugateGradient;
+  auto run = [&](int threads) {
+    const ScopedThreadCount scoped(threads);
+    return solve_illumination(problem.collection, problem.points, problem.ratios, options);
+  };
+  const IlluminationResult one = run(1);
+  for (const int threads : {2, 3, 2}) {
+    const IlluminationResult other = run(threads);
+    ASSERT_EQ(other.illumination.size(), one.illumination.size());
+    EXPECT_EQ(other.summary.cg_iterations, one.summary.cg_iterations) << threads << " threads";
+    for (std::size_t k = 0; k < one.illumination.size(); ++k)
+      EXPECT_TRUE(intrinsic::test::bit_identical(other.illumination[k], one.illumination[k]))
+          << "photo " << k << ", " << threads << " threads";
   }
 }
 
