@@ -297,38 +297,12 @@ struct MarchLanes {
   Eigen::Vector3f direction(int r) const { return {direction_x[r], direction_y[r], direction_z[r]}; }
 };
 
-// The blocks the marching rays looked up lately, as detail::BlockCache (direct-mapped by the low
-// 2 bits of each block coordinate) but with its entries as arrays, so that a vector step looks
-// up all its lanes at once. A block outside the hash's range is kept as unallocated.
-struct LaneBlockCache {
-  static constexpr int kSlots = 64;
-  LaneBlockCache() {
-    x.fill(std::numeric_limits<std::int32_t>::min());  // a coordinate no voxel's block has
-    y = z = x;
-    index.fill(-1);
-  }
-  static int slot(int bx, int by, int bz) { return (bx & 3) | ((by & 3) << 2) | ((bz & 3) << 4); }
-  std::int32_t find(const BlockHash& hash, const Eigen::Vector3i& block) {
-    const int s = slot(block.x(), block.y(), block.z());
-    if (x[s] == block.x() && y[s] == block.y() && z[s] == block.z()) return index[s];
-    return fill(hash, s, block);
-  }
-  std::int32_t fill(const BlockHash& hash, int s, const Eigen::Vector3i& block) {
-    x[s] = block.x();
-    y[s] = block.y();
-    z[s] = block.z();
-    index[s] = BlockHash::in_range(block) ? hash.find(BlockHash::pack(block)) : -1;
-    return index[s];
-  }
-  alignas(32) std::array<std::int32_t, kSlots> x, y, z, index;
-};
-
 enum class Step { kMarching, kCrossed, kMissed };
 
 // Advances lane r's march by one sample: past an unallocated block, by a voxel through
 // unobserved ones, else by a fraction of the TSDF distance; stops at the first + to - crossing.
 template <typename T>
-Step advance(const detail::GridView<T>& view, LaneBlockCache& cache, MarchLanes& m, int r,
+Step advance(const detail::GridView<T>& view, detail::BlockCache& cache, MarchLanes& m, int r,
              const Eigen::Vector3f& origin, float truncation_voxels, float step_fraction) {
   float& z = m.z[r];
   if (!(z <= m.z_end[r])) return Step::kMissed;
@@ -336,7 +310,7 @@ Step advance(const detail::GridView<T>& view, LaneBlockCache& cache, MarchLanes&
   const Eigen::Vector3f q = origin + z * direction;
   const Eigen::Vector3i voxel = detail::floor_vector(q);
   const Eigen::Vector3i block = TsdfVolume::block_of(voxel);
-  const std::int32_t block_index = cache.find(*view.hash, block);
+  const std::int64_t block_index = cache.find(*view.hash, block);
   if (block_index < 0) {
     // Skip to where the ray leaves this unallocated block.
     float exit = std::numeric_limits<float>::infinity();
@@ -371,7 +345,7 @@ Step advance(const detail::GridView<T>& view, LaneBlockCache& cache, MarchLanes&
 // Advances every marching lane by one sample (advance()); bit r of `crossed` / `missed` is set
 // where lane r crossed the surface / missed it, and the lane stops marching.
 template <typename T>
-void march_scalar(const detail::GridView<T>& view, LaneBlockCache& cache, MarchLanes& m, const Eigen::Vector3f& origin,
+void march_scalar(const detail::GridView<T>& view, detail::BlockCache& cache, MarchLanes& m, const Eigen::Vector3f& origin,
                   float truncation_voxels, float step_fraction, unsigned& crossed, unsigned& missed) {
   crossed = missed = 0;
   for (int r = 0; r < MarchLanes::kCount; ++r) {
@@ -431,7 +405,7 @@ INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline void load_voxels(const detai
 }
 
 template <typename T>
-INTRINSIC_TARGET_AVX2 void march_avx2(const detail::GridView<T>& view, LaneBlockCache& cache, MarchLanes& m,
+INTRINSIC_TARGET_AVX2 void march_avx2(const detail::GridView<T>& view, detail::BlockCache& cache, MarchLanes& m,
                                       const Eigen::Vector3f& origin, float truncation_voxels, float step_fraction,
                                       unsigned& crossed, unsigned& missed) {
   static_assert(MarchLanes::kCount % 8 == 0);
@@ -460,11 +434,10 @@ INTRINSIC_TARGET_AVX2 void march_avx2(const detail::GridView<T>& view, LaneBlock
     floor_lanes(qy, vy);
     floor_lanes(qz, vz);
     const Ints8 bx = vx >> 3, by = vy >> 3, bz = vz >> 3;
-    const Ints8 slot = (bx & 3) | ((by & 3) << 2) | ((bz & 3) << 4);
-    Ints8 block = gather_words(cache.index.data(), slot, live);
-    const Ints8 cached = (gather_words(cache.x.data(), slot, live) == bx) &
-                         (gather_words(cache.y.data(), slot, live) == by) &
-                         (gather_words(cache.z.data(), slot, live) == bz);
+    const Ints8 slot = (bx & 3) | ((by & 3) << 2) | ((bz & 3) << 4);  // BlockCache::slot
+    Ints8 block = gather_words(cache.index(), slot, live);
+    const Ints8 cached = (gather_words(cache.x(), slot, live) == bx) & (gather_words(cache.y(), slot, live) == by) &
+                         (gather_words(cache.z(), slot, live) == bz);
     // One lane at a time: two lanes may share a slot.
     for (unsigned bits = lane_bits(live & ~cached); bits; bits &= bits - 1) {
       const int k = std::countr_zero(bits);
@@ -513,7 +486,7 @@ INTRINSIC_TARGET_AVX2 void march_avx2(const detail::GridView<T>& view, LaneBlock
 }
 #else
 template <typename T>
-void march_avx2(const detail::GridView<T>& view, LaneBlockCache& cache, MarchLanes& m, const Eigen::Vector3f& origin,
+void march_avx2(const detail::GridView<T>& view, detail::BlockCache& cache, MarchLanes& m, const Eigen::Vector3f& origin,
                 float truncation_voxels, float step_fraction, unsigned& crossed, unsigned& missed) {
   march_scalar(view, cache, m, origin, truncation_voxels, step_fraction, crossed, missed);
 }
@@ -722,6 +695,7 @@ INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline void gather_cells(
   fx = sx - __builtin_convertvector(first_x, Floats8);
   fy = sy - __builtin_convertvector(first_y, Floats8);
   fz = sz - __builtin_convertvector(first_z, Floats8);
+  // CellCache::slot, lane by lane (in unsigned lanes: the products wrap).
   typedef std::uint32_t Unsigned8 __attribute__((vector_size(32)));
   const Ints8 slot = reinterpret_cast<Ints8>(
       (reinterpret_cast<Unsigned8>(first_x) * 73856093u ^ reinterpret_cast<Unsigned8>(first_y) * 19349663u ^
@@ -875,7 +849,7 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
       [&](std::int64_t first, std::int64_t last) {
         MarchLanes lanes{};
         std::array<int, kRaysInFlight> pixel_x{}, pixel_y{};
-        LaneBlockCache lane_blocks;
+        detail::BlockCache march_blocks;
         detail::BlockCache blocks;  // the refinement's: neighbouring rays cross the same blocks
         CellCache cells;
         std::int64_t hits = 0;
@@ -959,7 +933,7 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
         while (marching > 0 || crossed) {
           if (marching > 0) {
             unsigned crossed_bits, missed_bits;
-            march(view, lane_blocks, lanes, origin, truncation_voxels, options.step_fraction, crossed_bits, missed_bits);
+            march(view, march_blocks, lanes, origin, truncation_voxels, options.step_fraction, crossed_bits, missed_bits);
             for (; missed_bits; missed_bits &= missed_bits - 1) {
               --marching;
               next(std::countr_zero(missed_bits));

@@ -109,25 +109,39 @@ decltype(auto) with_view(const TsdfVolume& volume, int min_weight, Body&& body) 
 // Remembers the blocks looked up lately, direct-mapped by the low 2 bits of each block
 // coordinate (a 4x4x4-block neighbourhood without conflicts): consecutive samples along a ray,
 // neighbouring rays and a block's voxels mostly fall into blocks just seen. A hit compares the
-// coordinates only; the range test and the hash are needed on a miss alone.
+// coordinates only; the range test and the hash are needed on a miss alone. The entries are
+// arrays, so that the ray caster's vector march looks up all its lanes at once.
 class BlockCache {
  public:
-  std::int64_t find(const BlockHash& hash, const Eigen::Vector3i& block) {
-    Entry& e = entries_[static_cast<std::size_t>((block.x() & 3) | ((block.y() & 3) << 2) | ((block.z() & 3) << 4))];
-    if (((block.x() ^ e.block.x()) | (block.y() ^ e.block.y()) | (block.z() ^ e.block.z())) == 0) return e.index;
-    if (!BlockHash::in_range(block)) return -1;
-    e.block = block;
-    e.index = hash.find(BlockHash::pack(block));
-    return e.index;
+  static constexpr int kSlots = 64;
+  BlockCache() {
+    x_.fill(std::numeric_limits<std::int32_t>::min());  // a coordinate no voxel's block has
+    y_ = z_ = x_;
+    index_.fill(-1);
   }
+  static int slot(int x, int y, int z) { return (x & 3) | ((y & 3) << 2) | ((z & 3) << 4); }
+  std::int64_t find(const BlockHash& hash, const Eigen::Vector3i& block) {
+    const int s = slot(block.x(), block.y(), block.z());
+    if (((block.x() ^ x_[s]) | (block.y() ^ y_[s]) | (block.z() ^ z_[s])) == 0) return index_[s];
+    return fill(hash, s, block);
+  }
+  // Looks the block up in the hash and keeps it in slot s, its slot(); a block outside the
+  // hash's range is kept as unallocated.
+  std::int32_t fill(const BlockHash& hash, int s, const Eigen::Vector3i& block) {
+    x_[s] = block.x();
+    y_[s] = block.y();
+    z_[s] = block.z();
+    index_[s] = BlockHash::in_range(block) ? hash.find(BlockHash::pack(block)) : -1;
+    return index_[s];
+  }
+  // Entries by slot: block coordinates and block index (-1: not allocated).
+  const std::int32_t* x() const { return x_.data(); }
+  const std::int32_t* y() const { return y_.data(); }
+  const std::int32_t* z() const { return z_.data(); }
+  const std::int32_t* index() const { return index_.data(); }
 
  private:
-  struct Entry {
-    // A coordinate outside the hash's range: matches no block looked up.
-    Eigen::Vector3i block = Eigen::Vector3i::Constant(std::numeric_limits<int>::min());
-    std::int64_t index = -1;
-  };
-  std::array<Entry, 64> entries_;
+  alignas(32) std::array<std::int32_t, kSlots> x_, y_, z_, index_;
 };
 
 inline Eigen::Vector3i floor_vector(const Eigen::Vector3f& q) {
