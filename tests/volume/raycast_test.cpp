@@ -318,6 +318,31 @@ TEST(Raycast, Avx2AndBaselinePathsGiveTheSameBits) {
   }
 }
 
+// The vector march cuts each weight byte out of the 32-bit word holding it; weights above 127
+// and a min_weight above 127 check that the whole byte is taken. Voxels seen from the first view
+// reach weight 150, the others stay below min_weight 140.
+TEST(Raycast, Avx2AndBaselinePathsAgreeOnWeightsAbove127) {
+  if (!intrinsic::detail::use_avx2()) GTEST_SKIP() << "the AVX2 path is not taken on this machine";
+  const AnalyticScene scene = corner_scene();
+  const PinholeCamera camera = test::small_camera();
+  const std::vector<Rigid3f> views = corner_views();
+  TsdfVolume volume(VolumeOptions{.max_weight = 255, .attributes = false});
+  const ImageF first_depth = scene.render_depth(camera, views[0]);
+  for (int k = 0; k < 150; ++k) volume.integrate(first_depth, camera, views[0]);
+  for (int k = 0; k < 20; ++k) volume.integrate(scene.render_depth(camera, views[2]), camera, views[2]);
+  RaycastOptions options;
+  options.min_weight = 140;
+  for (const Rigid3f& pose : {views[0], views[1]}) {
+    const RaycastResult avx2 = raycast(volume, camera, pose, options);
+    const RaycastResult baseline = [&] {
+      const intrinsic::detail::ScopedBaselineIsa scoped;
+      return raycast(volume, camera, pose, options);
+    }();
+    ASSERT_GT(avx2.hits, 5000);
+    expect_same_images(avx2, baseline);
+  }
+}
+
 // Each thread starts its rays with empty caches, so the images must not depend on how rows are
 // shared among threads.
 TEST(Raycast, SameOutputForAnyThreadCount) {
