@@ -263,12 +263,19 @@ int main(int argc, char** argv) {
                                              {"--reference-rows", "0"},
                                              {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"},
                                              {"--pair-inlier-exponent", "4"}};
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (!args.contains(argv[i])) {
-      std::fprintf(stderr, "unknown option %s\n", argv[i]);
+  for (int i = 1; i < argc; i += 2) {
+    const std::string option = argv[i];
+    if (option == "--help" || option == "-h") {
+      std::printf("Usage: bench_collection [--OPTION VALUE]...\nOptions and their defaults:\n");
+      for (const auto& [name, value] : args) std::printf("  %s %s\n", name.c_str(), value.empty() ? "''" : value.c_str());
+      return 0;
+    }
+    if (!args.contains(option) || i + 1 == argc) {
+      std::fprintf(stderr, "%s option %s (--help lists them)\n", args.contains(option) ? "no value for" : "unknown",
+                   option.c_str());
       return 2;
     }
-    args[argv[i]] = argv[i + 1];
+    args[option] = argv[i + 1];
   }
   set_thread_count(std::stoi(args["--threads"]));
   const int decompose_count = std::stoi(args["--decompose"]);
