@@ -105,6 +105,9 @@ class RangeImage {
     const auto i = static_cast<std::size_t>(y) * width_ + static_cast<std::size_t>(x);
     return {1.0f / inverse_near_[i], far_[i]};
   }
+  // Row y of the intervals' near ends as 1 / depth (0: none), and of their far ends.
+  const float* inverse_near_row(int y) const { return &inverse_near_[static_cast<std::size_t>(y) * width_]; }
+  const float* far_row(int y) const { return &far_[static_cast<std::size_t>(y) * width_]; }
 
  private:
   static constexpr int kBoxSide = 4;  // cells per side of a box
@@ -297,6 +300,49 @@ struct MarchLanes {
   Eigen::Vector3f direction(int r) const { return {direction_x[r], direction_y[r], direction_z[r]}; }
 };
 
+// The rays of the pixels, and the limits of their marches.
+struct RayFan {
+  // The ray of pixel (x, y) in voxel units per metre of camera z, ray_0 + x ray_x + y ray_y: no
+  // division per pixel.
+  Eigen::Vector3f ray_0, ray_x, ray_y;
+  float min_depth = 0.0f, max_depth = 0.0f;
+  float end_voxels = 0.0f;  // how far past its range a ray's march may go, in voxels
+};
+
+// The marches of one row of pixels as they start: each ray's direction (RayFan's units), camera z
+// per voxel, first sample's z (a voxel before the nearest surface cell) and the z where it ends
+// (a step past the farthest, where a sample behind it can still land), and -1 in `valid` where
+// the pixel has a march (a non-empty range within the depth limits). Made a row at a time, as
+// vectors where the CPU has AVX2.
+struct RowRays {
+  explicit RowRays(int width)
+      : direction_x(width), direction_y(width), direction_z(width), voxel_step(width), z(width), z_end(width),
+        valid(width) {}
+  std::vector<float> direction_x, direction_y, direction_z, voxel_step, z, z_end;
+  std::vector<std::int32_t> valid;
+};
+
+// Pixel (x, y)'s march, into row.
+inline void row_ray(const RangeImage& ranges, const RayFan& fan, int x, int y, RowRays& row) {
+  const auto [z_near, z_far] = ranges.range(x, y);
+  const Eigen::Vector3f direction = fan.ray_0 + static_cast<float>(x) * fan.ray_x + static_cast<float>(y) * fan.ray_y;
+  const float voxel_step = 1.0f / direction.norm();
+  const float z = std::max(z_near - voxel_step, fan.min_depth);
+  const float z_end = std::min(z_far + fan.end_voxels * voxel_step, fan.max_depth);
+  const auto i = static_cast<std::size_t>(x);
+  row.direction_x[i] = direction.x();
+  row.direction_y[i] = direction.y();
+  row.direction_z[i] = direction.z();
+  row.voxel_step[i] = voxel_step;
+  row.z[i] = z;
+  row.z_end[i] = z_end;
+  row.valid[i] = z_near <= z_far && z <= z_end ? -1 : 0;
+}
+
+void row_rays_scalar(const RangeImage& ranges, const RayFan& fan, int y, RowRays& row) {
+  for (int x = 0; x < static_cast<int>(row.valid.size()); ++x) row_ray(ranges, fan, x, y, row);
+}
+
 enum class Step { kMarching, kCrossed, kMissed };
 
 // Advances lane r's march by one sample: past an unallocated block, by a voxel through
@@ -404,6 +450,43 @@ INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline void load_voxels(const detai
   observed = observed_lanes(view, voxels, mask, tsdf != detail::kUnobserved<float>);
 }
 
+// row_rays_scalar with 8 pixels to a vector, each lane computing what row_ray computes (Eigen's
+// order for a 3-vector's norm).
+INTRINSIC_TARGET_AVX2 void row_rays_avx2(const RangeImage& ranges, const RayFan& fan, int y, RowRays& row) {
+  const int width = static_cast<int>(row.valid.size());
+  const float* inverse_near = ranges.inverse_near_row(y);
+  const float* far = ranges.far_row(y);
+  const float fy = static_cast<float>(y);
+  Floats8 lane;
+  intrinsic::detail::lane_indices(lane);
+  int x = 0;
+  for (; x + 8 <= width; x += 8) {
+    auto load = [x](const float* values, Floats8& v) { std::memcpy(&v, values + x, sizeof v); };
+    auto store = [x](const auto& v, auto& values) { std::memcpy(values.data() + x, &v, sizeof v); };
+    const Floats8 fx = lane + static_cast<float>(x);
+    const Floats8 dx = fan.ray_0.x() + fx * fan.ray_x.x() + fy * fan.ray_y.x();
+    const Floats8 dy = fan.ray_0.y() + fx * fan.ray_x.y() + fy * fan.ray_y.y();
+    const Floats8 dz = fan.ray_0.z() + fx * fan.ray_x.z() + fy * fan.ray_y.z();
+    const Floats8 norm = reinterpret_cast<Floats8>(_mm256_sqrt_ps(reinterpret_cast<__m256>(dx * dx + (dy * dy + dz * dz))));
+    const Floats8 voxel_step = 1.0f / norm;
+    Floats8 inverse_z_near, z_far;
+    load(inverse_near, inverse_z_near);
+    load(far, z_far);
+    const Floats8 z_near = 1.0f / inverse_z_near;
+    const Floats8 first_z = z_near - voxel_step, end_z = z_far + fan.end_voxels * voxel_step;
+    const Floats8 z = first_z < fan.min_depth ? Floats8{} + fan.min_depth : first_z;  // std::max
+    const Floats8 z_end = fan.max_depth < end_z ? Floats8{} + fan.max_depth : end_z;  // std::min
+    store(dx, row.direction_x);
+    store(dy, row.direction_y);
+    store(dz, row.direction_z);
+    store(voxel_step, row.voxel_step);
+    store(z, row.z);
+    store(z_end, row.z_end);
+    store((z_near <= z_far) & (z <= z_end), row.valid);
+  }
+  for (; x < width; ++x) row_ray(ranges, fan, x, y, row);
+}
+
 template <typename T>
 INTRINSIC_TARGET_AVX2 void march_avx2(const detail::GridView<T>& view, detail::BlockCache& cache, MarchLanes& m,
                                       const Eigen::Vector3f& origin, float truncation_voxels, float step_fraction,
@@ -485,6 +568,9 @@ INTRINSIC_TARGET_AVX2 void march_avx2(const detail::GridView<T>& view, detail::B
   }
 }
 #else
+void row_rays_avx2(const RangeImage& ranges, const RayFan& fan, int y, RowRays& row) {
+  row_rays_scalar(ranges, fan, y, row);
+}
 template <typename T>
 void march_avx2(const detail::GridView<T>& view, detail::BlockCache& cache, MarchLanes& m, const Eigen::Vector3f& origin,
                 float truncation_voxels, float step_fraction, unsigned& crossed, unsigned& missed) {
@@ -557,15 +643,28 @@ class CellCache {
   std::vector<std::array<std::int64_t, 8>> index_;
 };
 
-enum class Crossing { kSurface, kNone, kUnknown };
+// kFlat: a surface point where the field's gradient vanishes, which gives no normal and no hit.
+enum class Crossing { kSurface, kNone, kUnknown, kFlat };
 
 // A crossing under refinement: the estimate of its depth on the ray, the trilinear field there,
-// the cell it lies in and, once refined, the outcome.
+// the cell it lies in and, once refined, the outcome and, for kSurface, the unit normal.
 struct Refinement {
   float z = 0.0f, f = 0.0f;
   detail::Cell cell;
   Crossing result = Crossing::kSurface;
+  Eigen::Vector3f normal = Eigen::Vector3f::Zero();
 };
+
+// A surface point's normal: the normalised gradient of the trilinear field at it (kFlat where
+// the gradient is about 0).
+void set_normal(Refinement& r) {
+  const Eigen::Vector3f gradient = detail::interpolant_gradient(r.cell);
+  const float norm = gradient.norm();
+  if (norm > 1e-6f)
+    r.normal = gradient / norm;
+  else
+    r.result = Crossing::kFlat;
+}
 
 // The trilinear field's crossing when Newton steps do not settle within the nearest-voxel
 // bracket (where the ray grazes the surface): the bracket's ends move out until the field's
@@ -676,6 +775,7 @@ void refine_scalar(const detail::GridView<T>& view, detail::BlockCache& cache, C
       out[k].result = Crossing::kUnknown;
     else  // kBisect, or kNewton not settled in 4 steps
       out[k].result = bisect(view, cache, cells, m, k, origin, tolerance, out[k]);
+    if (out[k].result == Crossing::kSurface) set_normal(out[k]);
   });
 }
 
@@ -762,6 +862,7 @@ INTRINSIC_TARGET_AVX2 void refine_avx2(const detail::GridView<T>& view, detail::
       const Ints8 close = newton & (((f < 0.0f) ? -f : f) < tolerance);
       settled |= close;
       newton &= ~close;
+      if (!lane_bits(newton)) break;  // all settled: skip the step's gradient
       const Floats8 gx = lerp_lanes(lerp_lanes(v[1] - v[0], v[3] - v[2], fy), lerp_lanes(v[5] - v[4], v[7] - v[6], fy), fz);
       const Floats8 gy = lerp_lanes(lerp_lanes(v[2] - v[0], v[3] - v[1], fx), lerp_lanes(v[6] - v[4], v[7] - v[5], fx), fz);
       const Floats8 gz = lerp_lanes(lerp_lanes(v[4] - v[0], v[5] - v[1], fx), lerp_lanes(v[6] - v[2], v[7] - v[3], fx), fy);
@@ -798,6 +899,13 @@ INTRINSIC_TARGET_AVX2 void refine_avx2(const detail::GridView<T>& view, detail::
       }
       f = newton ? interpolate_lanes(v, fx, fy, fz) : f;
     }
+    // set_normal for the settled lanes, lane by lane (Eigen's order for a 3-vector's norm).
+    const Floats8 gx = lerp_lanes(lerp_lanes(v[1] - v[0], v[3] - v[2], fy), lerp_lanes(v[5] - v[4], v[7] - v[6], fy), fz);
+    const Floats8 gy = lerp_lanes(lerp_lanes(v[2] - v[0], v[3] - v[1], fx), lerp_lanes(v[6] - v[4], v[7] - v[5], fx), fz);
+    const Floats8 gz = lerp_lanes(lerp_lanes(v[4] - v[0], v[5] - v[1], fx), lerp_lanes(v[6] - v[2], v[7] - v[3], fx), fy);
+    const Floats8 norm = reinterpret_cast<Floats8>(_mm256_sqrt_ps(reinterpret_cast<__m256>(gx * gx + (gy * gy + gz * gz))));
+    const Ints8 flat = ~(norm > 1e-6f);
+    const Floats8 nx = gx / norm, ny = gy / norm, nz = gz / norm;
     for (unsigned bits = group; bits; bits &= bits - 1) {
       const int k = std::countr_zero(bits), r = first + k;
       Refinement& refined = out[r];
@@ -805,13 +913,15 @@ INTRINSIC_TARGET_AVX2 void refine_avx2(const detail::GridView<T>& view, detail::
       refined.f = f[k];
       refined.cell.first = {first_x[k], first_y[k], first_z[k]};
       refined.cell.fraction = {fx[k], fy[k], fz[k]};
-      for (int c = 0; c < 8; ++c) refined.cell.tsdf[c] = v[c][k];
-      if (settled[k])
-        refined.result = Crossing::kSurface;
-      else if (unknown[k])
+      if (settled[k]) {
+        refined.result = flat[k] ? Crossing::kFlat : Crossing::kSurface;
+        refined.normal = {nx[k], ny[k], nz[k]};
+      } else if (unknown[k]) {
         refined.result = Crossing::kUnknown;
-      else  // left the bracket, or not settled in 4 steps
+      } else {  // left the bracket, or not settled in 4 steps
         refined.result = bisect(view, blocks, cells, m, r, origin, tolerance, refined);
+        if (refined.result == Crossing::kSurface) set_normal(refined);
+      }
     }
   }
 }
@@ -831,15 +941,17 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
   const RangeImage ranges(view, volume, camera, world_from_camera.inverse(), options);
   const float inv_voxel = 1.0f / volume.voxel_size();
   const Eigen::Vector3f origin = world_from_camera.translation() * inv_voxel;
-  // The ray of pixel (x, y) in voxel units per metre of camera z, ray_0 + x ray_x + y ray_y: no
-  // division per pixel.
   const Eigen::Matrix3f rotation = world_from_camera.linear() * inv_voxel;
-  const Eigen::Vector3f ray_0 = rotation * camera.ray(0.0f, 0.0f);
-  const Eigen::Vector3f ray_x = rotation * (camera.ray(1.0f, 0.0f) - camera.ray(0.0f, 0.0f));
-  const Eigen::Vector3f ray_y = rotation * (camera.ray(0.0f, 1.0f) - camera.ray(0.0f, 0.0f));
   const float truncation_voxels = volume.options().truncation * inv_voxel;
-  const float max_step_voxels = std::max(1.0f, options.step_fraction * truncation_voxels);
+  RayFan fan;
+  fan.ray_0 = rotation * camera.ray(0.0f, 0.0f);
+  fan.ray_x = rotation * (camera.ray(1.0f, 0.0f) - camera.ray(0.0f, 0.0f));
+  fan.ray_y = rotation * (camera.ray(0.0f, 1.0f) - camera.ray(0.0f, 0.0f));
+  fan.min_depth = options.min_depth;
+  fan.max_depth = options.max_depth;
+  fan.end_voxels = 1.0f + std::max(1.0f, options.step_fraction * truncation_voxels);
   const bool avx2 = use_avx2();
+  const auto row_rays = avx2 ? &row_rays_avx2 : &row_rays_scalar;
   const auto march = avx2 ? &march_avx2<T> : &march_scalar<T>;
   const auto refine = avx2 ? &refine_avx2<T> : &refine_scalar<T>;
   const float tolerance = 0.01f / truncation_voxels;  // 1% of a voxel, in TSDF units
@@ -849,6 +961,7 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
       [&](std::int64_t first, std::int64_t last) {
         MarchLanes lanes{};
         std::array<int, kRaysInFlight> pixel_x{}, pixel_y{};
+        RowRays row(camera.width);  // the marches of row next_y
         detail::BlockCache march_blocks;
         detail::BlockCache blocks;  // the refinement's: neighbouring rays cross the same blocks
         CellCache cells;
@@ -860,7 +973,7 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
         auto clear_row = [&](auto& image, int y) {
           std::fill(image.row(y), image.row(y) + camera.width * image.channels(), 0);
         };
-        // Starts the next pixel with a non-empty range on lane r; false when none is left.
+        // Starts the next pixel that has a march on lane r; false when none is left.
         auto start = [&](int r) {
           while (next_y < y_end) {
             const int x = next_x, y = next_y;
@@ -873,26 +986,20 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
                 clear_row(out.reflectance_weight, y);
                 clear_row(out.stroke_id, y);
               }
+              row_rays(ranges, fan, y, row);
             }
             if (++next_x == camera.width) {
               next_x = 0;
               ++next_y;
             }
-            const auto [z_near, z_far] = ranges.range(x, y);
-            if (!(z_near <= z_far)) continue;
-            const Eigen::Vector3f direction = ray_0 + static_cast<float>(x) * ray_x + static_cast<float>(y) * ray_y;
-            const float voxel_step = 1.0f / direction.norm();
-            // Start a voxel before the nearest surface cell; end a step past the farthest, where
-            // a sample behind it can still land.
-            const float z = std::max(z_near - voxel_step, options.min_depth);
-            const float z_end = std::min(z_far + (1.0f + max_step_voxels) * voxel_step, options.max_depth);
-            if (!(z <= z_end)) continue;
-            lanes.direction_x[r] = direction.x();
-            lanes.direction_y[r] = direction.y();
-            lanes.direction_z[r] = direction.z();
-            lanes.voxel_step[r] = voxel_step;
-            lanes.z[r] = z;
-            lanes.z_end[r] = z_end;
+            const auto i = static_cast<std::size_t>(x);
+            if (!row.valid[i]) continue;
+            lanes.direction_x[r] = row.direction_x[i];
+            lanes.direction_y[r] = row.direction_y[i];
+            lanes.direction_z[r] = row.direction_z[i];
+            lanes.voxel_step[r] = row.voxel_step[i];
+            lanes.z[r] = row.z[i];
+            lanes.z_end[r] = row.z_end[i];
             lanes.have_previous[r] = 0;
             pixel_x[r] = x;
             pixel_y[r] = y;
@@ -902,14 +1009,11 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
         };
         // Writes the surface point of a refined crossing.
         auto finish = [&](int r, const Refinement& refined) {
-          const Eigen::Vector3f gradient = detail::interpolant_gradient(refined.cell);
-          const float norm = gradient.norm();
-          if (!(norm > 1e-6f)) return;
           ++hits;
           const int x = pixel_x[r], y = pixel_y[r];
           out.depth(x, y) = refined.z;
           Eigen::Map<Eigen::Vector3f>(out.vertices.pixel(x, y)) = (origin + refined.z * lanes.direction(r)) * volume.voxel_size();
-          Eigen::Map<Eigen::Vector3f>(out.normals.pixel(x, y)) = gradient / norm;
+          Eigen::Map<Eigen::Vector3f>(out.normals.pixel(x, y)) = refined.normal;
           if (attributes) {
             detail::Cell corners = refined.cell;
             cells.indices(*view.hash, blocks, corners);

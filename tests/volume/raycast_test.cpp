@@ -282,8 +282,8 @@ void expect_same_images(const RaycastResult& a, const RaycastResult& b) {
 // The march and the Newton steps run as AVX2 vectors where the CPU has them, each lane computing
 // what the scalar (baseline) rules compute for its ray, in the same order: both paths give the
 // same images, bit for bit. Covered: both storages, attributes that change from pixel to pixel,
-// min_weight above 1, views from outside and from inside the fused region, and grazing rays
-// (the ball's rim) whose Newton steps leave the bracket and are bisected.
+// min_weight above 1, views from outside and from inside the fused region, rows of any width,
+// and grazing rays (the ball's rim) whose Newton steps leave the bracket and are bisected.
 TEST(Raycast, Avx2AndBaselinePathsGiveTheSameBits) {
   if (!intrinsic::detail::use_avx2()) GTEST_SKIP() << "the AVX2 path is not taken on this machine";
   const AnalyticScene scene = corner_scene();
@@ -295,6 +295,9 @@ TEST(Raycast, Avx2AndBaselinePathsGiveTheSameBits) {
       for (int c = 0; c < 3; ++c) reflectance(x, y, c) = -0.01f * static_cast<float>((x + 2 * y + c) % 37);
       strokes(x, y) = static_cast<std::uint8_t>((x / 16 + y / 16) % 3);
     }
+  // Rows whose width is not a multiple of the vector width (their last pixels start one by one).
+  PinholeCamera cropped = camera;
+  cropped.width -= 3;
   const std::vector<Rigid3f> views = corner_views();
   const std::vector<Rigid3f> poses = {views[0], views[2], test::look_at({0.6f, -0.9f, 1.1f}, {-0.35f, 0.3f, 0.25f}),
                                       test::look_at({0.05f, -0.15f, 0.45f}, {-0.3f, 0.4f, 0.3f})};
@@ -305,15 +308,16 @@ TEST(Raycast, Avx2AndBaselinePathsGiveTheSameBits) {
     for (const int min_weight : {1, 2}) {
       RaycastOptions options;
       options.min_weight = min_weight;
-      for (const Rigid3f& pose : poses) {
-        const RaycastResult avx2 = raycast(volume, camera, pose, options);
-        const RaycastResult baseline = [&] {
-          const intrinsic::detail::ScopedBaselineIsa scoped;
-          return raycast(volume, camera, pose, options);
-        }();
-        ASSERT_GT(avx2.hits, 10000);
-        expect_same_images(avx2, baseline);
-      }
+      for (const Rigid3f& pose : poses)
+        for (const PinholeCamera& view_camera : {camera, cropped}) {
+          const RaycastResult avx2 = raycast(volume, view_camera, pose, options);
+          const RaycastResult baseline = [&] {
+            const intrinsic::detail::ScopedBaselineIsa scoped;
+            return raycast(volume, view_camera, pose, options);
+          }();
+          ASSERT_GT(avx2.hits, 10000);
+          expect_same_images(avx2, baseline);
+        }
     }
   }
 }
