@@ -285,6 +285,11 @@ class RangeImage {
 // The rays a thread marches together, one per lane, stored as arrays of lanes so that a step
 // advances all of them as vectors. Each step's voxel load depends on the previous step's value:
 // a lone ray would wait on memory at every step, and its steps are mostly index arithmetic.
+// The march's block cache: 512 slots (8x8x8 blocks), as rays cross more than 4 blocks along an
+// axis (measured on 7-Scenes frames: 9.8% of lookups missed with 64 slots, 4.4% with 512, and the
+// ray-cast took 3% less time).
+using MarchBlockCache = detail::BasicBlockCache<3>;
+
 struct MarchLanes {
   // Measured on 640x480 frames with AVX2: 16 (2 vectors, whose steps overlap) against 8, 24, 32.
   static constexpr int kCount = 16;
@@ -348,7 +353,7 @@ enum class Step { kMarching, kCrossed, kMissed };
 // Advances lane r's march by one sample: past an unallocated block, by a voxel through
 // unobserved ones, else by a fraction of the TSDF distance; stops at the first + to - crossing.
 template <typename T>
-Step advance(const detail::GridView<T>& view, detail::BlockCache& cache, MarchLanes& m, int r,
+Step advance(const detail::GridView<T>& view, MarchBlockCache& cache, MarchLanes& m, int r,
              const Eigen::Vector3f& origin, float truncation_voxels, float step_fraction) {
   float& z = m.z[r];
   if (!(z <= m.z_end[r])) return Step::kMissed;
@@ -391,7 +396,7 @@ Step advance(const detail::GridView<T>& view, detail::BlockCache& cache, MarchLa
 // Advances every marching lane by one sample (advance()); bit r of `crossed` / `missed` is set
 // where lane r crossed the surface / missed it, and the lane stops marching.
 template <typename T>
-void march_scalar(const detail::GridView<T>& view, detail::BlockCache& cache, MarchLanes& m, const Eigen::Vector3f& origin,
+void march_scalar(const detail::GridView<T>& view, MarchBlockCache& cache, MarchLanes& m, const Eigen::Vector3f& origin,
                   float truncation_voxels, float step_fraction, unsigned& crossed, unsigned& missed) {
   crossed = missed = 0;
   for (int r = 0; r < MarchLanes::kCount; ++r) {
@@ -488,7 +493,7 @@ INTRINSIC_TARGET_AVX2 void row_rays_avx2(const RangeImage& ranges, const RayFan&
 }
 
 template <typename T>
-INTRINSIC_TARGET_AVX2 void march_avx2(const detail::GridView<T>& view, detail::BlockCache& cache, MarchLanes& m,
+INTRINSIC_TARGET_AVX2 void march_avx2(const detail::GridView<T>& view, MarchBlockCache& cache, MarchLanes& m,
                                       const Eigen::Vector3f& origin, float truncation_voxels, float step_fraction,
                                       unsigned& crossed, unsigned& missed) {
   static_assert(MarchLanes::kCount % 8 == 0);
@@ -517,7 +522,8 @@ INTRINSIC_TARGET_AVX2 void march_avx2(const detail::GridView<T>& view, detail::B
     floor_lanes(qy, vy);
     floor_lanes(qz, vz);
     const Ints8 bx = vx >> 3, by = vy >> 3, bz = vz >> 3;
-    const Ints8 slot = (bx & 3) | ((by & 3) << 2) | ((bz & 3) << 4);  // BlockCache::slot
+    constexpr int kBits = MarchBlockCache::kBitsPerAxis, kMask = MarchBlockCache::kMask;  // MarchBlockCache::slot
+    const Ints8 slot = (bx & kMask) | ((by & kMask) << kBits) | ((bz & kMask) << (2 * kBits));
     Ints8 block = gather_words(cache.index(), slot, live);
     const Ints8 cached = (gather_words(cache.x(), slot, live) == bx) & (gather_words(cache.y(), slot, live) == by) &
                          (gather_words(cache.z(), slot, live) == bz);
@@ -572,7 +578,7 @@ void row_rays_avx2(const RangeImage& ranges, const RayFan& fan, int y, RowRays& 
   row_rays_scalar(ranges, fan, y, row);
 }
 template <typename T>
-void march_avx2(const detail::GridView<T>& view, detail::BlockCache& cache, MarchLanes& m, const Eigen::Vector3f& origin,
+void march_avx2(const detail::GridView<T>& view, MarchBlockCache& cache, MarchLanes& m, const Eigen::Vector3f& origin,
                 float truncation_voxels, float step_fraction, unsigned& crossed, unsigned& missed) {
   march_scalar(view, cache, m, origin, truncation_voxels, step_fraction, crossed, missed);
 }
@@ -962,7 +968,7 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
         MarchLanes lanes{};
         std::array<int, kRaysInFlight> pixel_x{}, pixel_y{};
         RowRays row(camera.width);  // the marches of row next_y
-        detail::BlockCache march_blocks;
+        MarchBlockCache march_blocks;
         detail::BlockCache blocks;  // the refinement's: neighbouring rays cross the same blocks
         CellCache cells;
         std::int64_t hits = 0;

@@ -106,20 +106,23 @@ decltype(auto) with_view(const TsdfVolume& volume, int min_weight, Body&& body) 
   return body(make_view<std::int16_t>(volume, min_weight));
 }
 
-// Remembers the blocks looked up lately, direct-mapped by the low 2 bits of each block
-// coordinate (a 4x4x4-block neighbourhood without conflicts): consecutive samples along a ray,
+// Remembers the blocks looked up lately, direct-mapped by the low kBits bits of each block
+// coordinate (a 2^kBits-blocks-wide cube without conflicts): consecutive samples along a ray,
 // neighbouring rays and a block's voxels mostly fall into blocks just seen. A hit compares the
 // coordinates only; the range test and the hash are needed on a miss alone. The entries are
 // arrays, so that the ray caster's vector march looks up all its lanes at once.
-class BlockCache {
+template <int kBits>
+class BasicBlockCache {
  public:
-  static constexpr int kSlots = 64;
-  BlockCache() {
+  static constexpr int kBitsPerAxis = kBits;
+  static constexpr int kSlots = 1 << (3 * kBits);
+  static constexpr int kMask = (1 << kBits) - 1;
+  BasicBlockCache() {
     x_.fill(std::numeric_limits<std::int32_t>::min());  // a coordinate no voxel's block has
     y_ = z_ = x_;
     index_.fill(-1);
   }
-  static int slot(int x, int y, int z) { return (x & 3) | ((y & 3) << 2) | ((z & 3) << 4); }
+  static int slot(int x, int y, int z) { return (x & kMask) | ((y & kMask) << kBits) | ((z & kMask) << (2 * kBits)); }
   std::int64_t find(const BlockHash& hash, const Eigen::Vector3i& block) {
     const int s = slot(block.x(), block.y(), block.z());
     if (((block.x() ^ x_[s]) | (block.y() ^ y_[s]) | (block.z() ^ z_[s])) == 0) return index_[s];
@@ -143,6 +146,8 @@ class BlockCache {
  private:
   alignas(32) std::array<std::int32_t, kSlots> x_, y_, z_, index_;
 };
+// 64 slots (4x4x4 blocks): small enough to set up for every query.
+using BlockCache = BasicBlockCache<2>;
 
 inline Eigen::Vector3i floor_vector(const Eigen::Vector3f& q) {
   return {floor_to_int(q.x()), floor_to_int(q.y()), floor_to_int(q.z())};
