@@ -279,6 +279,18 @@ void expect_same_images(const RaycastResult& a, const RaycastResult& b) {
   EXPECT_TRUE(test::bit_identical(a.stroke_id, b.stroke_id));
 }
 
+// A ray-cast on the AVX2 path (where the CPU has it) and on the baseline path give the same images.
+void expect_same_on_both_paths(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3f& pose,
+                               const RaycastOptions& options, std::int64_t min_hits) {
+  const RaycastResult avx2 = raycast(volume, camera, pose, options);
+  const RaycastResult baseline = [&] {
+    const intrinsic::detail::ScopedBaselineIsa scoped;
+    return raycast(volume, camera, pose, options);
+  }();
+  ASSERT_GT(avx2.hits, min_hits);
+  expect_same_images(avx2, baseline);
+}
+
 // The march and the Newton steps run as AVX2 vectors where the CPU has them, each lane computing
 // what the scalar (baseline) rules compute for its ray, in the same order: both paths give the
 // same images, bit for bit. Covered: both storages, attributes that change from pixel to pixel,
@@ -309,15 +321,8 @@ TEST(Raycast, Avx2AndBaselinePathsGiveTheSameBits) {
       RaycastOptions options;
       options.min_weight = min_weight;
       for (const Rigid3f& pose : poses)
-        for (const PinholeCamera& view_camera : {camera, cropped}) {
-          const RaycastResult avx2 = raycast(volume, view_camera, pose, options);
-          const RaycastResult baseline = [&] {
-            const intrinsic::detail::ScopedBaselineIsa scoped;
-            return raycast(volume, view_camera, pose, options);
-          }();
-          ASSERT_GT(avx2.hits, 10000);
-          expect_same_images(avx2, baseline);
-        }
+        for (const PinholeCamera& view_camera : {camera, cropped})
+          expect_same_on_both_paths(volume, view_camera, pose, options, 10000);
     }
   }
 }
@@ -336,15 +341,7 @@ TEST(Raycast, Avx2AndBaselinePathsAgreeOnWeightsAbove127) {
   for (int k = 0; k < 20; ++k) volume.integrate(scene.render_depth(camera, views[2]), camera, views[2]);
   RaycastOptions options;
   options.min_weight = 140;
-  for (const Rigid3f& pose : {views[0], views[1]}) {
-    const RaycastResult avx2 = raycast(volume, camera, pose, options);
-    const RaycastResult baseline = [&] {
-      const intrinsic::detail::ScopedBaselineIsa scoped;
-      return raycast(volume, camera, pose, options);
-    }();
-    ASSERT_GT(avx2.hits, 5000);
-    expect_same_images(avx2, baseline);
-  }
+  for (const Rigid3f& pose : {views[0], views[1]}) expect_same_on_both_paths(volume, camera, pose, options, 5000);
 }
 
 // Each thread starts its rays with empty caches, so the images must not depend on how rows are
