@@ -719,9 +719,10 @@ Crossing bisect(const detail::GridView<T>& view, detail::BlockCache& cache, Cell
 // The surface points of the crossings of the lanes in `crossed` (bit r: lane r), each between
 // its ray's previous_z and z: a secant estimate from the nearest-voxel values, then Newton steps
 // along the ray on the trilinear field until it is within `tolerance` of zero; where Newton
-// leaves the bracket or does not settle in 4 steps, bisect. kSurface fills out[r].z (camera depth)
-// and the cell at the surface point (its corners' values, not their indices); kUnknown: a corner
-// of a cell needed is unobserved. Each step runs over all the crossings in turn: one crossing's
+// leaves the bracket or does not settle in 4 steps, bisect. kSurface fills out[r].z (camera depth),
+// the unit normal (set_normal) and the surface point's cell: its first corner and the point's
+// fraction in it, which the attributes need; kFlat: no normal there; kUnknown: a corner of a cell
+// needed is unobserved. Each step runs over all the crossings in turn: one crossing's
 // steps form a chain (a division, a cell lookup, an interpolation), and the chains of different
 // rays overlap.
 template <typename T>
@@ -834,6 +835,14 @@ INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline Floats8 lerp_lanes(const Flo
                                                                       const Floats8& t) {
   return a + t * (b - a);
 }
+INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline void gradient_lanes(const std::array<Floats8, 8>& v,
+                                                                       const Floats8& fx, const Floats8& fy,
+                                                                       const Floats8& fz, Floats8& gx, Floats8& gy,
+                                                                       Floats8& gz) {
+  gx = lerp_lanes(lerp_lanes(v[1] - v[0], v[3] - v[2], fy), lerp_lanes(v[5] - v[4], v[7] - v[6], fy), fz);
+  gy = lerp_lanes(lerp_lanes(v[2] - v[0], v[3] - v[1], fx), lerp_lanes(v[6] - v[4], v[7] - v[5], fx), fz);
+  gz = lerp_lanes(lerp_lanes(v[4] - v[0], v[5] - v[1], fx), lerp_lanes(v[6] - v[2], v[7] - v[3], fx), fy);
+}
 
 // refine_scalar's Newton steps with 8 lanes in AVX2 vectors, each lane computing what it would;
 // the crossings whose steps leave the bracket or do not settle are bisected one at a time.
@@ -869,9 +878,8 @@ INTRINSIC_TARGET_AVX2 void refine_avx2(const detail::GridView<T>& view, detail::
       settled |= close;
       newton &= ~close;
       if (!lane_bits(newton)) break;  // all settled: skip the step's gradient
-      const Floats8 gx = lerp_lanes(lerp_lanes(v[1] - v[0], v[3] - v[2], fy), lerp_lanes(v[5] - v[4], v[7] - v[6], fy), fz);
-      const Floats8 gy = lerp_lanes(lerp_lanes(v[2] - v[0], v[3] - v[1], fx), lerp_lanes(v[6] - v[4], v[7] - v[5], fx), fz);
-      const Floats8 gz = lerp_lanes(lerp_lanes(v[4] - v[0], v[5] - v[1], fx), lerp_lanes(v[6] - v[2], v[7] - v[3], fx), fy);
+      Floats8 gx, gy, gz;
+      gradient_lanes(v, fx, fy, fz, gx, gy, gz);
       const Floats8 slope = gx * dx + (gy * dy + gz * dz);  // Eigen's order for a 3-vector's dot
       const Floats8 next_z = rz - f / slope;
       const Ints8 stepped = newton & (slope < 0.0f) & (next_z > previous_z - step) & (next_z < z + step);
@@ -906,9 +914,8 @@ INTRINSIC_TARGET_AVX2 void refine_avx2(const detail::GridView<T>& view, detail::
       f = newton ? interpolate_lanes(v, fx, fy, fz) : f;
     }
     // set_normal for the settled lanes, lane by lane (Eigen's order for a 3-vector's norm).
-    const Floats8 gx = lerp_lanes(lerp_lanes(v[1] - v[0], v[3] - v[2], fy), lerp_lanes(v[5] - v[4], v[7] - v[6], fy), fz);
-    const Floats8 gy = lerp_lanes(lerp_lanes(v[2] - v[0], v[3] - v[1], fx), lerp_lanes(v[6] - v[4], v[7] - v[5], fx), fz);
-    const Floats8 gz = lerp_lanes(lerp_lanes(v[4] - v[0], v[5] - v[1], fx), lerp_lanes(v[6] - v[2], v[7] - v[3], fx), fy);
+    Floats8 gx, gy, gz;
+    gradient_lanes(v, fx, fy, fz, gx, gy, gz);
     const Floats8 norm = reinterpret_cast<Floats8>(_mm256_sqrt_ps(reinterpret_cast<__m256>(gx * gx + (gy * gy + gz * gz))));
     const Ints8 flat = ~(norm > 1e-6f);
     const Floats8 nx = gx / norm, ny = gy / norm, nz = gz / norm;
