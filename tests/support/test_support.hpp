@@ -45,10 +45,11 @@ struct ToolRun {
 // Runs `tool arguments` through the shell, capturing its output in files under `dir`.
 ToolRun run_tool(const std::string& tool, const std::string& arguments, const TempDir& dir);
 
-// Whether two images have the same shape and the same bits in every channel.
+// Whether two images have the same shape and the same bits in every channel (empty images, whose
+// data() is null, compare by shape alone).
 template <typename T>
 bool bit_identical(const Image<T>& a, const Image<T>& b) {
-  return a.same_shape(b) && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+  return a.same_shape(b) && (a.size() == 0 || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 
 // Largest absolute element-wise difference of two same-shaped images.
