@@ -282,14 +282,14 @@ class RangeImage {
   std::vector<float> inverse_near_, far_;  // the near end kept as 1 / depth (0: none)
 };
 
-// The rays a thread marches together, one per lane, stored as arrays of lanes so that a step
-// advances all of them as vectors. Each step's voxel load depends on the previous step's value:
-// a lone ray would wait on memory at every step, and its steps are mostly index arithmetic.
 // The march's block cache: 512 slots (8x8x8 blocks), as rays cross more than 4 blocks along an
 // axis (measured on 7-Scenes frames: 9.8% of lookups missed with 64 slots, 4.4% with 512, and the
 // ray-cast took 3% less time).
 using MarchBlockCache = detail::BasicBlockCache<3>;
 
+// The rays a thread marches together, one per lane, stored as arrays of lanes so that a step
+// advances all of them as vectors. Each step's voxel load depends on the previous step's value:
+// a lone ray would wait on memory at every step, and its steps are mostly index arithmetic.
 struct MarchLanes {
   // Measured on 640x480 frames with AVX2: 16 (2 vectors, whose steps overlap) against 8, 24, 32.
   static constexpr int kCount = 16;
@@ -923,7 +923,6 @@ INTRINSIC_TARGET_AVX2 void refine_avx2(const detail::GridView<T>& view, detail::
       const int k = std::countr_zero(bits), r = first + k;
       Refinement& refined = out[r];
       refined.z = rz[k];
-      refined.f = f[k];
       refined.cell.first = {first_x[k], first_y[k], first_z[k]};
       refined.cell.fraction = {fx[k], fy[k], fz[k]};
       if (settled[k]) {
@@ -974,7 +973,7 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
       [&](std::int64_t first, std::int64_t last) {
         MarchLanes lanes{};
         std::array<int, kRaysInFlight> pixel_x{}, pixel_y{};
-        RowRays row(camera.width);  // the marches of row next_y
+        RowRays row(camera.width);  // the marches of the row being started
         MarchBlockCache march_blocks;
         detail::BlockCache blocks;  // the refinement's: neighbouring rays cross the same blocks
         CellCache cells;
