@@ -7,7 +7,8 @@
 //                    [--solver auto|cholmod|cg] [--compare-solvers 0|1]
 //                    [--cg-tolerance 1e-5] [--sweep-cg-tolerance 1e-3] [--coarse-spacing 8]
 //                    [--baselines 0|1] [--grey-target single-image|luminance|truth] [--grey-weight 1e-3]
-//                    [--pair-inlier-exponent 4] [--dense-truth STRIDE] [--reference-rows 0|1]
+//                    [--pair-inlier-exponent 4] [--pair-weight 1] [--coherence-weight 10] [--epsilon 1e-6]
+//                    [--dense-truth STRIDE] [--reference-rows 0|1]
 //
 // facade: ../shared/data/synth-facade (path-traced, real-COLMAP sparse model in sparse/0); the
 //   first N of its ground-truth views are decomposed, every photo is used for the ratios.
@@ -23,8 +24,9 @@
 //   and the largest difference between the two illuminations (relative to the largest value).
 // --cg-tolerance, --sweep-cg-tolerance, --coarse-spacing: LinearSolverOptions of the collection method, to measure
 //   their effect; --baselines 0 leaves out the single-image solver and Color Retinex rows.
-// --grey-target, --grey-weight, --pair-inlier-exponent: IlluminationOptions::grey_target,
-//   grayscale_weight and pair_inlier_exponent. --grey-target truth gives each decomposed photo
+// --grey-target, --grey-weight, --pair-inlier-exponent, --pair-weight, --coherence-weight,
+//   --epsilon: IlluminationOptions::grey_target, grayscale_weight, pair_inlier_exponent,
+//   pairwise_weight, coherence_weight and epsilon. --grey-target truth gives each decomposed photo
 //   its true shading as the shading prior (GreyTarget::kShadingPrior): what a perfect
 //   single-image prior would bring. --reference-rows 1 adds, as a scale for the LMSE, the true
 //   illumination box-blurred over 3x3, 5x5 and 9x9 pixels with albedo = photo / it (the renders
@@ -262,7 +264,8 @@ int main(int argc, char** argv) {
                                              {"--coarse-spacing", "8"}, {"--baselines", "1"}, {"--dense-truth", "0"},
                                              {"--reference-rows", "0"},
                                              {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"},
-                                             {"--pair-inlier-exponent", "4"}};
+                                             {"--pair-inlier-exponent", "4"}, {"--pair-weight", "1"},
+                                             {"--coherence-weight", "10"}, {"--epsilon", "1e-6"}};
   for (int i = 1; i < argc; i += 2) {
     const std::string option = argv[i];
     if (option == "--help" || option == "-h") {
@@ -313,6 +316,9 @@ int main(int argc, char** argv) {
   options.illumination.footprint_radius = std::stoi(args["--footprint"]);
   options.illumination.grayscale_weight = std::stod(args["--grey-weight"]);
   options.illumination.pair_inlier_exponent = std::stod(args["--pair-inlier-exponent"]);
+  options.illumination.pairwise_weight = std::stod(args["--pair-weight"]);
+  options.illumination.coherence_weight = std::stod(args["--coherence-weight"]);
+  options.illumination.epsilon = std::stod(args["--epsilon"]);
   const std::map<std::string, collection::GreyTarget> grey_targets = {
       {"single-image", collection::GreyTarget::kSingleImage},
       {"luminance", collection::GreyTarget::kLuminance},

@@ -68,8 +68,7 @@ SparseLower coarse_grid_matrix() {
       for (int c = 0; c < 3; ++c) guide(x, y, c) = uniform(random);
   GridStencil<double> stencil = matting_laplacian_stencil(guide, 1e-6);
   stencil.add_to_diagonal(1e-3);
-  const SparseLower none(stencil.pixels(), stencil.pixels());
-  return galerkin_coarse_matrix(stencil, none, guide, kSpacing);
+  return galerkin_coarse_matrix(stencil, guide, kSpacing);
 }
 
 // Args: 1 to solve the three right-hand sides together, 0 one at a time.

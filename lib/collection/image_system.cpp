@@ -169,6 +169,75 @@ void add_pair_triplets(std::span<const PairTerm> pairs, std::span<const Footprin
   }
 }
 
+PairOperator::PairOperator(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, double weight) {
+  std::vector<int> compact(footprints.size(), -1);
+  const auto index = [&](int point) {
+    if (compact[point] < 0) {
+      compact[point] = static_cast<int>(footprints_.size());
+      footprints_.push_back(&footprints[point]);
+    }
+    return compact[point];
+  };
+  terms_.reserve(pairs.size());
+  for (const PairTerm& pair : pairs) {
+    Term term;
+    term.p = index(pair.p);
+    term.q = index(pair.q);
+    const double root = std::sqrt(weight * pair.weight);
+    for (int c = 0; c < 3; ++c) {
+      term.cq[c] = root * std::sqrt(pair.ratio[c]);
+      term.cp[c] = root / std::sqrt(pair.ratio[c]);
+    }
+    terms_.push_back(term);
+  }
+  means_.resize(3 * footprints_.size());
+  gradients_.resize(means_.size());
+}
+
+void PairOperator::multiply_add(const double* x, double* y) const {
+  for (std::size_t f = 0; f < footprints_.size(); ++f) {
+    std::array<double, 3> sum{};
+    for (const int pixel : footprints_[f]->pixels)
+      for (int c = 0; c < 3; ++c) sum[c] += x[3 * pixel + c];
+    for (int c = 0; c < 3; ++c) means_[3 * f + c] = footprints_[f]->weight * sum[c];
+  }
+  std::vector<double>& gradient = gradients_;  // of the terms' energy, by the means
+  std::fill(gradient.begin(), gradient.end(), 0.0);
+  for (const Term& t : terms_)
+    for (int c = 0; c < 3; ++c) {
+      const double residual = t.cq[c] * means_[3 * t.q + c] - t.cp[c] * means_[3 * t.p + c];
+      gradient[3 * t.q + c] += t.cq[c] * residual;
+      gradient[3 * t.p + c] -= t.cp[c] * residual;
+    }
+  for (std::size_t f = 0; f < footprints_.size(); ++f)
+    for (const int pixel : footprints_[f]->pixels)
+      for (int c = 0; c < 3; ++c) y[3 * pixel + c] += footprints_[f]->weight * gradient[3 * f + c];
+}
+
+void add_footprint_block(GridStencil<double>& stencil, const Footprint& footprint, double scale) {
+  const std::vector<int>& pixels = footprint.pixels;  // increasing (make_footprint)
+  const int width = stencil.width();
+  const double value = scale * footprint.weight * footprint.weight;
+  // A footprint is a rectangle: its first pixel the top left, its last the bottom right.
+  const bool fits = pixels.back() / width - pixels.front() / width <= 2 && pixels.back() % width - pixels.front() % width <= 2;
+  for (std::size_t i = 0; i < pixels.size(); ++i)
+    for (std::size_t j = i; j < (fits ? pixels.size() : i + 1); ++j) {
+      const int dy = pixels[j] / width - pixels[i] / width, dx = pixels[j] % width - pixels[i] % width;
+      stencil.coefficient(GridStencil<double>::slot_of(dy, dx), pixels[i]) += value;
+    }
+}
+
+void PairOperator::add_footprint_blocks(GridStencil<double>& stencil) const {
+  // Per footprint, the channel mean of Σ over its terms of the coefficient².
+  std::vector<double> scale(footprints_.size(), 0.0);
+  for (const Term& t : terms_)
+    for (int c = 0; c < 3; ++c) {
+      scale[t.q] += t.cq[c] * t.cq[c] / 3.0;
+      scale[t.p] += t.cp[c] * t.cp[c] / 3.0;
+    }
+  for (std::size_t f = 0; f < footprints_.size(); ++f) add_footprint_block(stencil, *footprints_[f], scale[f]);
+}
+
 double pair_energy(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, const ImageF& illumination,
                    int channel, double weight) {
   double energy = 0.0;
@@ -220,17 +289,7 @@ ImageSystem::ImageSystem(const CollectionPhoto& photo, int slot, const Collectio
       direct_(options.linear_solver.direct(photo.radiance.pixel_count())),
       base_(base_stencil(photo.radiance, options)),
       grey_(grey_target(photo, options.grey_target)) {
-  const ImageF& radiance = photo.radiance;
-  const Eigen::Index n = static_cast<Eigen::Index>(radiance.pixel_count());
-  const std::vector<Footprint>& footprints = terms.footprints[slot];
-  std::vector<Eigen::Triplet<double>> triplets;
-  for (int c = 0; c < 3; ++c) {
-    triplets.clear();
-    add_pair_triplets(terms.pairs[slot], footprints, c, options.pairwise_weight, triplets);
-    pairs_[c].resize(n, n);
-    pairs_[c].setFromTriplets(triplets.begin(), triplets.end());
-  }
-  pair_rows_ = SymmetricRows<double, 3>({&pairs_[0], &pairs_[1], &pairs_[2]});
+  pairs_ = PairOperator(terms.pairs[slot], terms.footprints[slot], options.pairwise_weight);
   for (std::size_t p = 0; p < terms.coherence.size(); ++p)
     for (std::size_t k = 0; k < terms.coherence[p].size(); ++k)
       if (terms.coherence[p][k].slot == slot) links_.push_back({static_cast<int>(p), static_cast<int>(k)});
@@ -246,19 +305,17 @@ ImageSystem::ImageSystem(const CollectionPhoto& photo, int slot, const Collectio
     }
   }
   if (!direct_) {
-    // One preconditioner for all channels and both phases: the channel-averaged sweep matrix,
-    // and for its coarse part the same without the long-range pair couplings.
-    triplets.clear();
+    // One preconditioner for all channels and both phases: the channel-averaged sweep matrix
+    // without the pair terms' couplings between their two footprints (see PairOperator). What
+    // is left couples pixels of one footprint only, and fits the stencil.
+    GridStencil<double> local = base_;
+    pairs_.add_footprint_blocks(local);
     for (std::size_t l = 0; l < links_.size(); ++l) {
       const Eigen::Index i = static_cast<Eigen::Index>(l);
       const double weight = (coherence_weight_[0][i] + coherence_weight_[1][i] + coherence_weight_[2][i]) / 3.0;
-      add_difference_triplets(link_footprint(links_[l]), 1.0, nullptr, 0.0, weight, triplets);
+      add_footprint_block(local, link_footprint(links_[l]), weight);
     }
-    SparseLower coherence(n, n);
-    coherence.setFromTriplets(triplets.begin(), triplets.end());
-    const SparseLower pairs = (pairs_[0] + pairs_[1] + pairs_[2]) / 3.0;
-    preconditioner_ = std::make_unique<TwoLevelPreconditioner>(base_, coherence, pairs, radiance,
-                                                               options.linear_solver.coarse_spacing);
+    preconditioner_ = std::make_unique<TwoLevelPreconditioner>(local, photo.radiance, options.linear_solver.coarse_spacing);
   }
 }
 
@@ -271,7 +328,7 @@ const Footprint& ImageSystem::link_footprint(const Link& link) const {
 
 void ImageSystem::multiply(bool with_coherence, const double* x, double* y) const {
   base_.multiply<3>(x, y, false);
-  pair_rows_.multiply_add<3>(x, y);
+  pairs_.multiply_add(x, y);
   if (!with_coherence) return;
   for (std::size_t l = 0; l < links_.size(); ++l) {
     const Footprint& f = link_footprint(links_[l]);
@@ -292,12 +349,14 @@ Eigen::VectorXd ImageSystem::solve_direct(int channel, bool with_coherence, cons
     // The coherence blocks are always in the pattern (zero weight in the initialisation), so
     // the symbolic analysis of the first factorisation serves both.
     std::vector<Eigen::Triplet<double>> triplets;
+    add_pair_triplets(terms_.pairs[slot_], terms_.footprints[slot_], channel, options_.pairwise_weight, triplets);
     for (std::size_t l = 0; l < links_.size(); ++l)
       add_difference_triplets(link_footprint(links_[l]), 1.0, nullptr, 0.0,
                               with_coherence ? coherence_weight_[channel][static_cast<Eigen::Index>(l)] : 0.0, triplets);
-    SparseLower coherence(pairs_[channel].rows(), pairs_[channel].cols());
-    coherence.setFromTriplets(triplets.begin(), triplets.end());
-    factor->factorize(base_.to_sparse_lower(pairs_[channel] + coherence));
+    const Eigen::Index n = static_cast<Eigen::Index>(width_) * height_;
+    SparseLower couplings(n, n);
+    couplings.setFromTriplets(triplets.begin(), triplets.end());
+    factor->factorize(base_.to_sparse_lower(couplings));
     factor_has_coherence_[channel] = with_coherence;
   }
   return factor->solve(rhs);

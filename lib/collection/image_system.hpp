@@ -64,6 +64,39 @@ void add_pair_triplets(std::span<const PairTerm> pairs, std::span<const Footprin
 void add_difference_triplets(const Footprint& a, double ca, const Footprint* b, double cb, double weight,
                              std::vector<Eigen::Triplet<double>>& triplets, Eigen::Index offset_a = 0,
                              Eigen::Index offset_b = 0);
+// Adds scale · u uᵀ to `stencil`, u the footprint's averaging weights on its pixels; only the
+// diagonal of it for a footprint wider than the stencil's reach (3x3).
+void add_footprint_block(GridStencil<double>& stencil, const Footprint& footprint, double scale);
+
+// Eq. 8 of one photo's pair terms as an operator on its illumination, applied without forming
+// its matrix: per term, the footprint means of S at p and q, the residual, and its gradient
+// spread back over the two footprints. The matrix has a dense block between the footprints of
+// every pair (324 entries a term and channel for 3x3 footprints): with dense points (150k pairs
+// seen by each photo) those take gigabytes, while the gather and spread read 18 pixels a term.
+class PairOperator {
+ public:
+  PairOperator() = default;
+  // `weight`: w_pair (each term further by its PairTerm::weight).
+  PairOperator(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, double weight);
+  // y += P x on 3 interleaved channels, each with its own ratios. One call at a time (the
+  // footprint means are a shared work buffer).
+  void multiply_add(const double* x, double* y) const;
+  // Adds the channel-averaged terms' couplings within each footprint (what remains of P without
+  // the couplings between a pair's two footprints) to `stencil`, for a preconditioner
+  // (add_footprint_block).
+  void add_footprint_blocks(GridStencil<double>& stencil) const;
+
+ private:
+  struct Term {
+    int p = 0, q = 0;  // into footprints_
+    // The residual of channel c is cq[c]·S(q) − cp[c]·S(p): √(w_pair w) times Q^½ and Q^-½.
+    std::array<double, 3> cp{}, cq{};
+  };
+  std::vector<const Footprint*> footprints_;  // those the terms use, each once
+  std::vector<Term> terms_;
+  mutable std::vector<double> means_, gradients_;  // 3 per footprint: work buffers
+};
+
 // The single-image pair energy of one channel.
 double pair_energy(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, const ImageF& illumination,
                    int channel, double weight);
@@ -113,8 +146,7 @@ class ImageSystem {
   bool direct_;
   GridStencil<double> base_;  // w_smooth M + w_gray Id
   Eigen::VectorXd grey_;
-  std::array<SparseLower, 3> pairs_;  // w_pair · eq. 8, lower
-  SymmetricRows<double, 3> pair_rows_;
+  PairOperator pairs_;  // w_pair · eq. 8
   std::vector<Link> links_;
   std::array<Eigen::VectorXd, 3> coherence_weight_;  // w_coh Σ_{n≠m} I_n², per link
   std::array<std::unique_ptr<CholeskyFactor>, 3> factors_;  // direct: the sweep matrices

@@ -229,57 +229,6 @@ void SinglePrecisionFactor::solve(Eigen::MatrixXd& b) const {
   for (Eigen::Index k = 0; k < n; ++k) b.row(permutation_[static_cast<std::size_t>(k)]) = permuted_.row(k);
 }
 
-template <typename Scalar, int V>
-SymmetricRows<Scalar, V>::SymmetricRows(const std::array<const SparseLower*, V>& lowers) {
-  std::array<Eigen::SparseMatrix<double, Eigen::RowMajor>, V> full;
-  for (int v = 0; v < V; ++v) {
-    full[v] = lowers[v]->template selfadjointView<Eigen::Lower>();
-    full[v].makeCompressed();
-    const bool same =
-        full[v].nonZeros() == full[0].nonZeros() &&
-        std::equal(full[v].outerIndexPtr(), full[v].outerIndexPtr() + full[v].rows() + 1, full[0].outerIndexPtr()) &&
-        std::equal(full[v].innerIndexPtr(), full[v].innerIndexPtr() + full[v].nonZeros(), full[0].innerIndexPtr());
-    if (!same) throw Error("SymmetricRows: the matrices' patterns differ");
-  }
-  start_.assign(1, 0);
-  for (Eigen::Index i = 0; i < full[0].rows(); ++i) {
-    const int first = full[0].outerIndexPtr()[i], last = full[0].outerIndexPtr()[i + 1];
-    if (first == last) continue;
-    rows_.push_back(static_cast<int>(i));
-    for (int e = first; e < last; ++e) {
-      index_.push_back(full[0].innerIndexPtr()[e]);
-      for (int v = 0; v < V; ++v) value_.push_back(static_cast<Scalar>(full[v].valuePtr()[e]));
-    }
-    start_.push_back(static_cast<int>(index_.size()));
-  }
-}
-
-template <typename Scalar, int V>
-template <int K>
-void SymmetricRows<Scalar, V>::multiply_add(const double* x, double* y) const {
-  static_assert(V == 1 || V == K, "one matrix for all channels, or one per channel");
-  constexpr std::int64_t kRows = 2048;
-  parallel_for(
-      static_cast<std::int64_t>(rows_.size()),
-      [&](std::int64_t first, std::int64_t last) {
-        for (std::int64_t r = first; r < last; ++r) {
-          std::array<double, K> sum{};
-          for (int e = start_[r]; e < start_[r + 1]; ++e) {
-            const double* xj = x + static_cast<std::ptrdiff_t>(index_[e]) * K;
-            for (int k = 0; k < K; ++k) sum[k] += static_cast<double>(value_[e * V + (V == 1 ? 0 : k)]) * xj[k];
-          }
-          double* yi = y + static_cast<std::ptrdiff_t>(rows_[r]) * K;
-          for (int k = 0; k < K; ++k) yi[k] += sum[k];
-        }
-      },
-      kRows);
-}
-
-template class SymmetricRows<double, 3>;
-template class SymmetricRows<float, 1>;
-template void SymmetricRows<double, 3>::multiply_add<3>(const double*, double*) const;
-template void SymmetricRows<float, 1>::multiply_add<1>(const double*, double*) const;
-template void SymmetricRows<float, 1>::multiply_add<3>(const double*, double*) const;
 
 namespace {
 
@@ -322,8 +271,7 @@ PixelNodes pixel_nodes(const AxisNodes& columns, const AxisNodes& rows, int x, i
 
 }  // namespace
 
-SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const SparseLower& extra, const ImageF& guide,
-                                   int spacing) {
+SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const ImageF& guide, int spacing) {
   const int width = guide.width(), height = guide.height();
   const int nodes_x = (width - 1 + spacing - 1) / spacing + 1, nodes_y = (height - 1 + spacing - 1) / spacing + 1;
   const AxisNodes columns(width, spacing), rows(height, spacing);
@@ -386,32 +334,13 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Spa
               if (r >= c && values(m, k) != 0.0) triplets.emplace_back(r, c, values(m, k));
             }
         }
-  // The sparse part, entry by entry (both triangles of each off-diagonal entry).
-  const auto add_entry = [&](std::int64_t p, std::int64_t q, double value) {
-    const PixelNodes np = pixel_nodes(columns, rows, static_cast<int>(p % width), static_cast<int>(p / width));
-    const PixelNodes nq = pixel_nodes(columns, rows, static_cast<int>(q % width), static_cast<int>(q / width));
-    const Eigen::Vector4d gp = model(p), gq = model(q);
-    for (int a = 0; a < np.count; ++a)
-      for (int b = 0; b < nq.count; ++b)
-        for (int m = 0; m < 4; ++m)
-          for (int k = 0; k < 4; ++k) {
-            const int r = unknown(np.node_x[a], np.node_y[a], m), c = unknown(nq.node_x[b], nq.node_y[b], k);
-            if (r >= c) triplets.emplace_back(r, c, value * np.weight[a] * nq.weight[b] * gp[m] * gq[k]);
-          }
-  };
-  for (Eigen::Index column = 0; column < extra.outerSize(); ++column)
-    for (SparseLower::InnerIterator it(extra, column); it; ++it) {
-      if (it.row() < column) continue;
-      add_entry(it.row(), column, it.value());
-      if (it.row() != column) add_entry(column, it.row(), it.value());
-    }
   SparseLower coarse(4 * static_cast<Eigen::Index>(nodes_x) * nodes_y, 4 * static_cast<Eigen::Index>(nodes_x) * nodes_y);
   coarse.setFromTriplets(triplets.begin(), triplets.end());
   return coarse;
 }
 
-TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stencil, const SparseLower& coherence,
-                                               const SparseLower& pairs, const ImageF& guide, int spacing)
+TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stencil, const ImageF& guide,
+                                               int spacing)
     : width_(guide.width()),
       height_(guide.height()),
       spacing_(spacing),
@@ -419,11 +348,9 @@ TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stenci
       nodes_y_((guide.height() - 1 + spacing - 1) / spacing + 1),
       stencil_(stencil),
       guide_(guide.values().begin(), guide.values().end()) {
-  const SparseLower irregular = coherence + pairs;
-  couplings_ = SymmetricRows<float, 1>({&irregular});
-  const LowerColumns lower = stencil.lower_columns(irregular);
+  const LowerColumns lower = stencil.lower_columns(SparseLower(stencil.pixels(), stencil.pixels()));
   smoother_.compute(lower);
-  SparseLower coarse = galerkin_coarse_matrix(stencil, coherence, guide, spacing);
+  SparseLower coarse = galerkin_coarse_matrix(stencil, guide, spacing);
   // A node whose pixels are all black has dependent columns; a tiny ridge keeps the coarse
   // matrix definite without changing the correction elsewhere.
   const double ridge = 1e-9 * coarse.diagonal().cwiseAbs().maxCoeff();
@@ -459,7 +386,6 @@ double TwoLevelPreconditioner::largest_smoothed_eigenvalue() const {
   }
   const auto multiply = [&](const std::vector<double>& in, std::vector<double>& out) {
     stencil_.multiply<1>(in.data(), out.data(), false);
-    couplings_.multiply_add<1>(in.data(), out.data());
   };
   constexpr int kIterations = 10;
   double largest = 0.0;
@@ -478,7 +404,6 @@ double TwoLevelPreconditioner::largest_smoothed_eigenvalue() const {
 template <int K>
 void TwoLevelPreconditioner::residual(const double* r, const double* z, double* out) const {
   stencil_.multiply<K>(z, out, false);
-  couplings_.multiply_add<K>(z, out);
   const std::int64_t size = static_cast<std::int64_t>(width_) * height_ * K;
   for (std::int64_t i = 0; i < size; ++i) out[i] = r[i] - out[i];
 }

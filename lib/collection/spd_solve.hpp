@@ -97,49 +97,27 @@ class IncompleteFactor {
   double shift_ = 0.0;
 };
 
-// A sparse symmetric matrix by full rows (both triangles), listing only the rows with entries:
-// the long-range pair and coherence couplings, which touch the few pixels near the points.
-// V value sets share one pattern: V = 1 applies one matrix to every channel, V = K applies
-// matrix c to channel c.
-template <typename Scalar, int V>
-class SymmetricRows {
- public:
-  SymmetricRows() = default;
-  // The lower triangles of V matrices with one sparsity pattern.
-  explicit SymmetricRows(const std::array<const SparseLower*, V>& lowers);
-  // y += A x.
-  template <int K>
-  void multiply_add(const double* x, double* y) const;
-
- private:
-  std::vector<int> rows_;   // the rows with entries
-  std::vector<int> start_;  // rows_.size() + 1
-  std::vector<int> index_;
-  std::vector<Scalar> value_;  // V per entry
-};
-
-// The Galerkin coarse matrix Πᵀ (S + E) Π (lower triangle) of the two-level preconditioner:
-// S a stencil, E sparse (lower triangle; its couplings may reach farther than the stencil's),
-// Π the interpolation from coarse nodes every `spacing` pixels (bilinear hat weights) times the
-// matting prior's local affine model (1, guide_r, guide_g, guide_b): 4 unknowns per node, node
+// The Galerkin coarse matrix Πᵀ S Π (lower triangle) of the two-level preconditioner: S a
+// stencil, Π the interpolation from coarse nodes every `spacing` pixels (bilinear hat weights)
+// times the matting prior's local affine model (1, guide_r, guide_g, guide_b): 4 unknowns per node, node
 // (i, j) at pixel (i·spacing, j·spacing), unknown 4·(i + j·nodes_x) + m. Accumulated per pixel
 // row of S Π, without forming Π.
-SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const SparseLower& extra, const ImageF& guide,
-                                   int spacing);
+SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const ImageF& guide, int spacing);
 
-// The preconditioner of the iterative solver for an image's system A = B + C + P (B the
-// stencil part: matting Laplacian and grey term, C the coherence and P the pair couplings,
-// each averaged over the channels): incomplete Cholesky S of A plus a coarse-grid correction,
-// applied as a symmetric two-level cycle
-//   z = ωS⁻¹r;  z += Π (ΠᵀA'Π)⁻¹ Πᵀ(r − Az);  z += ωS⁻¹(r − Az),
+// The preconditioner of the iterative solver for an image's system. It works on a stencil A:
+// the matting Laplacian and grey term, and the coherence terms' and pair terms' blocks within
+// each footprint (add_footprint_block), averaged over the channels. Incomplete Cholesky S of A
+// plus a coarse-grid correction, applied as a symmetric two-level cycle
+//   z = ωS⁻¹r;  z += Π (ΠᵀAΠ)⁻¹ Πᵀ(r − Az);  z += ωS⁻¹(r − Az),
 // ω = 1 unless the largest eigenvalue of S⁻¹A is estimated above 4 even after S is refactorised
 // with larger diagonal shifts (see the constructor).
 // The coarse space is the matting prior's own local model: per node of a grid every `spacing`
 // pixels, its bilinear hat function times 1 and times each guide channel (S ≈ aᵀI + b
 // locally), which holds the error components incomplete Cholesky leaves (near-null-space of
-// the matting Laplacian, anchored only by the small grey term). A' = B + C, without the
-// long-range pair couplings, which fill in the coarse factor (with them: 2.4x fewer CG
-// iterations on 3 facade photos at 640 px, but a 2.5x slower setup and no faster in all);
+// the matting Laplacian, anchored only by the small grey term). A leaves out the pair terms'
+// couplings between their two footprints: in the coarse factor they fill in (with them: 2.4x
+// fewer CG iterations on 3 facade photos at 640 px, but a 2.5x slower setup and no faster in
+// all), and with dense points their blocks take gigabytes (see PairOperator);
 // conjugate gradients resolve those. The matrices and factors are kept in single precision, the
 // vectors and sums in double (for the coarse factor this costs 3% more CG iterations, 2 photos
 // at 640 px). One application at a time (work buffers are shared). (Factorising S separately
@@ -148,8 +126,7 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Spa
 // 3 photos.)
 class TwoLevelPreconditioner {
  public:
-  TwoLevelPreconditioner(const GridStencil<double>& stencil, const SparseLower& coherence, const SparseLower& pairs,
-                         const ImageF& guide, int spacing);
+  TwoLevelPreconditioner(const GridStencil<double>& stencil, const ImageF& guide, int spacing);
   // z = M⁻¹ r for K interleaved channels (K = 1 or 3).
   template <int K>
   void apply(const double* r, double* z) const;
@@ -163,7 +140,6 @@ class TwoLevelPreconditioner {
 
   int width_, height_, spacing_, nodes_x_, nodes_y_;
   GridStencil<float> stencil_;
-  SymmetricRows<float, 1> couplings_;  // C + P
   std::vector<float> guide_;           // 3 per pixel
   IncompleteFactor smoother_;
   // ω in z = ωS⁻¹r of both smoothing steps: 1, or less where S⁻¹A reaches far above 1.

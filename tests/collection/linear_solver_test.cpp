@@ -50,22 +50,11 @@ void expect_galerkin_matches_definition(int width, int height, int spacing) {
   GridStencil<double> stencil(width, height);
   for (int s = 0; s < GridStencil<double>::kSlots; ++s)
     for (std::int64_t i = 0; i < stencil.pixels(); ++i) stencil.coefficient(s, i) = uniform(random);
-  // A few long-range couplings and diagonal entries, as the coherence links give.
-  const Eigen::Index n = static_cast<Eigen::Index>(guide.pixel_count());
-  std::vector<Eigen::Triplet<double>> triplets;
-  std::uniform_int_distribution<Eigen::Index> pixel(0, n - 1);
-  for (int k = 0; k < 40; ++k) {
-    const Eigen::Index a = pixel(random), b = pixel(random);
-    triplets.emplace_back(std::max(a, b), std::min(a, b), uniform(random));
-  }
-  SparseLower extra(n, n);
-  extra.setFromTriplets(triplets.begin(), triplets.end());
-
-  const Eigen::MatrixXd lower = Eigen::MatrixXd(stencil.to_sparse_lower()) + Eigen::MatrixXd(extra);
+  const Eigen::MatrixXd lower = Eigen::MatrixXd(stencil.to_sparse_lower());
   const Eigen::MatrixXd a = lower + lower.transpose() - Eigen::MatrixXd(lower.diagonal().asDiagonal());
   const Eigen::MatrixXd p = interpolation(guide, spacing);
   const Eigen::MatrixXd expected = p.transpose() * a * p;
-  const Eigen::MatrixXd computed = Eigen::MatrixXd(galerkin_coarse_matrix(stencil, extra, guide, spacing));
+  const Eigen::MatrixXd computed = Eigen::MatrixXd(galerkin_coarse_matrix(stencil, guide, spacing));
   ASSERT_EQ(computed.rows(), expected.rows());
   const Eigen::MatrixXd expected_lower = expected.triangularView<Eigen::Lower>();
   EXPECT_LT((computed - expected_lower).cwiseAbs().maxCoeff(), 1e-12 * expected.cwiseAbs().maxCoeff())

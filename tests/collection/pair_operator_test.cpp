@@ -1,0 +1,117 @@
+// The eq. 8 pair terms applied without their matrix (lib/collection internals): the product
+// against the dense matrix written from the term's definition, and the preconditioner's part
+// of it (the blocks within each footprint) against the same matrix's blocks.
+#include <gtest/gtest.h>
+
+#include <random>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "image_system.hpp"
+
+namespace intrinsic::collection::detail {
+namespace {
+
+constexpr int kWidth = 9, kHeight = 7;
+
+// The pixels within `radius` of (x, y), clipped at the border, as the solver lists them.
+Footprint rectangle(int x0, int y0, int radius) {
+  Footprint f;
+  for (int y = std::max(0, y0 - radius); y <= std::min(kHeight - 1, y0 + radius); ++y)
+    for (int x = std::max(0, x0 - radius); x <= std::min(kWidth - 1, x0 + radius); ++x) f.pixels.push_back(x + y * kWidth);
+  f.weight = 1.0 / static_cast<double>(f.pixels.size());
+  return f;
+}
+
+struct Terms {
+  std::vector<Footprint> footprints;
+  std::vector<PairTerm> pairs;
+};
+
+// Footprints in the middle, at edges and corners, overlapping ones, and one 5x5 (radius 2).
+Terms make_terms() {
+  Terms t;
+  t.footprints = {rectangle(4, 3, 1), rectangle(0, 0, 1), rectangle(8, 6, 1), rectangle(5, 3, 1),
+                  rectangle(2, 6, 1), rectangle(4, 3, 2), rectangle(7, 1, 0)};
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> ratio(0.3, 3.0), weight(0.2, 1.0);
+  const int ends[][2] = {{0, 1}, {2, 0}, {3, 0}, {1, 4}, {5, 2}, {6, 3}, {4, 6}, {0, 2}};
+  for (const auto& e : ends) t.pairs.push_back({e[0], e[1], {ratio(random), ratio(random), ratio(random)}, weight(random)});
+  return t;
+}
+
+Eigen::VectorXd indicator(const Footprint& f) {
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(kWidth * kHeight);
+  for (const int pixel : f.pixels) v[pixel] = f.weight;
+  return v;
+}
+
+// Σ_terms w_pair w (Q^½ f_q − Q^-½ f_p)(…)ᵀ of channel c, f the footprint's averaging row.
+Eigen::MatrixXd dense_pair_matrix(const Terms& t, int channel, double w_pair) {
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(kWidth * kHeight, kWidth * kHeight);
+  for (const PairTerm& pair : t.pairs) {
+    const double q = pair.ratio[channel];
+    const Eigen::VectorXd u = std::sqrt(q) * indicator(t.footprints[pair.q]) - indicator(t.footprints[pair.p]) / std::sqrt(q);
+    m += w_pair * pair.weight * u * u.transpose();
+  }
+  return m;
+}
+
+TEST(PairOperator, AddsThePairTermsMatrixTimesEachChannel) {
+  const Terms t = make_terms();
+  constexpr double kPairWeight = 1.7;
+  const PairOperator op(t.pairs, t.footprints, kPairWeight);
+  const int n = kWidth * kHeight;
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> value(-1.0, 1.0);
+  std::vector<double> x(3 * n), y(3 * n);
+  for (double& v : x) v = value(random);
+  for (double& v : y) v = value(random);
+  const std::vector<double> before = y;
+  op.multiply_add(x.data(), y.data());
+  for (int c = 0; c < 3; ++c) {
+    Eigen::VectorXd xc(n);
+    for (int i = 0; i < n; ++i) xc[i] = x[3 * i + c];
+    const Eigen::VectorXd expected = dense_pair_matrix(t, c, kPairWeight) * xc;
+    for (int i = 0; i < n; ++i) EXPECT_NEAR(y[3 * i + c] - before[3 * i + c], expected[i], 1e-12) << "pixel " << i << " channel " << c;
+  }
+}
+
+TEST(PairOperator, GivesThePreconditionerTheBlocksWithinEachFootprint) {
+  const Terms t = make_terms();
+  constexpr double kPairWeight = 0.6;
+  const PairOperator op(t.pairs, t.footprints, kPairWeight);
+  GridStencil<double> stencil(kWidth, kHeight);
+  op.add_footprint_blocks(stencil);
+  const Eigen::SparseMatrix<double> lower = stencil.to_sparse_lower();
+  const Eigen::MatrixXd got = Eigen::MatrixXd(lower).selfadjointView<Eigen::Lower>();
+
+  // The channel mean of each term's own blocks: (w_pair w Q) f_q f_qᵀ and (w_pair w / Q) f_p f_pᵀ;
+  // a footprint wider than 3x3 (beyond the stencil's reach) gives its diagonal only.
+  Eigen::MatrixXd expected = Eigen::MatrixXd::Zero(kWidth * kHeight, kWidth * kHeight);
+  const auto add_block = [&](const Footprint& f, double scale) {
+    const Eigen::VectorXd u = indicator(f);
+    Eigen::MatrixXd block = scale * u * u.transpose();
+    if (f.pixels.size() > 9) block = Eigen::MatrixXd(block.diagonal().asDiagonal());
+    expected += block;
+  };
+  for (const PairTerm& pair : t.pairs) {
+    double q_scale = 0.0, p_scale = 0.0;
+    for (int c = 0; c < 3; ++c) {
+      q_scale += kPairWeight * pair.weight * pair.ratio[c] / 3.0;
+      p_scale += kPairWeight * pair.weight / pair.ratio[c] / 3.0;
+    }
+    add_block(t.footprints[pair.q], q_scale);
+    add_block(t.footprints[pair.p], p_scale);
+  }
+  EXPECT_LT((got - expected).cwiseAbs().maxCoeff(), 1e-14);
+  // It is the pair matrix without the couplings between a pair's two footprints: on pixels that
+  // only 3x3 footprints cover, away from the other end of their pairs, the diagonals agree.
+  const Eigen::MatrixXd mean = (dense_pair_matrix(t, 0, kPairWeight) + dense_pair_matrix(t, 1, kPairWeight) +
+                                dense_pair_matrix(t, 2, kPairWeight)) / 3.0;
+  EXPECT_NEAR(got(0, 0), mean(0, 0), 1e-14);  // the corner footprint 1 alone covers pixel 0
+}
+
+}  // namespace
+}  // namespace intrinsic::collection::detail
