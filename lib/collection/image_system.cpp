@@ -169,49 +169,86 @@ void add_pair_triplets(std::span<const PairTerm> pairs, std::span<const Footprin
   }
 }
 
-PairOperator::PairOperator(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, double weight) {
-  std::vector<int> compact(footprints.size(), -1);
-  const auto index = [&](int point) {
-    if (compact[point] < 0) {
-      compact[point] = static_cast<int>(footprints_.size());
-      footprints_.push_back(&footprints[point]);
-    }
-    return compact[point];
-  };
-  terms_.reserve(pairs.size());
+PointTerms::PointTerms(std::span<const PairTerm> pairs, std::span<const Coherence> coherence,
+                       std::span<const Footprint> footprints, double pair_weight) {
+  // Footprints in the order of their first pixel, so that the means and the spreading read
+  // and write the image in order.
+  std::vector<int> used;
+  for (const PairTerm& pair : pairs) used.insert(used.end(), {pair.p, pair.q});
+  for (const Coherence& c : coherence) used.push_back(c.point);
+  std::sort(used.begin(), used.end());
+  used.erase(std::unique(used.begin(), used.end()), used.end());
+  std::stable_sort(used.begin(), used.end(),
+                   [&](int a, int b) { return footprints[a].pixels.front() < footprints[b].pixels.front(); });
+  std::vector<int> index(footprints.size(), -1);
+  start_.push_back(0);
+  for (const int point : used) {
+    index[point] = static_cast<int>(weight_.size());
+    const Footprint& f = footprints[point];
+    pixels_.insert(pixels_.end(), f.pixels.begin(), f.pixels.end());
+    start_.push_back(static_cast<int>(pixels_.size()));
+    weight_.push_back(f.weight);
+    blocks_.push_back(f);
+  }
+  pairs_.reserve(pairs.size());
   for (const PairTerm& pair : pairs) {
-    Term term;
-    term.p = index(pair.p);
-    term.q = index(pair.q);
-    const double root = std::sqrt(weight * pair.weight);
+    Pair term;
+    term.p = index[pair.p];
+    term.q = index[pair.q];
+    const double root = std::sqrt(pair_weight * pair.weight);
     for (int c = 0; c < 3; ++c) {
       term.cq[c] = root * std::sqrt(pair.ratio[c]);
       term.cp[c] = root / std::sqrt(pair.ratio[c]);
     }
-    terms_.push_back(term);
+    pairs_.push_back(term);
   }
-  means_.resize(3 * footprints_.size());
+  for (const Coherence& c : coherence) coherence_.emplace_back(index[c.point], c.weight);
+  means_.resize(3 * weight_.size());
   gradients_.resize(means_.size());
 }
 
-void PairOperator::multiply_add(const double* x, double* y) const {
-  for (std::size_t f = 0; f < footprints_.size(); ++f) {
-    std::array<double, 3> sum{};
-    for (const int pixel : footprints_[f]->pixels)
-      for (int c = 0; c < 3; ++c) sum[c] += x[3 * pixel + c];
-    for (int c = 0; c < 3; ++c) means_[3 * f + c] = footprints_[f]->weight * sum[c];
-  }
-  std::vector<double>& gradient = gradients_;  // of the terms' energy, by the means
-  std::fill(gradient.begin(), gradient.end(), 0.0);
-  for (const Term& t : terms_)
+void PointTerms::multiply_add(bool with_coherence, const double* x, double* y) const {
+  const std::int64_t count = static_cast<std::int64_t>(weight_.size());
+  const auto means = [&](std::int64_t first, std::int64_t last) {
+    for (std::int64_t f = first; f < last; ++f) {
+      double sum[3] = {0.0, 0.0, 0.0};
+      for (int k = start_[f]; k < start_[f + 1]; ++k)
+        for (int c = 0; c < 3; ++c) sum[c] += x[3 * pixels_[k] + c];
+      for (int c = 0; c < 3; ++c) means_[3 * f + c] = weight_[f] * sum[c];
+    }
+  };
+  constexpr std::int64_t kParallelFootprints = 4096;
+  if (count >= kParallelFootprints) parallel_for(count, means, 1024);
+  else means(0, count);
+  std::fill(gradients_.begin(), gradients_.end(), 0.0);
+  for (const Pair& t : pairs_)
     for (int c = 0; c < 3; ++c) {
       const double residual = t.cq[c] * means_[3 * t.q + c] - t.cp[c] * means_[3 * t.p + c];
-      gradient[3 * t.q + c] += t.cq[c] * residual;
-      gradient[3 * t.p + c] -= t.cp[c] * residual;
+      gradients_[3 * t.q + c] += t.cq[c] * residual;
+      gradients_[3 * t.p + c] -= t.cp[c] * residual;
     }
-  for (std::size_t f = 0; f < footprints_.size(); ++f)
-    for (const int pixel : footprints_[f]->pixels)
-      for (int c = 0; c < 3; ++c) y[3 * pixel + c] += footprints_[f]->weight * gradient[3 * f + c];
+  if (with_coherence)
+    for (const auto& [f, weight] : coherence_)
+      for (int c = 0; c < 3; ++c) gradients_[3 * f + c] += weight[c] * means_[3 * f + c];
+  // Footprints overlap: spread one at a time.
+  for (std::int64_t f = 0; f < count; ++f) {
+    const double g[3] = {weight_[f] * gradients_[3 * f], weight_[f] * gradients_[3 * f + 1],
+                         weight_[f] * gradients_[3 * f + 2]};
+    for (int k = start_[f]; k < start_[f + 1]; ++k)
+      for (int c = 0; c < 3; ++c) y[3 * pixels_[k] + c] += g[c];
+  }
+}
+
+void PointTerms::add_footprint_blocks(GridStencil<double>& stencil) const {
+  // Per footprint, the channel mean of Σ over its terms of the coefficient².
+  std::vector<double> scale(blocks_.size(), 0.0);
+  for (const Pair& t : pairs_)
+    for (int c = 0; c < 3; ++c) {
+      scale[t.q] += t.cq[c] * t.cq[c] / 3.0;
+      scale[t.p] += t.cp[c] * t.cp[c] / 3.0;
+    }
+  for (const auto& [f, weight] : coherence_) scale[f] += weight.mean();
+  for (std::size_t f = 0; f < blocks_.size(); ++f) add_footprint_block(stencil, blocks_[f], scale[f]);
 }
 
 void add_footprint_block(GridStencil<double>& stencil, const Footprint& footprint, double scale) {
@@ -225,17 +262,6 @@ void add_footprint_block(GridStencil<double>& stencil, const Footprint& footprin
       const int dy = pixels[j] / width - pixels[i] / width, dx = pixels[j] % width - pixels[i] % width;
       stencil.coefficient(GridStencil<double>::slot_of(dy, dx), pixels[i]) += value;
     }
-}
-
-void PairOperator::add_footprint_blocks(GridStencil<double>& stencil) const {
-  // Per footprint, the channel mean of Σ over its terms of the coefficient².
-  std::vector<double> scale(footprints_.size(), 0.0);
-  for (const Term& t : terms_)
-    for (int c = 0; c < 3; ++c) {
-      scale[t.q] += t.cq[c] * t.cq[c] / 3.0;
-      scale[t.p] += t.cp[c] * t.cp[c] / 3.0;
-    }
-  for (std::size_t f = 0; f < footprints_.size(); ++f) add_footprint_block(stencil, *footprints_[f], scale[f]);
 }
 
 double pair_energy(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, const ImageF& illumination,
@@ -289,7 +315,6 @@ ImageSystem::ImageSystem(const CollectionPhoto& photo, int slot, const Collectio
       direct_(options.linear_solver.direct(photo.radiance.pixel_count())),
       base_(base_stencil(photo.radiance, options)),
       grey_(grey_target(photo, options.grey_target)) {
-  pairs_ = PairOperator(terms.pairs[slot], terms.footprints[slot], options.pairwise_weight);
   for (std::size_t p = 0; p < terms.coherence.size(); ++p)
     for (std::size_t k = 0; k < terms.coherence[p].size(); ++k)
       if (terms.coherence[p][k].slot == slot) links_.push_back({static_cast<int>(p), static_cast<int>(k)});
@@ -304,17 +329,18 @@ ImageSystem::ImageSystem(const CollectionPhoto& photo, int slot, const Collectio
       coherence_weight_[c][static_cast<Eigen::Index>(l)] = options.coherence_weight * sum;
     }
   }
+  std::vector<PointTerms::Coherence> coherence(links_.size());
+  for (std::size_t l = 0; l < links_.size(); ++l) {
+    coherence[l].point = terms.coherence[links_[l].point][links_[l].observation].point;
+    for (int c = 0; c < 3; ++c) coherence[l].weight[c] = coherence_weight_[c][static_cast<Eigen::Index>(l)];
+  }
+  point_terms_ = PointTerms(terms.pairs[slot], coherence, terms.footprints[slot], options.pairwise_weight);
   if (!direct_) {
     // One preconditioner for all channels and both phases: the channel-averaged sweep matrix
-    // without the pair terms' couplings between their two footprints (see PairOperator). What
+    // without the pair terms' couplings between their two footprints (see PointTerms). What
     // is left couples pixels of one footprint only, and fits the stencil.
     GridStencil<double> local = base_;
-    pairs_.add_footprint_blocks(local);
-    for (std::size_t l = 0; l < links_.size(); ++l) {
-      const Eigen::Index i = static_cast<Eigen::Index>(l);
-      const double weight = (coherence_weight_[0][i] + coherence_weight_[1][i] + coherence_weight_[2][i]) / 3.0;
-      add_footprint_block(local, link_footprint(links_[l]), weight);
-    }
+    point_terms_.add_footprint_blocks(local);
     preconditioner_ = std::make_unique<TwoLevelPreconditioner>(local, photo.radiance, options.linear_solver.coarse_spacing);
   }
 }
@@ -328,18 +354,7 @@ const Footprint& ImageSystem::link_footprint(const Link& link) const {
 
 void ImageSystem::multiply(bool with_coherence, const double* x, double* y) const {
   base_.multiply<3>(x, y, false);
-  pairs_.multiply_add(x, y);
-  if (!with_coherence) return;
-  for (std::size_t l = 0; l < links_.size(); ++l) {
-    const Footprint& f = link_footprint(links_[l]);
-    std::array<double, 3> dot{};
-    for (const int pixel : f.pixels)
-      for (int c = 0; c < 3; ++c) dot[c] += x[pixel * 3 + c];
-    for (int c = 0; c < 3; ++c) {
-      const double scale = coherence_weight_[c][static_cast<Eigen::Index>(l)] * f.weight * f.weight * dot[c];
-      for (const int pixel : f.pixels) y[pixel * 3 + c] += scale;
-    }
-  }
+  point_terms_.multiply_add(with_coherence, x, y);
 }
 
 Eigen::VectorXd ImageSystem::solve_direct(int channel, bool with_coherence, const Eigen::VectorXd& rhs) {

@@ -68,32 +68,43 @@ void add_difference_triplets(const Footprint& a, double ca, const Footprint* b, 
 // diagonal of it for a footprint wider than the stencil's reach (3x3).
 void add_footprint_block(GridStencil<double>& stencil, const Footprint& footprint, double scale);
 
-// Eq. 8 of one photo's pair terms as an operator on its illumination, applied without forming
-// its matrix: per term, the footprint means of S at p and q, the residual, and its gradient
-// spread back over the two footprints. The matrix has a dense block between the footprints of
-// every pair (324 entries a term and channel for 3x3 footprints): with dense points (150k pairs
-// seen by each photo) those take gigabytes, while the gather and spread read 18 pixels a term.
-class PairOperator {
+// A photo's pair terms (eq. 8) and coherence terms (eq. 16) as an operator on its illumination,
+// applied without forming their matrix: the footprint means of S, each term's gradient with
+// respect to them, spread back over the footprints. The pair matrix has a dense block between
+// the footprints of every pair (324 entries a term and channel for 3x3 footprints): with dense
+// points (100 k pair terms a photo) those took gigabytes; the means read each footprint once.
+class PointTerms {
  public:
-  PairOperator() = default;
-  // `weight`: w_pair (each term further by its PairTerm::weight).
-  PairOperator(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, double weight);
-  // y += P x on 3 interleaved channels, each with its own ratios. One call at a time (the
-  // footprint means are a shared work buffer).
-  void multiply_add(const double* x, double* y) const;
-  // Adds the channel-averaged terms' couplings within each footprint (what remains of P without
-  // the couplings between a pair's two footprints) to `stencil`, for a preconditioner
-  // (add_footprint_block).
+  // The coherence term of one footprint: weight_c · S̄_c², S̄ the mean over the footprint.
+  struct Coherence {
+    int point = 0;
+    Eigen::Vector3d weight = Eigen::Vector3d::Zero();
+  };
+  PointTerms() = default;
+  // `footprints`: the photo's, by point; `pair_weight`: w_pair (each term further by its
+  // PairTerm::weight).
+  PointTerms(std::span<const PairTerm> pairs, std::span<const Coherence> coherence, std::span<const Footprint> footprints,
+             double pair_weight);
+  // y += (P + C) x on 3 interleaved channels, each with its own ratios and weights; C only
+  // `with_coherence`. One call at a time (the means are a shared work buffer).
+  void multiply_add(bool with_coherence, const double* x, double* y) const;
+  // Adds the channel-averaged terms' couplings within each footprint to `stencil`: all of the
+  // coherence terms, and the pair terms without the couplings between a pair's two footprints
+  // (add_footprint_block). For a preconditioner.
   void add_footprint_blocks(GridStencil<double>& stencil) const;
 
  private:
-  struct Term {
-    int p = 0, q = 0;  // into footprints_
-    // The residual of channel c is cq[c]·S(q) − cp[c]·S(p): √(w_pair w) times Q^½ and Q^-½.
+  struct Pair {
+    int p = 0, q = 0;  // footprint indices
+    // The residual of channel c is cq[c]·S̄(q) − cp[c]·S̄(p): √(w_pair w) times Q^½ and Q^-½.
     std::array<double, 3> cp{}, cq{};
   };
-  std::vector<const Footprint*> footprints_;  // those the terms use, each once
-  std::vector<Term> terms_;
+  // The footprints the terms read, each once, ordered by first pixel; flattened.
+  std::vector<int> start_, pixels_;
+  std::vector<double> weight_;
+  std::vector<Footprint> blocks_;  // the same footprints, for add_footprint_blocks
+  std::vector<Pair> pairs_;
+  std::vector<std::pair<int, Eigen::Vector3d>> coherence_;  // footprint index, weight
   mutable std::vector<double> means_, gradients_;  // 3 per footprint: work buffers
 };
 
@@ -146,7 +157,7 @@ class ImageSystem {
   bool direct_;
   GridStencil<double> base_;  // w_smooth M + w_gray Id
   Eigen::VectorXd grey_;
-  PairOperator pairs_;  // w_pair · eq. 8
+  PointTerms point_terms_;  // w_pair · eq. 8 and w_coh · eq. 16
   std::vector<Link> links_;
   std::array<Eigen::VectorXd, 3> coherence_weight_;  // w_coh Σ_{n≠m} I_n², per link
   std::array<std::unique_ptr<CholeskyFactor>, 3> factors_;  // direct: the sweep matrices

@@ -117,7 +117,7 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Ima
 // the matting Laplacian, anchored only by the small grey term). A leaves out the pair terms'
 // couplings between their two footprints: in the coarse factor they fill in (with them: 2.4x
 // fewer CG iterations on 3 facade photos at 640 px, but a 2.5x slower setup and no faster in
-// all), and with dense points their blocks take gigabytes (see PairOperator);
+// all), and with dense points their blocks take gigabytes (see PointTerms);
 // conjugate gradients resolve those. The matrices and factors are kept in single precision, the
 // vectors and sums in double (for the coarse factor this costs 3% more CG iterations, 2 photos
 // at 640 px). One application at a time (work buffers are shared). (Factorising S separately

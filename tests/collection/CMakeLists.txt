@@ -11,8 +11,8 @@ intrinsic_add_test(collection coherent_decomposition_test)
 # Tests a piece of the per-image solver that is not public API.
 intrinsic_add_test(collection linear_solver_test)
 target_include_directories(test_collection_linear_solver_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/collection)
-intrinsic_add_test(collection pair_operator_test)
-target_include_directories(test_collection_pair_operator_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/collection)
+intrinsic_add_test(collection point_terms_test)
+target_include_directories(test_collection_point_terms_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/collection)
 # The stencil product has an AVX2 path, taken where the CPU has it, and the baseline (SSE2)
 # path: run the solver tests once more on the baseline.
 foreach(test linear_solver_test illumination_solver_test)

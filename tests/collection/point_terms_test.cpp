@@ -1,6 +1,6 @@
-// The eq. 8 pair terms applied without their matrix (lib/collection internals): the product
-// against the dense matrix written from the term's definition, and the preconditioner's part
-// of it (the blocks within each footprint) against the same matrix's blocks.
+// The eq. 8 pair terms and eq. 16 coherence terms applied without their matrix (lib/collection
+// internals): the product against the dense matrix written from the terms' definitions, and
+// the preconditioner's part of it (the blocks within each footprint) against the same blocks.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -27,6 +27,7 @@ Footprint rectangle(int x0, int y0, int radius) {
 struct Terms {
   std::vector<Footprint> footprints;
   std::vector<PairTerm> pairs;
+  std::vector<PointTerms::Coherence> coherence;
 };
 
 // Footprints in the middle, at edges and corners, overlapping ones, and one 5x5 (radius 2).
@@ -38,6 +39,11 @@ Terms make_terms() {
   std::uniform_real_distribution<double> ratio(0.3, 3.0), weight(0.2, 1.0);
   const int ends[][2] = {{0, 1}, {2, 0}, {3, 0}, {1, 4}, {5, 2}, {6, 3}, {4, 6}, {0, 2}};
   for (const auto& e : ends) t.pairs.push_back({e[0], e[1], {ratio(random), ratio(random), ratio(random)}, weight(random)});
+  // Coherence on footprints with and without pairs, one of them twice.
+  for (const int point : {0, 3, 5, 3})
+    t.coherence.push_back({point, Eigen::Vector3d(weight(random), weight(random), weight(random))});
+  t.footprints.push_back(rectangle(1, 4, 1));  // seen by coherence only
+  t.coherence.push_back({7, Eigen::Vector3d(weight(random), weight(random), weight(random))});
   return t;
 }
 
@@ -47,48 +53,59 @@ Eigen::VectorXd indicator(const Footprint& f) {
   return v;
 }
 
-// Σ_terms w_pair w (Q^½ f_q − Q^-½ f_p)(…)ᵀ of channel c, f the footprint's averaging row.
-Eigen::MatrixXd dense_pair_matrix(const Terms& t, int channel, double w_pair) {
+// Σ_pairs w_pair w (Q^½ f_q − Q^-½ f_p)(…)ᵀ of channel c, f the footprint's averaging row, and
+// with_coherence Σ_coherence weight_c f fᵀ.
+Eigen::MatrixXd dense_matrix(const Terms& t, int channel, double w_pair, bool with_coherence) {
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(kWidth * kHeight, kWidth * kHeight);
   for (const PairTerm& pair : t.pairs) {
     const double q = pair.ratio[channel];
     const Eigen::VectorXd u = std::sqrt(q) * indicator(t.footprints[pair.q]) - indicator(t.footprints[pair.p]) / std::sqrt(q);
     m += w_pair * pair.weight * u * u.transpose();
   }
+  if (with_coherence)
+    for (const PointTerms::Coherence& c : t.coherence) {
+      const Eigen::VectorXd u = indicator(t.footprints[c.point]);
+      m += c.weight[channel] * u * u.transpose();
+    }
   return m;
 }
 
-TEST(PairOperator, AddsThePairTermsMatrixTimesEachChannel) {
+TEST(PointTerms, AddTheTermsMatrixTimesEachChannel) {
   const Terms t = make_terms();
   constexpr double kPairWeight = 1.7;
-  const PairOperator op(t.pairs, t.footprints, kPairWeight);
+  const PointTerms op(t.pairs, t.coherence, t.footprints, kPairWeight);
   const int n = kWidth * kHeight;
   std::mt19937 random(3);
   std::uniform_real_distribution<double> value(-1.0, 1.0);
-  std::vector<double> x(3 * n), y(3 * n);
-  for (double& v : x) v = value(random);
-  for (double& v : y) v = value(random);
-  const std::vector<double> before = y;
-  op.multiply_add(x.data(), y.data());
-  for (int c = 0; c < 3; ++c) {
-    Eigen::VectorXd xc(n);
-    for (int i = 0; i < n; ++i) xc[i] = x[3 * i + c];
-    const Eigen::VectorXd expected = dense_pair_matrix(t, c, kPairWeight) * xc;
-    for (int i = 0; i < n; ++i) EXPECT_NEAR(y[3 * i + c] - before[3 * i + c], expected[i], 1e-12) << "pixel " << i << " channel " << c;
+  for (const bool with_coherence : {false, true}) {
+    std::vector<double> x(3 * n), y(3 * n);
+    for (double& v : x) v = value(random);
+    for (double& v : y) v = value(random);
+    const std::vector<double> before = y;
+    op.multiply_add(with_coherence, x.data(), y.data());
+    for (int c = 0; c < 3; ++c) {
+      Eigen::VectorXd xc(n);
+      for (int i = 0; i < n; ++i) xc[i] = x[3 * i + c];
+      const Eigen::VectorXd expected = dense_matrix(t, c, kPairWeight, with_coherence) * xc;
+      for (int i = 0; i < n; ++i)
+        EXPECT_NEAR(y[3 * i + c] - before[3 * i + c], expected[i], 1e-12)
+            << "pixel " << i << " channel " << c << (with_coherence ? " with coherence" : "");
+    }
   }
 }
 
-TEST(PairOperator, GivesThePreconditionerTheBlocksWithinEachFootprint) {
+TEST(PointTerms, GiveThePreconditionerTheBlocksWithinEachFootprint) {
   const Terms t = make_terms();
   constexpr double kPairWeight = 0.6;
-  const PairOperator op(t.pairs, t.footprints, kPairWeight);
+  const PointTerms op(t.pairs, t.coherence, t.footprints, kPairWeight);
   GridStencil<double> stencil(kWidth, kHeight);
   op.add_footprint_blocks(stencil);
   const Eigen::SparseMatrix<double> lower = stencil.to_sparse_lower();
   const Eigen::MatrixXd got = Eigen::MatrixXd(lower).selfadjointView<Eigen::Lower>();
 
-  // The channel mean of each term's own blocks: (w_pair w Q) f_q f_qᵀ and (w_pair w / Q) f_p f_pᵀ;
-  // a footprint wider than 3x3 (beyond the stencil's reach) gives its diagonal only.
+  // The channel mean of each term's own blocks: (w_pair w Q) f_q f_qᵀ and (w_pair w / Q) f_p f_pᵀ,
+  // and weight f fᵀ of the coherence terms; a footprint wider than 3x3 (beyond the stencil's
+  // reach) gives its diagonal only.
   Eigen::MatrixXd expected = Eigen::MatrixXd::Zero(kWidth * kHeight, kWidth * kHeight);
   const auto add_block = [&](const Footprint& f, double scale) {
     const Eigen::VectorXd u = indicator(f);
@@ -105,11 +122,12 @@ TEST(PairOperator, GivesThePreconditionerTheBlocksWithinEachFootprint) {
     add_block(t.footprints[pair.q], q_scale);
     add_block(t.footprints[pair.p], p_scale);
   }
+  for (const PointTerms::Coherence& c : t.coherence) add_block(t.footprints[c.point], c.weight.mean());
   EXPECT_LT((got - expected).cwiseAbs().maxCoeff(), 1e-14);
-  // It is the pair matrix without the couplings between a pair's two footprints: on pixels that
+  // It is the matrix without the couplings between a pair's two footprints: on pixels that
   // only 3x3 footprints cover, away from the other end of their pairs, the diagonals agree.
-  const Eigen::MatrixXd mean = (dense_pair_matrix(t, 0, kPairWeight) + dense_pair_matrix(t, 1, kPairWeight) +
-                                dense_pair_matrix(t, 2, kPairWeight)) / 3.0;
+  const Eigen::MatrixXd mean = (dense_matrix(t, 0, kPairWeight, true) + dense_matrix(t, 1, kPairWeight, true) +
+                                dense_matrix(t, 2, kPairWeight, true)) / 3.0;
   EXPECT_NEAR(got(0, 0), mean(0, 0), 1e-14);  // the corner footprint 1 alone covers pixel 0
 }
 
