@@ -188,7 +188,6 @@ PointTerms::PointTerms(std::span<const PairTerm> pairs, std::span<const Coherenc
     pixels_.insert(pixels_.end(), f.pixels.begin(), f.pixels.end());
     start_.push_back(static_cast<int>(pixels_.size()));
     weight_.push_back(f.weight);
-    blocks_.push_back(f);
   }
   pairs_.reserve(pairs.size());
   for (const PairTerm& pair : pairs) {
@@ -241,20 +240,20 @@ void PointTerms::multiply_add(bool with_coherence, const double* x, double* y) c
 
 void PointTerms::add_footprint_blocks(GridStencil<double>& stencil) const {
   // Per footprint, the channel mean of Σ over its terms of the coefficient².
-  std::vector<double> scale(blocks_.size(), 0.0);
+  std::vector<double> scale(weight_.size(), 0.0);
   for (const Pair& t : pairs_)
     for (int c = 0; c < 3; ++c) {
       scale[t.q] += t.cq[c] * t.cq[c] / 3.0;
       scale[t.p] += t.cp[c] * t.cp[c] / 3.0;
     }
   for (const auto& [f, weight] : coherence_) scale[f] += weight.mean();
-  for (std::size_t f = 0; f < blocks_.size(); ++f) add_footprint_block(stencil, blocks_[f], scale[f]);
+  for (std::size_t f = 0; f < weight_.size(); ++f)
+    add_footprint_block(stencil, std::span(pixels_).subspan(start_[f], start_[f + 1] - start_[f]), weight_[f], scale[f]);
 }
 
-void add_footprint_block(GridStencil<double>& stencil, const Footprint& footprint, double scale) {
-  const std::vector<int>& pixels = footprint.pixels;  // increasing (make_footprint)
+void add_footprint_block(GridStencil<double>& stencil, std::span<const int> pixels, double weight, double scale) {
   const int width = stencil.width();
-  const double value = scale * footprint.weight * footprint.weight;
+  const double value = scale * weight * weight;
   // A footprint is a rectangle: its first pixel the top left, its last the bottom right.
   const bool fits = pixels.back() / width - pixels.front() / width <= 2 && pixels.back() % width - pixels.front() % width <= 2;
   for (std::size_t i = 0; i < pixels.size(); ++i)

@@ -64,9 +64,9 @@ void add_pair_triplets(std::span<const PairTerm> pairs, std::span<const Footprin
 void add_difference_triplets(const Footprint& a, double ca, const Footprint* b, double cb, double weight,
                              std::vector<Eigen::Triplet<double>>& triplets, Eigen::Index offset_a = 0,
                              Eigen::Index offset_b = 0);
-// Adds scale · u uᵀ to `stencil`, u the footprint's averaging weights on its pixels; only the
-// diagonal of it for a footprint wider than the stencil's reach (3x3).
-void add_footprint_block(GridStencil<double>& stencil, const Footprint& footprint, double scale);
+// Adds scale · u uᵀ to `stencil`, u = `weight` on a footprint's pixels (increasing) and 0
+// elsewhere; only the diagonal of it for a footprint wider than the stencil's reach (3x3).
+void add_footprint_block(GridStencil<double>& stencil, std::span<const int> pixels, double weight, double scale);
 
 // A photo's pair terms (eq. 8) and coherence terms (eq. 16) as an operator on its illumination,
 // applied without forming their matrix: the footprint means of S, each term's gradient with
@@ -102,7 +102,6 @@ class PointTerms {
   // The footprints the terms read, each once, ordered by first pixel; flattened.
   std::vector<int> start_, pixels_;
   std::vector<double> weight_;
-  std::vector<Footprint> blocks_;  // the same footprints, for add_footprint_blocks
   std::vector<Pair> pairs_;
   std::vector<std::pair<int, Eigen::Vector3d>> coherence_;  // footprint index, weight
   mutable std::vector<double> means_, gradients_;  // 3 per footprint: work buffers
