@@ -176,10 +176,9 @@ PointTerms::PointTerms(std::span<const PairTerm> pairs, std::span<const Coherenc
   std::vector<int> used;
   for (const PairTerm& pair : pairs) used.insert(used.end(), {pair.p, pair.q});
   for (const Coherence& c : coherence) used.push_back(c.point);
-  std::sort(used.begin(), used.end());
+  const auto key = [&](int point) { return std::pair(footprints[point].pixels.front(), point); };
+  std::sort(used.begin(), used.end(), [&](int a, int b) { return key(a) < key(b); });
   used.erase(std::unique(used.begin(), used.end()), used.end());
-  std::stable_sort(used.begin(), used.end(),
-                   [&](int a, int b) { return footprints[a].pixels.front() < footprints[b].pixels.front(); });
   std::vector<int> index(footprints.size(), -1);
   start_.push_back(0);
   for (const int point : used) {
