@@ -5,7 +5,8 @@
 //   bench_collection [--data DIR] [--set facade|synth] [--decompose N] [--max-size 640]
 //                    [--threads 2] [--footprint R] [--encoding srgb|gamma2.2] [--out DIR]
 //                    [--solver auto|cholmod|cg] [--compare-solvers 0|1]
-//                    [--cg-tolerance 1e-5] [--sweep-cg-tolerance 1e-3] [--coarse-spacing 8]
+//                    [--cg-tolerance 1e-5] [--sweep-cg-tolerance 1e-3] [--init-cg-tolerance 1e-2]
+//                    [--coarse-spacing 8]
 //                    [--baselines 0|1] [--grey-target single-image|luminance|truth] [--grey-weight 1e-3]
 //                    [--pair-inlier-exponent 4] [--pair-weight 1] [--coherence-weight 10] [--epsilon 1e-6]
 //                    [--dense-truth STRIDE] [--reference-rows 0|1]
@@ -22,8 +23,8 @@
 // --compare-solvers 1: solves the illumination systems of the same points and pairs again with
 //   CHOLMOD and with preconditioned CG, and prints the time of each, the peak memory after each
 //   and the largest difference between the two illuminations (relative to the largest value).
-// --cg-tolerance, --sweep-cg-tolerance, --coarse-spacing: LinearSolverOptions of the collection method, to measure
-//   their effect; --baselines 0 leaves out the single-image solver and Color Retinex rows.
+// --cg-tolerance, --sweep-cg-tolerance, --init-cg-tolerance, --coarse-spacing: LinearSolverOptions of the
+//   collection method, to measure their effect; --baselines 0 leaves out the single-image solver and Color Retinex rows.
 // --grey-target, --grey-weight, --pair-inlier-exponent, --pair-weight, --coherence-weight,
 //   --epsilon: IlluminationOptions::grey_target, grayscale_weight, pair_inlier_exponent,
 //   pairwise_weight, coherence_weight and epsilon. --grey-target truth gives each decomposed photo
@@ -261,6 +262,7 @@ int main(int argc, char** argv) {
                                              {"--encoding", "srgb"}, {"--out", ""},
                                              {"--solver", "auto"}, {"--compare-solvers", "0"},
                                              {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-3"},
+                                             {"--init-cg-tolerance", "1e-2"},
                                              {"--coarse-spacing", "8"}, {"--baselines", "1"}, {"--dense-truth", "0"},
                                              {"--reference-rows", "0"},
                                              {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"},
@@ -331,6 +333,7 @@ int main(int argc, char** argv) {
   options.illumination.linear_solver.kind = kinds.at(args["--solver"]);
   options.illumination.linear_solver.cg_tolerance = std::stod(args["--cg-tolerance"]);
   options.illumination.linear_solver.sweep_cg_tolerance = std::stod(args["--sweep-cg-tolerance"]);
+  options.illumination.linear_solver.init_cg_tolerance = std::stod(args["--init-cg-tolerance"]);
   options.illumination.linear_solver.coarse_spacing = std::stoi(args["--coarse-spacing"]);
 
   std::printf("load average before: %s\n", load_average().c_str());

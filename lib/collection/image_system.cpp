@@ -394,8 +394,9 @@ Eigen::VectorXd ImageSystem::solve(bool with_coherence, const Eigen::VectorXd& r
   cg_iterations_ += conjugate_gradient<3>(
       [&](const double* in, double* out) { multiply(with_coherence, in, out); },
       [&](const double* r, double* z) { preconditioner_->apply<3>(r, z); }, rhs, x,
-      with_coherence || options_.sweeps > 0 ? options_.linear_solver.sweep_cg_tolerance
-                                            : options_.linear_solver.cg_tolerance,
+      with_coherence           ? options_.linear_solver.sweep_cg_tolerance
+      : options_.sweeps > 0    ? options_.linear_solver.init_cg_tolerance
+                               : options_.linear_solver.cg_tolerance,
       options_.linear_solver.cg_max_iterations);
   return x;
 }

@@ -21,6 +21,7 @@ namespace intrinsic::collection {
 void LinearSolverOptions::validate() const {
   require(cg_tolerance > 0.0 && cg_tolerance < 1.0, "LinearSolverOptions.cg_tolerance must be in (0, 1)");
   require(sweep_cg_tolerance > 0.0 && sweep_cg_tolerance < 1.0, "LinearSolverOptions.sweep_cg_tolerance must be in (0, 1)");
+  require(init_cg_tolerance > 0.0 && init_cg_tolerance < 1.0, "LinearSolverOptions.init_cg_tolerance must be in (0, 1)");
   require(cg_max_iterations >= 1, "LinearSolverOptions.cg_max_iterations must be >= 1");
   require(coarse_spacing >= 2, "LinearSolverOptions.coarse_spacing must be >= 2");
 }

@@ -107,6 +107,7 @@ TEST(IlluminationSolver, IterativeAndDirectSolversAgree) {
     iterative.linear_solver.kind = LinearSolverKind::kConjugateGradient;
     iterative.linear_solver.cg_tolerance = 1e-10;
     iterative.linear_solver.sweep_cg_tolerance = 1e-10;
+    iterative.linear_solver.init_cg_tolerance = 1e-10;
     const IlluminationResult a = solve_illumination(problem.collection, problem.points, problem.ratios, direct);
     const IlluminationResult b = solve_illumination(problem.collection, problem.points, problem.ratios, iterative);
     EXPECT_TRUE(a.summary.direct);

@@ -27,12 +27,18 @@ struct LinearSolverOptions {
   // On the relative residual |b − Ax| / |b|, for a solve whose result is final (lighting
   // transfer; the illumination's initialisation when no sweeps follow it).
   double cg_tolerance = 1e-5;
-  // The same for the block Gauss–Seidel's solves, the initialisation and the sweeps (warm-started
-  // from the previous one) when sweeps follow: each is one step of an outer iteration whose own
-  // change is far larger. Facade, 10 photos at 640 px, against 1e-5 for the initialisation and
-  // 1e-4 for the sweeps: LMSE unchanged, spread 0.0721 → 0.0722, final energy 2·10⁻⁴ higher
-  // relative, for 44% fewer CG iterations (bench/RESULTS.md).
+  // The same for the block Gauss–Seidel's sweeps (each warm-started from the previous one): each
+  // is one step of an outer iteration whose own change is far larger. Facade, 10 photos at
+  // 640 px, against 1e-5 for the initialisation and 1e-4 for the sweeps: LMSE unchanged, spread
+  // 0.0721 → 0.0722, final energy 2·10⁻⁴ higher relative, for 44% fewer CG iterations
+  // (bench/RESULTS.md).
   double sweep_cg_tolerance = 1e-3;
+  // The same for the initialisation when sweeps follow it. Sweep 1 adds the coherence term and
+  // moves every photo far from it (the energy falls 10x), so precision here is mostly undone:
+  // facade, 10 photos at 640 px, against 1e-3, the final energy's distance to that of exact
+  // solves grows from 1.86·10⁻³ to 1.91·10⁻³ (relative) with 161 k dense points and 18% fewer
+  // CG iterations; on the COLMAP model from 1.8·10⁻⁴ to 2.1·10⁻⁴ (bench/RESULTS.md).
+  double init_cg_tolerance = 1e-2;
   int cg_max_iterations = 2000;
   // Pixels between the coarse-grid nodes of the CG preconditioner (facade, 2 photos at 640 px,
   // one channel per CG as of commit 8cf2078:
