@@ -81,7 +81,7 @@ class IncompleteFactor {
  public:
   void compute(const SparseLower& lower);
   // The diagonal first in each column. The diagonal shift of the scaled matrix starts at
-  // minimum_shift and doubles on a breakdown; shift() is the one that succeeded.
+  // minimum_shift and grows fourfold on a breakdown; shift() is the one that succeeded.
   void compute(LowerColumns lower, double minimum_shift = 0.0);
   double shift() const { return shift_; }
   // x = (L Lᵀ)⁻¹ b for K interleaved channels; x may be b.
