@@ -32,14 +32,16 @@ KernelDensity::KernelDensity(std::span<const double> samples, int bins) {
   if (!(bandwidth_ > 0.0)) bandwidth_ = std::max(1e-3 * std::abs(*lo), 1e-9);
   low_ = *lo;
   step_ = std::max((*hi - *lo) / bins, 1e-12);
-  std::vector<double> counts(static_cast<std::size_t>(bins), 0.0);
+  // Sampling makes millions of small estimates: the work arrays are kept per thread.
+  thread_local std::vector<double> counts, kernel;
+  counts.assign(static_cast<std::size_t>(bins), 0.0);
   for (const double s : samples)
     counts[std::min<std::size_t>(static_cast<std::size_t>((s - low_) / step_), counts.size() - 1)] += 1.0;
   density_.assign(counts.size(), 0.0);
   const double norm = 1.0 / (n * bandwidth_ * std::sqrt(2.0 * std::numbers::pi));
   // The kernel depends on the bin distance only; it is cut where it falls below e^-12.5.
   const std::size_t reach = std::min(counts.size(), static_cast<std::size_t>(5.0 * bandwidth_ / step_) + 1);
-  std::vector<double> kernel(reach);
+  kernel.resize(reach);
   for (std::size_t k = 0; k < reach; ++k) {
     const double u = static_cast<double>(k) * step_ / bandwidth_;
     kernel[k] = std::exp(-0.5 * u * u);
@@ -135,16 +137,15 @@ std::size_t draw(const std::vector<double>& cumulative, double u) {
 }
 
 // Algorithm 1, steps 1-2: weights exp(-d²/2σ²) / f(d) made cumulative.
-std::vector<double> cumulative_weights(std::span<const double> distances, double sigma, int bins) {
+void cumulative_weights(std::span<const double> distances, double sigma, int bins, std::vector<double>& cumulative) {
   const KernelDensity density(distances, bins);
-  std::vector<double> cumulative(distances.size());
+  cumulative.resize(distances.size());
   double total = 0.0;
   for (std::size_t k = 0; k < distances.size(); ++k) {
     const double d = distances[k];
     total += std::exp(-d * d / (2.0 * sigma * sigma)) / std::max(density(d), 1e-300);
     cumulative[k] = total;
   }
-  return cumulative;
 }
 
 constexpr int kCellBins = 256;
@@ -190,7 +191,7 @@ PairSamplingResult sample_candidate_pairs(std::span<const Eigen::Vector3f> posit
     std::vector<double> distances(cells);
     for (std::int64_t r = first; r < last; ++r) {
       for (std::size_t k = 0; k < cells; ++k) distances[k] = (grid.centres[k] - grid.centres[r]).norm();
-      cell_cumulative[r] = cumulative_weights(distances, sigma_3d, kCellBins);
+      cumulative_weights(distances, sigma_3d, kCellBins, cell_cumulative[r]);
     }
   });
 
@@ -198,24 +199,25 @@ PairSamplingResult sample_candidate_pairs(std::span<const Eigen::Vector3f> posit
   const int draws = static_cast<int>(std::min<std::size_t>(options.candidates_per_point, per_point_cap));
   std::vector<std::vector<PointPair>> per_point(selected.size());
   parallel_for(static_cast<std::int64_t>(selected.size()), [&](std::int64_t first, std::int64_t last) {
-    std::vector<double> distances;
+    std::vector<double> distances, cumulative;
+    std::vector<int> drawn(static_cast<std::size_t>(draws)), candidates;
     for (std::int64_t s = first; s < last; ++s) {
       const int p = selected[s];
       detail::SplitMix64 rng(detail::stream_seed(options.seed, static_cast<std::uint64_t>(s)));
-      std::vector<int> drawn(static_cast<std::size_t>(draws));
       for (int& cell : drawn) cell = static_cast<int>(draw(cell_cumulative[grid.cell_of[s]], rng.uniform()));
       std::sort(drawn.begin(), drawn.end());
+      per_point[s].reserve(drawn.size());
       for (std::size_t a = 0; a < drawn.size();) {
         std::size_t b = a;
         while (b < drawn.size() && drawn[b] == drawn[a]) ++b;
-        std::vector<int> candidates;
+        candidates.clear();
         for (const int m : grid.members[drawn[a]])
           if (m != s) candidates.push_back(m);
         if (!candidates.empty()) {
           distances.resize(candidates.size());
           for (std::size_t k = 0; k < candidates.size(); ++k)
             distances[k] = std::abs(1.0 - static_cast<double>(normals[p].dot(normals[selected[candidates[k]]])));
-          const std::vector<double> cumulative = cumulative_weights(distances, options.sigma_normal, kNormalBins);
+          cumulative_weights(distances, options.sigma_normal, kNormalBins, cumulative);
           for (std::size_t k = a; k < b; ++k) {
             const int q = selected[candidates[draw(cumulative, rng.uniform())]];
             per_point[s].push_back({std::min(p, q), std::max(p, q)});
