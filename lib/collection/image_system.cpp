@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <utility>
 
 #include "intrinsic/collection/matting_laplacian.hpp"
@@ -25,6 +26,15 @@ void set_channel(ImageF& image, int channel, const Eigen::VectorXd& values) {
 double Footprint::sample(const ImageF& illumination, int channel) const {
   double sum = 0.0;
   for (const int pixel : pixels) sum += illumination.data()[static_cast<std::size_t>(pixel) * 3 + channel];
+  return weight * sum;
+}
+
+Eigen::Vector3d Footprint::mean(const ImageF& illumination) const {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const int pixel : pixels) {
+    const float* v = illumination.data() + static_cast<std::size_t>(pixel) * 3;
+    sum += Eigen::Vector3d(v[0], v[1], v[2]);
+  }
   return weight * sum;
 }
 
@@ -275,17 +285,23 @@ double pair_energy(std::span<const PairTerm> pairs, std::span<const Footprint> f
 }
 
 double coherence_energy(const CollectionTerms& terms, std::span<const ImageF> illumination, double weight) {
-  double energy = 0.0;
-  for (const CoherencePoint& point : terms.coherence)
-    for (std::size_t m = 0; m < point.size(); ++m)
-      for (std::size_t n = m + 1; n < point.size(); ++n)
-        for (int c = 0; c < 3; ++c) {
-          const double sm = terms.footprints[point[m].slot][point[m].point].sample(illumination[point[m].slot], c);
-          const double sn = terms.footprints[point[n].slot][point[n].point].sample(illumination[point[n].slot], c);
-          const double r = point[m].radiance[c] * sn - point[n].radiance[c] * sm;
-          energy += weight * r * r;
-        }
-  return energy;
+  const auto points = [&](std::int64_t first, std::int64_t last) {
+    double energy = 0.0;
+    std::vector<Eigen::Vector3d> means;
+    for (std::int64_t p = first; p < last; ++p) {
+      const CoherencePoint& point = terms.coherence[static_cast<std::size_t>(p)];
+      means.clear();
+      for (const CoherenceObservation& o : point) means.push_back(terms.footprints[o.slot][o.point].mean(illumination[o.slot]));
+      for (std::size_t m = 0; m < point.size(); ++m)
+        for (std::size_t n = m + 1; n < point.size(); ++n)
+          for (int c = 0; c < 3; ++c) {
+            const double r = point[m].radiance[c] * means[n][c] - point[n].radiance[c] * means[m][c];
+            energy += weight * r * r;
+          }
+    }
+    return energy;
+  };
+  return parallel_reduce(static_cast<std::int64_t>(terms.coherence.size()), 0.0, points, std::plus<double>(), 1024);
 }
 
 namespace {
@@ -418,19 +434,25 @@ Eigen::VectorXd ImageSystem::coherence_rhs(const std::vector<ImageF>& illuminati
   Eigen::VectorXd rhs(3 * grey_.size());
   for (Eigen::Index i = 0; i < grey_.size(); ++i)
     for (int c = 0; c < 3; ++c) rhs[3 * i + c] = options_.grayscale_weight * grey_[i];
-  for (const Link& link : links_) {
-    const CoherencePoint& point = terms_.coherence[link.point];
-    const Footprint& f = link_footprint(link);
-    for (int channel = 0; channel < 3; ++channel) {
-      double sum = 0.0;
+  // Each link's value per pixel of its footprint, in parallel; spread in link order.
+  std::vector<Eigen::Vector3d> values(links_.size());
+  const auto links = [&](std::int64_t first, std::int64_t last) {
+    for (std::int64_t l = first; l < last; ++l) {
+      const Link& link = links_[static_cast<std::size_t>(l)];
+      const CoherencePoint& point = terms_.coherence[link.point];
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       for (std::size_t k = 0; k < point.size(); ++k)
         if (static_cast<int>(k) != link.observation)
-          sum += point[k].radiance[channel] *
-                 terms_.footprints[point[k].slot][point[k].point].sample(illumination[point[k].slot], channel);
-      const double value = options_.coherence_weight * point[link.observation].radiance[channel] * sum * f.weight;
-      for (const int pixel : f.pixels) rhs[3 * pixel + channel] += value;
+          sum += point[k].radiance.cwiseProduct(terms_.footprints[point[k].slot][point[k].point].mean(illumination[point[k].slot]));
+      for (int c = 0; c < 3; ++c)
+        values[static_cast<std::size_t>(l)][c] =
+            options_.coherence_weight * point[link.observation].radiance[c] * sum[c] * link_footprint(link).weight;
     }
-  }
+  };
+  parallel_for(static_cast<std::int64_t>(links_.size()), links, 1024);
+  for (std::size_t l = 0; l < links_.size(); ++l)
+    for (const int pixel : link_footprint(links_[l]).pixels)
+      for (int c = 0; c < 3; ++c) rhs[3 * pixel + c] += values[l][c];
   return rhs;
 }
 

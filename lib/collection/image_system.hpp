@@ -20,6 +20,7 @@ struct Footprint {
   double weight = 1.0;  // of each pixel: 1 / pixels.size()
 
   double sample(const ImageF& illumination, int channel) const;
+  Eigen::Vector3d mean(const ImageF& illumination) const;  // of all three channels
 };
 
 // Eq. 8 in one photo: S(p) = Q_c S(q) per channel, S read over the points' footprints.
