@@ -60,39 +60,50 @@ CollectionTerms build_terms(const PhotoCollection& collection, std::span<const i
   terms.footprints.assign(slots, std::vector<Footprint>(collection.points.size()));
   terms.pairs.resize(slots);
   std::vector<std::vector<Eigen::Vector3d>> radiance(slots, std::vector<Eigen::Vector3d>(collection.points.size()));
-  // A footprint for every observation of a decomposed photo whose radiance is usable.
-  const auto prepare = [&](int point) {
+  // A footprint for every observation of a decomposed photo whose radiance is usable, of every
+  // point a pair or `points` names; each point's own entries only, so points go in parallel.
+  std::vector<char> used(collection.points.size(), 0);
+  const auto use = [&](int point) {
     require(point >= 0 && static_cast<std::size_t>(point) < collection.points.size(),
             "solve_illumination: point index out of range");
-    for (const PointObservation& o : collection.observations[point]) {
-      if (slot[o.photo] < 0 || !terms.footprints[slot[o.photo]][point].pixels.empty()) continue;
-      const ImageF& image = collection.photos[o.photo].radiance;
-      // I and R at the point's pixel give S there (eq. 7); S is smooth enough over the small
-      // footprint for its mean to stand for it, I is not (the footprint may cross an edge).
-      const Eigen::Vector3d value = collection.photos[o.photo].radiance_at(o.pixel).cast<double>();
-      if (value.minCoeff() < options.min_radiance) continue;
-      radiance[slot[o.photo]][point] = value;
-      terms.footprints[slot[o.photo]][point] = make_footprint(image, o.pixel, options.footprint_radius);
-    }
+    used[static_cast<std::size_t>(point)] = 1;
   };
   for (const PairRatio& ratio : ratios) {
-    require(ratio.p >= 0 && ratio.q >= 0 && static_cast<std::size_t>(std::max(ratio.p, ratio.q)) < collection.points.size(),
-            "solve_illumination: pair index out of range");
-    prepare(ratio.p);
-    prepare(ratio.q);
+    use(ratio.p);
+    use(ratio.q);
   }
-  for (const int point : points) prepare(point);
-
-  for (const PairRatio& ratio : ratios) {
-    const Eigen::Vector3d reflectance_ratio = ratio.log_ratio.cast<double>().array().exp();
-    const double weight = std::pow(static_cast<double>(ratio.inlier_fraction), options.pair_inlier_exponent);
-    for (std::size_t k = 0; k < slots; ++k) {
-      if (terms.footprints[k][ratio.p].pixels.empty() || terms.footprints[k][ratio.q].pixels.empty()) continue;
-      // Eq. 7: Q_j(p,q) = I_j(p)/I_j(q) · R(q)/R(p).
-      const Eigen::Vector3d q = radiance[k][ratio.p].array() / radiance[k][ratio.q].array() * reflectance_ratio.array();
-      terms.pairs[k].push_back({ratio.p, ratio.q, q, weight});
+  for (const int point : points) use(point);
+  parallel_for(static_cast<std::int64_t>(used.size()), [&](std::int64_t first, std::int64_t last) {
+    for (std::int64_t point = first; point < last; ++point) {
+      if (!used[static_cast<std::size_t>(point)]) continue;
+      for (const PointObservation& o : collection.observations[static_cast<std::size_t>(point)]) {
+        if (slot[o.photo] < 0 || !terms.footprints[slot[o.photo]][point].pixels.empty()) continue;
+        const ImageF& image = collection.photos[o.photo].radiance;
+        // I and R at the point's pixel give S there (eq. 7); S is smooth enough over the small
+        // footprint for its mean to stand for it, I is not (the footprint may cross an edge).
+        const Eigen::Vector3d value = collection.photos[o.photo].radiance_at(o.pixel).cast<double>();
+        if (value.minCoeff() < options.min_radiance) continue;
+        radiance[slot[o.photo]][point] = value;
+        terms.footprints[slot[o.photo]][point] = make_footprint(image, o.pixel, options.footprint_radius);
+      }
     }
-  }
+  });
+
+  parallel_for(
+      static_cast<std::int64_t>(slots),
+      [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t k = first; k < last; ++k)
+          for (const PairRatio& ratio : ratios) {
+            if (terms.footprints[k][ratio.p].pixels.empty() || terms.footprints[k][ratio.q].pixels.empty()) continue;
+            const Eigen::Vector3d reflectance_ratio = ratio.log_ratio.cast<double>().array().exp();
+            const double weight = std::pow(static_cast<double>(ratio.inlier_fraction), options.pair_inlier_exponent);
+            // Eq. 7: Q_j(p,q) = I_j(p)/I_j(q) · R(q)/R(p).
+            const Eigen::Vector3d q =
+                radiance[k][ratio.p].array() / radiance[k][ratio.q].array() * reflectance_ratio.array();
+            terms.pairs[k].push_back({ratio.p, ratio.q, q, weight});
+          }
+      },
+      1);
   for (const int point : points) {
     CoherencePoint seen;
     for (std::size_t k = 0; k < slots; ++k)
