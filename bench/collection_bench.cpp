@@ -6,7 +6,7 @@
 //                    [--threads 2] [--footprint R] [--encoding srgb|gamma2.2] [--out DIR]
 //                    [--solver auto|cholmod|cg] [--compare-solvers 0|1]
 //                    [--cg-tolerance 1e-5] [--sweep-cg-tolerance 1e-3] [--init-cg-tolerance 1e-2]
-//                    [--coarse-spacing 8]
+//                    [--coarse-spacing 12]
 //                    [--baselines 0|1] [--grey-target single-image|luminance|truth] [--grey-weight 1e-3]
 //                    [--pair-inlier-exponent 4] [--pair-weight 1] [--coherence-weight 10] [--epsilon 1e-6]
 //                    [--dense-truth STRIDE] [--reference-rows 0|1]
@@ -263,7 +263,7 @@ int main(int argc, char** argv) {
                                              {"--solver", "auto"}, {"--compare-solvers", "0"},
                                              {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-3"},
                                              {"--init-cg-tolerance", "1e-2"},
-                                             {"--coarse-spacing", "8"}, {"--baselines", "1"}, {"--dense-truth", "0"},
+                                             {"--coarse-spacing", "12"}, {"--baselines", "1"}, {"--dense-truth", "0"},
                                              {"--reference-rows", "0"},
                                              {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"},
                                              {"--pair-inlier-exponent", "4"}, {"--pair-weight", "1"},

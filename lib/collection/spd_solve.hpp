@@ -26,7 +26,7 @@ class CholeskyFactor {
  public:
   // AMD suits the photos' systems with long-range pair couplings; CHOLMOD's nested dissection
   // fills the preconditioner's coarse-grid matrix (a wide 2-D stencil) less: on a 640x480 photo
-  // 5.9M entries in L against AMD's 6.5M, 2.5·10⁹ flops against 3.2·10⁹.
+  // at spacing 8, 5.9M entries in L against AMD's 6.5M, 2.5·10⁹ flops against 3.2·10⁹.
   enum class Ordering { kAmd, kNestedDissection };
   explicit CholeskyFactor(Ordering ordering = Ordering::kAmd);
   ~CholeskyFactor();

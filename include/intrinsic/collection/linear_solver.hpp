@@ -40,10 +40,13 @@ struct LinearSolverOptions {
   // CG iterations; on the COLMAP model from 1.8·10⁻⁴ to 2.1·10⁻⁴ (bench/RESULTS.md).
   double init_cg_tolerance = 1e-2;
   int cg_max_iterations = 2000;
-  // Pixels between the coarse-grid nodes of the CG preconditioner (facade, 2 photos at 640 px,
-  // one channel per CG as of commit 8cf2078:
-  // 16 → 2113 CG iterations, 8 → 1533, 6 → 1350 for the same time, 4 → 1153 but a slower set-up).
-  int coarse_spacing = 8;
+  // Pixels between the coarse-grid nodes of the CG preconditioner. A wider grid costs a few more
+  // iterations and makes each far cheaper: its factor's solve was 12% of a run at 8. Facade, 10
+  // photos at 640 px: COLMAP model 8 → 1253 CG iterations in 25.8 s, 12 → 1359 in 21.2 s, 16 →
+  // 1457 in 21.1 s; 161 k dense points 8 → 58.6 s, 12 → 52.5 s, where the iterations hardly
+  // change (the pair couplings, which no grid holds, set them). (Earlier, one channel per CG as
+  // of commit 8cf2078, 2 photos: 16 → 2113 iterations, 8 → 1533, 6 → 1350 for the same time.)
+  int coarse_spacing = 12;
 
   void validate() const;  // throws InvalidArgument naming the bad field
   bool direct(std::size_t pixels) const {
