@@ -42,11 +42,13 @@ void PhotoCollection::validate() const {
   require(observations.size() == points.size(), "PhotoCollection: observations must have one list per point");
   for (std::size_t i = 0; i < observations.size(); ++i)
     for (const PointObservation& o : observations[i]) {
-      const std::string what = "PhotoCollection: point " + std::to_string(i) + ": observation in photo " +
-                               std::to_string(o.photo);
-      require(o.photo >= 0 && o.photo < static_cast<int>(photos.size()), what + " out of range");
-      require(o.pixel >= 0 && static_cast<std::size_t>(o.pixel) < photos[o.photo].radiance.pixel_count(),
-              what + ": pixel out of range");
+      // The message only on failure: dense models have millions of observations.
+      const auto what = [&] {
+        return "PhotoCollection: point " + std::to_string(i) + ": observation in photo " + std::to_string(o.photo);
+      };
+      if (o.photo < 0 || o.photo >= static_cast<int>(photos.size())) throw InvalidArgument(what() + " out of range");
+      if (o.pixel < 0 || static_cast<std::size_t>(o.pixel) >= photos[o.photo].radiance.pixel_count())
+        throw InvalidArgument(what() + ": pixel out of range");
     }
   require(!decomposed.empty(), "PhotoCollection: decomposed is empty");
   for (std::size_t k = 0; k < decomposed.size(); ++k) {
@@ -67,9 +69,9 @@ PhotoCollection make_photo_collection(std::vector<CollectionPhoto> photos, std::
     std::sort(seen.begin(), seen.end());
     seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
     for (const int k : seen) {
-      require(k >= 0 && k < static_cast<int>(photos.size()),
-              "make_photo_collection: point " + std::to_string(i) + " names photo " + std::to_string(k) +
-                  ", out of range");
+      if (k < 0 || k >= static_cast<int>(photos.size()))
+        throw InvalidArgument("make_photo_collection: point " + std::to_string(i) + " names photo " + std::to_string(k) +
+                              ", out of range");
       const int pixel = photos[k].pixel_of(points[i]);
       if (pixel >= 0) collection.observations[i].push_back({k, pixel});
     }

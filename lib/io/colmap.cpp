@@ -74,18 +74,20 @@ std::optional<ColmapProblem> find_colmap_problem(const ColmapModel& model) {
     if (id != point.id) return problem("stored under another id");
     for (std::size_t e = 0; e < point.track.size(); ++e) {
       const ColmapTrackElement& element = point.track[e];
-      const std::string which = "track element " + std::to_string(e) + " (image " + std::to_string(element.image_id) +
-                                ", 2D point " + std::to_string(element.point2d_index) + ")";
+      const auto which = [&] {  // only on failure: models have millions of track elements
+        return "track element " + std::to_string(e) + " (image " + std::to_string(element.image_id) + ", 2D point " +
+               std::to_string(element.point2d_index) + ")";
+      };
       const auto image = model.images.find(element.image_id);
-      if (image == model.images.end()) return problem(which + " names an unknown image");
+      if (image == model.images.end()) return problem(which() + " names an unknown image");
       if (element.point2d_index >= image->second.points2d.size())
-        return problem(which + " is out of range: the image has " + std::to_string(image->second.points2d.size()) +
+        return problem(which() + " is out of range: the image has " + std::to_string(image->second.points2d.size()) +
                        " 2D points");
       const std::int64_t named = image->second.points2d[element.point2d_index].point3d_id;
       if (named != static_cast<std::int64_t>(id))
-        return problem(which + " names a 2D point of 3D point " + std::to_string(named));
+        return problem(which() + " names a 2D point of 3D point " + std::to_string(named));
       if (!observations.insert(observation_key(element.image_id, element.point2d_index)).second)
-        return problem(which + " is listed twice");
+        return problem(which() + " is listed twice");
     }
   }
   for (const auto& [id, image] : model.images)
