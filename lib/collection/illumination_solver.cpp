@@ -45,7 +45,7 @@ double seconds_since(Clock::time_point start) { return std::chrono::duration<dou
 
 double total_energy(const PhotoCollection& collection, const detail::CollectionTerms& terms,
                     const std::vector<std::unique_ptr<detail::ImageSystem>>& systems, std::span<const ImageF> illumination,
-                    const IlluminationOptions& options) {
+                    const detail::CoherenceMeans& means, const IlluminationOptions& options) {
   std::vector<double> single(collection.decomposed.size(), 0.0);
   const auto photos = [&](std::int64_t first, std::int64_t last) {
     for (std::int64_t k = first; k < last; ++k) single[k] = systems[k]->single_image_energy(illumination[k]);
@@ -53,7 +53,7 @@ double total_energy(const PhotoCollection& collection, const detail::CollectionT
   if (!illumination.empty() && illumination.front().pixel_count() >= kParallelPixels)
     parallel_for(static_cast<std::int64_t>(single.size()), photos, 1);
   else photos(0, static_cast<std::int64_t>(single.size()));
-  double energy = coherence_energy(terms, illumination, options.coherence_weight);
+  double energy = coherence_energy(terms, means, options.coherence_weight);
   for (const double e : single) energy += e;
   return energy;
 }
@@ -114,8 +114,10 @@ IlluminationResult solve_illumination(const PhotoCollection& collection, std::sp
         }
       },
       1);
+  detail::CoherenceMeans means(terms);
+  for (std::size_t k = 0; k < images; ++k) means.refresh(static_cast<int>(k), result.illumination[k]);
   summary.init_seconds = seconds_since(start);
-  summary.energy.push_back(total_energy(collection, terms, systems, result.illumination, options));
+  summary.energy.push_back(total_energy(collection, terms, systems, result.illumination, means, options));
 
   // Block Gauss–Seidel: one photo at a time with the latest values of the others (the photo's
   // solve uses the threads itself).
@@ -124,11 +126,11 @@ IlluminationResult solve_illumination(const PhotoCollection& collection, std::sp
     const std::string stage = "sweep " + std::to_string(sweep + 1);
     report(stage, 0);
     for (std::size_t k = 0; k < images; ++k) {
-      systems[k]->solve_sweep(result.illumination);
+      systems[k]->solve_sweep(result.illumination, means);
       report(stage, k + 1);
     }
     summary.sweep_seconds.push_back(seconds_since(start));
-    summary.energy.push_back(total_energy(collection, terms, systems, result.illumination, options));
+    summary.energy.push_back(total_energy(collection, terms, systems, result.illumination, means, options));
   }
   for (const auto& system : systems) summary.cg_iterations += system->cg_iterations();
   return result;
@@ -140,7 +142,9 @@ double illumination_energy(const PhotoCollection& collection, std::span<const in
   options.validate();
   check_illumination(collection, illumination);
   const detail::CollectionTerms terms = detail::build_terms(collection, points, ratios, options);
-  double energy = coherence_energy(terms, illumination, options.coherence_weight);
+  detail::CoherenceMeans means(terms);
+  for (std::size_t k = 0; k < illumination.size(); ++k) means.refresh(static_cast<int>(k), illumination[k]);
+  double energy = coherence_energy(terms, means, options.coherence_weight);
   for (std::size_t k = 0; k < illumination.size(); ++k) {
     const ImageF& radiance = collection.photos[collection.decomposed[k]].radiance;
     const detail::SparseLower base = detail::base_matrix(radiance, options);

@@ -295,18 +295,38 @@ double pair_energy(std::span<const PairTerm> pairs, std::span<const Footprint> f
   return energy;
 }
 
-double coherence_energy(const CollectionTerms& terms, std::span<const ImageF> illumination, double weight) {
+CoherenceMeans::CoherenceMeans(const CollectionTerms& terms) : terms_(terms), by_slot_(terms.footprints.size()) {
+  offset_.reserve(terms.coherence.size());
+  std::size_t size = 0;
+  for (const CoherencePoint& point : terms.coherence) {
+    offset_.push_back(size);
+    for (const CoherenceObservation& o : point) by_slot_[o.slot].emplace_back(size++, o.point);
+  }
+  means_.assign(size, Eigen::Vector3d::Zero());
+}
+
+void CoherenceMeans::refresh(int slot, const ImageF& illumination) {
+  const std::vector<std::pair<std::size_t, int>>& entries = by_slot_[slot];
+  parallel_for(
+      static_cast<std::int64_t>(entries.size()),
+      [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t e = first; e < last; ++e) {
+          const auto [index, point] = entries[static_cast<std::size_t>(e)];
+          means_[index] = terms_.footprints[slot][point].mean(illumination);
+        }
+      },
+      4096);
+}
+
+double coherence_energy(const CollectionTerms& terms, const CoherenceMeans& means, double weight) {
   const auto points = [&](std::int64_t first, std::int64_t last) {
     double energy = 0.0;
-    std::vector<Eigen::Vector3d> means;
     for (std::int64_t p = first; p < last; ++p) {
       const CoherencePoint& point = terms.coherence[static_cast<std::size_t>(p)];
-      means.clear();
-      for (const CoherenceObservation& o : point) means.push_back(terms.footprints[o.slot][o.point].mean(illumination[o.slot]));
       for (std::size_t m = 0; m < point.size(); ++m)
         for (std::size_t n = m + 1; n < point.size(); ++n)
           for (int c = 0; c < 3; ++c) {
-            const double r = point[m].radiance[c] * means[n][c] - point[n].radiance[c] * means[m][c];
+            const double r = point[m].radiance[c] * means.mean(p, n)[c] - point[n].radiance[c] * means.mean(p, m)[c];
             energy += weight * r * r;
           }
     }
@@ -440,7 +460,7 @@ ImageF ImageSystem::solve_initial() {
   return illumination;
 }
 
-Eigen::VectorXd ImageSystem::coherence_rhs(const std::vector<ImageF>& illumination) const {
+Eigen::VectorXd ImageSystem::coherence_rhs(const CoherenceMeans& means) const {
   // Eq. 16 differentiated: w_coh I_m(p) Σ_{n≠m} I_n(p) S_n(p), spread over the footprint.
   Eigen::VectorXd rhs(3 * grey_.size());
   for (Eigen::Index i = 0; i < grey_.size(); ++i)
@@ -454,7 +474,7 @@ Eigen::VectorXd ImageSystem::coherence_rhs(const std::vector<ImageF>& illuminati
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       for (std::size_t k = 0; k < point.size(); ++k)
         if (static_cast<int>(k) != link.observation)
-          sum += point[k].radiance.cwiseProduct(terms_.footprints[point[k].slot][point[k].point].mean(illumination[point[k].slot]));
+          sum += point[k].radiance.cwiseProduct(means.mean(static_cast<std::size_t>(link.point), k));
       for (int c = 0; c < 3; ++c)
         values[static_cast<std::size_t>(l)][c] =
             options_.coherence_weight * point[link.observation].radiance[c] * sum[c] * link_footprint(link).weight;
@@ -467,9 +487,10 @@ Eigen::VectorXd ImageSystem::coherence_rhs(const std::vector<ImageF>& illuminati
   return rhs;
 }
 
-void ImageSystem::solve_sweep(std::vector<ImageF>& illumination) {
-  const Eigen::VectorXd rhs = coherence_rhs(illumination);
+void ImageSystem::solve_sweep(std::vector<ImageF>& illumination, CoherenceMeans& means) {
+  const Eigen::VectorXd rhs = coherence_rhs(means);
   set_interleaved(illumination[slot_], solve(true, rhs, interleaved(illumination[slot_])));
+  means.refresh(slot_, illumination[slot_]);
 }
 
 double ImageSystem::single_image_energy(const ImageF& illumination) const {

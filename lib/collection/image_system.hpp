@@ -112,8 +112,27 @@ class PointTerms {
 double pair_energy(std::span<const PairTerm> pairs, std::span<const Footprint> footprints, const ImageF& illumination,
                    int channel, double weight);
 
-// Eq. 14 of the given illuminations (per slot), summed over points, photo pairs and channels.
-double coherence_energy(const CollectionTerms& terms, std::span<const ImageF> illumination, double weight);
+// The footprint means S̄ of every coherence observation, refreshed photo by photo. A sweep's
+// right-hand side reads the other photos' means, which change only when those photos are solved:
+// reading them here, each footprint is summed once per solve of its photo instead of once per
+// solve of every other photo that sees its point.
+class CoherenceMeans {
+ public:
+  explicit CoherenceMeans(const CollectionTerms& terms);
+  // Recomputes the means of photo `slot`'s observations from its illumination.
+  void refresh(int slot, const ImageF& illumination);
+  // Of observation k of coherence point p.
+  const Eigen::Vector3d& mean(std::size_t p, std::size_t k) const { return means_[offset_[p] + k]; }
+
+ private:
+  const CollectionTerms& terms_;
+  std::vector<std::size_t> offset_;   // per coherence point, into means_
+  std::vector<Eigen::Vector3d> means_;
+  std::vector<std::vector<std::pair<std::size_t, int>>> by_slot_;  // (index into means_, point)
+};
+
+// Eq. 14, summed over points, photo pairs and channels, of the illuminations whose means are given.
+double coherence_energy(const CollectionTerms& terms, const CoherenceMeans& means, double weight);
 
 // The linear system of one decomposed photo (Sec. 5.4). Its matrix per channel, with and
 // without the coherence diagonal, is fixed at construction; solves only change right-hand sides.
@@ -129,8 +148,9 @@ class ImageSystem {
 
   // The single-image initialisation (pairs, smoothness, grey terms), all channels.
   ImageF solve_initial();
-  // Eq. 16 Gauss–Seidel update of illumination[slot], all channels, with the other photos fixed.
-  void solve_sweep(std::vector<ImageF>& illumination);
+  // Eq. 16 Gauss–Seidel update of illumination[slot], all channels, with the other photos fixed
+  // (their means read from `means`); then refreshes this photo's means.
+  void solve_sweep(std::vector<ImageF>& illumination, CoherenceMeans& means);
   // The single-image terms' energy of an illumination of this photo.
   double single_image_energy(const ImageF& illumination) const;
 
@@ -139,7 +159,7 @@ class ImageSystem {
 
  private:
   // Right-hand sides and products on the three channels, interleaved.
-  Eigen::VectorXd coherence_rhs(const std::vector<ImageF>& illumination) const;
+  Eigen::VectorXd coherence_rhs(const CoherenceMeans& means) const;
   void multiply(bool with_coherence, const double* x, double* y) const;
   Eigen::VectorXd solve(bool with_coherence, const Eigen::VectorXd& rhs, const Eigen::VectorXd& guess);
   Eigen::VectorXd solve_direct(int channel, bool with_coherence, const Eigen::VectorXd& rhs);
