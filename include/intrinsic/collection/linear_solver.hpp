@@ -36,7 +36,7 @@ struct LinearSolverOptions {
   // The same for the initialisation when sweeps follow it. Sweep 1 adds the coherence term and
   // moves every photo far from it (the energy falls 10x), so precision here is mostly undone:
   // facade, 10 photos at 640 px, against 1e-3, the final energy's distance to that of exact
-  // solves grows from 1.86·10⁻³ to 1.91·10⁻³ (relative) with 161 k dense points and 18% fewer
+  // solves grows from 1.86·10⁻³ to 1.91·10⁻³ (relative) with 161 k dense points and 17% fewer
   // CG iterations; on the COLMAP model from 1.8·10⁻⁴ to 2.1·10⁻⁴ (bench/RESULTS.md).
   double init_cg_tolerance = 1e-2;
   int cg_max_iterations = 2000;
