@@ -324,6 +324,11 @@ TEST(IlluminationSolver, RejectsInvalidOptions) {
   options = {};
   options.pair_inlier_exponent = -1.0;
   EXPECT_THROW(options.validate(), InvalidArgument);
+  for (const double tolerance : {0.0, 1.0}) {
+    options = {};
+    options.linear_solver.init_cg_tolerance = tolerance;
+    EXPECT_THROW(options.validate(), InvalidArgument) << tolerance;
+  }
 }
 
 TEST(IlluminationSolver, ReflectanceIsRadianceOverIllumination) {
