@@ -114,8 +114,7 @@ IlluminationResult solve_illumination(const PhotoCollection& collection, std::sp
         }
       },
       1);
-  detail::CoherenceMeans means(terms);
-  for (std::size_t k = 0; k < images; ++k) means.refresh(static_cast<int>(k), result.illumination[k]);
+  detail::CoherenceMeans means(terms, result.illumination);
   summary.init_seconds = seconds_since(start);
   summary.energy.push_back(total_energy(collection, terms, systems, result.illumination, means, options));
 
@@ -142,8 +141,7 @@ double illumination_energy(const PhotoCollection& collection, std::span<const in
   options.validate();
   check_illumination(collection, illumination);
   const detail::CollectionTerms terms = detail::build_terms(collection, points, ratios, options);
-  detail::CoherenceMeans means(terms);
-  for (std::size_t k = 0; k < illumination.size(); ++k) means.refresh(static_cast<int>(k), illumination[k]);
+  const detail::CoherenceMeans means(terms, illumination);
   double energy = coherence_energy(terms, means, options.coherence_weight);
   for (std::size_t k = 0; k < illumination.size(); ++k) {
     const ImageF& radiance = collection.photos[collection.decomposed[k]].radiance;

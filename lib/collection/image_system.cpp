@@ -23,12 +23,6 @@ void set_channel(ImageF& image, int channel, const Eigen::VectorXd& values) {
     image.data()[i * image.channels() + channel] = static_cast<float>(values[static_cast<Eigen::Index>(i)]);
 }
 
-double Footprint::sample(const ImageF& illumination, int channel) const {
-  double sum = 0.0;
-  for (const int pixel : pixels) sum += illumination.data()[static_cast<std::size_t>(pixel) * 3 + channel];
-  return weight * sum;
-}
-
 Eigen::Vector3d Footprint::mean(const ImageF& illumination) const {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (const int pixel : pixels) {
@@ -89,18 +83,23 @@ CollectionTerms build_terms(const PhotoCollection& collection, std::span<const i
     }
   });
 
+  std::vector<Eigen::Vector3d> reflectance_ratio(ratios.size());
+  std::vector<double> weight(ratios.size());
+  for (std::size_t r = 0; r < ratios.size(); ++r) {
+    reflectance_ratio[r] = ratios[r].log_ratio.cast<double>().array().exp();
+    weight[r] = std::pow(static_cast<double>(ratios[r].inlier_fraction), options.pair_inlier_exponent);
+  }
   parallel_for(
       static_cast<std::int64_t>(slots),
       [&](std::int64_t first, std::int64_t last) {
         for (std::int64_t k = first; k < last; ++k)
-          for (const PairRatio& ratio : ratios) {
+          for (std::size_t r = 0; r < ratios.size(); ++r) {
+            const PairRatio& ratio = ratios[r];
             if (terms.footprints[k][ratio.p].pixels.empty() || terms.footprints[k][ratio.q].pixels.empty()) continue;
-            const Eigen::Vector3d reflectance_ratio = ratio.log_ratio.cast<double>().array().exp();
-            const double weight = std::pow(static_cast<double>(ratio.inlier_fraction), options.pair_inlier_exponent);
             // Eq. 7: Q_j(p,q) = I_j(p)/I_j(q) · R(q)/R(p).
             const Eigen::Vector3d q =
-                radiance[k][ratio.p].array() / radiance[k][ratio.q].array() * reflectance_ratio.array();
-            terms.pairs[k].push_back({ratio.p, ratio.q, q, weight});
+                radiance[k][ratio.p].array() / radiance[k][ratio.q].array() * reflectance_ratio[r].array();
+            terms.pairs[k].push_back({ratio.p, ratio.q, q, weight[r]});
           }
       },
       1);
@@ -288,21 +287,23 @@ double pair_energy(std::span<const PairTerm> pairs, std::span<const Footprint> f
   double energy = 0.0;
   for (const PairTerm& pair : pairs) {
     const double q = pair.ratio[channel];
-    const double r = std::sqrt(q) * footprints[pair.q].sample(illumination, channel) -
-                     footprints[pair.p].sample(illumination, channel) / std::sqrt(q);
+    const double r = std::sqrt(q) * footprints[pair.q].mean(illumination)[channel] -
+                     footprints[pair.p].mean(illumination)[channel] / std::sqrt(q);
     energy += weight * pair.weight * r * r;
   }
   return energy;
 }
 
-CoherenceMeans::CoherenceMeans(const CollectionTerms& terms) : terms_(terms), by_slot_(terms.footprints.size()) {
+CoherenceMeans::CoherenceMeans(const CollectionTerms& terms, std::span<const ImageF> illumination)
+    : terms_(terms), by_slot_(terms.footprints.size()) {
   offset_.reserve(terms.coherence.size());
   std::size_t size = 0;
   for (const CoherencePoint& point : terms.coherence) {
     offset_.push_back(size);
     for (const CoherenceObservation& o : point) by_slot_[o.slot].emplace_back(size++, o.point);
   }
-  means_.assign(size, Eigen::Vector3d::Zero());
+  means_.resize(size);
+  for (std::size_t k = 0; k < illumination.size(); ++k) refresh(static_cast<int>(k), illumination[k]);
 }
 
 void CoherenceMeans::refresh(int slot, const ImageF& illumination) {

@@ -19,7 +19,6 @@ struct Footprint {
   std::vector<int> pixels;
   double weight = 1.0;  // of each pixel: 1 / pixels.size()
 
-  double sample(const ImageF& illumination, int channel) const;
   Eigen::Vector3d mean(const ImageF& illumination) const;  // of all three channels
 };
 
@@ -118,7 +117,8 @@ double pair_energy(std::span<const PairTerm> pairs, std::span<const Footprint> f
 // solve of every other photo that sees its point.
 class CoherenceMeans {
  public:
-  explicit CoherenceMeans(const CollectionTerms& terms);
+  // The means of the given illuminations (one per slot).
+  CoherenceMeans(const CollectionTerms& terms, std::span<const ImageF> illumination);
   // Recomputes the means of photo `slot`'s observations from its illumination.
   void refresh(int slot, const ImageF& illumination);
   // Of observation k of coherence point p.
