@@ -51,9 +51,7 @@ void BM_StencilProduct(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(stencil.pixels()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-BENCHMARK(BM_StencilProduct<float, 3>)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StencilProduct<double, 3>)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_StencilProduct<float, 1>)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
 // The coarse-grid matrix of a 640x480 photo's preconditioner (nodes every 8 pixels, 4
 // unknowns per node): the Galerkin product of the matting Laplacian of a random RGB guide plus

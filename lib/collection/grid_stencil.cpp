@@ -38,8 +38,9 @@ template <int W, int K, int M, std::size_t... T>
   out = __builtin_shufflevector(lanes, lanes, static_cast<int>((M * W + T) / K)...);
 }
 
-// W coefficients from p as doubles. (Built lane by lane from an index pack: GCC makes one
-// vcvtps2pd of this, but two halves and a vinsertf128 of __builtin_convertvector.)
+// W coefficients from p as doubles. (Built lane by lane from an index pack: for float
+// coefficients GCC makes one vcvtps2pd of this, but two halves and a vinsertf128 of
+// __builtin_convertvector.)
 template <typename Doubles, typename Scalar, std::size_t... T>
 [[gnu::always_inline]] inline void load_lanes(const Scalar* p, Doubles& out, std::index_sequence<T...>) {
   out = Doubles{static_cast<double>(p[T])...};
@@ -223,10 +224,7 @@ Eigen::SparseMatrix<double> GridStencil<Scalar>::to_sparse_lower(const Eigen::Sp
 }
 
 template class GridStencil<double>;
-template class GridStencil<float>;
 template void GridStencil<double>::multiply<1>(const double*, double*, bool) const;
 template void GridStencil<double>::multiply<3>(const double*, double*, bool) const;
-template void GridStencil<float>::multiply<1>(const double*, double*, bool) const;
-template void GridStencil<float>::multiply<3>(const double*, double*, bool) const;
 
 }  // namespace intrinsic::collection::detail

@@ -35,8 +35,6 @@ class GridStencil {
 
   GridStencil() = default;
   GridStencil(int width, int height);
-  template <typename Other>
-  explicit GridStencil(const GridStencil<Other>& other);
 
   int width() const { return width_; }
   int height() const { return height_; }
@@ -44,7 +42,6 @@ class GridStencil {
 
   Scalar& coefficient(int slot, std::int64_t pixel) { return values_[slot][static_cast<std::size_t>(pixel)]; }
   Scalar coefficient(int slot, std::int64_t pixel) const { return values_[slot][static_cast<std::size_t>(pixel)]; }
-  const LargeVector<Scalar>& slot_values(int slot) const { return values_[slot]; }
 
   void scale(Scalar factor);
   void add_to_diagonal(Scalar value);
@@ -66,12 +63,6 @@ class GridStencil {
   int width_ = 0, height_ = 0;
   std::array<LargeVector<Scalar>, kSlots> values_;
 };
-
-template <typename Scalar>
-template <typename Other>
-GridStencil<Scalar>::GridStencil(const GridStencil<Other>& other) : width_(other.width()), height_(other.height()) {
-  for (int s = 0; s < kSlots; ++s) values_[s].assign(other.slot_values(s).begin(), other.slot_values(s).end());
-}
 
 // The matting Laplacian of a guide image as a stencil (see matting_laplacian()).
 GridStencil<double> matting_laplacian_stencil(const ImageF& guide, double epsilon);

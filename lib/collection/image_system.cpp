@@ -387,7 +387,11 @@ ImageSystem::ImageSystem(const CollectionPhoto& photo, int slot, const Collectio
     // is left couples pixels of one footprint only, and fits the stencil.
     GridStencil<double> local = base_;
     point_terms_.add_footprint_blocks(local);
-    preconditioner_ = std::make_unique<TwoLevelPreconditioner>(local, photo.radiance, options.linear_solver.coarse_spacing);
+    // The sweep matrix bounds the initialisation's (their difference, the coherence terms, is
+    // semidefinite), so the smoother's estimate from it serves both phases.
+    preconditioner_ = std::make_unique<TwoLevelPreconditioner>(
+        local, photo.radiance, options.linear_solver.coarse_spacing,
+        [this](const double* in, double* out) { multiply(true, in, out); });
   }
 }
 
@@ -439,9 +443,9 @@ Eigen::VectorXd ImageSystem::solve(bool with_coherence, const Eigen::VectorXd& r
     return x;
   }
   Eigen::VectorXd x = guess;
+  const BlockOperator system = [&](const double* in, double* out) { multiply(with_coherence, in, out); };
   cg_iterations_ += conjugate_gradient<3>(
-      [&](const double* in, double* out) { multiply(with_coherence, in, out); },
-      [&](const double* r, double* z) { preconditioner_->apply<3>(r, z); }, rhs, x,
+      system, [&](const double* r, double* z) { preconditioner_->apply(system, r, z); }, rhs, x,
       with_coherence           ? options_.linear_solver.sweep_cg_tolerance
       : options_.sweeps > 0    ? options_.linear_solver.init_cg_tolerance
                                : options_.linear_solver.cg_tolerance,

@@ -341,13 +341,12 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Ima
 }
 
 TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stencil, const ImageF& guide,
-                                               int spacing)
+                                               int spacing, const BlockOperator& system)
     : width_(guide.width()),
       height_(guide.height()),
       spacing_(spacing),
       nodes_x_((guide.width() - 1 + spacing - 1) / spacing + 1),
       nodes_y_((guide.height() - 1 + spacing - 1) / spacing + 1),
-      stencil_(stencil),
       guide_(guide.values().begin(), guide.values().end()) {
   const LowerColumns lower = stencil.lower_columns(SparseLower(stencil.pixels(), stencil.pixels()));
   smoother_.compute(lower);
@@ -367,46 +366,36 @@ TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stenci
   // (λ 1.9–3.2 with the earlier factor) cost 15% more iterations.
   constexpr double kUndampedUpTo = 4.0;
   constexpr int kShiftRetries = 4;
-  double largest = largest_smoothed_eigenvalue();
+  double largest = largest_smoothed_eigenvalue(system);
   for (int retry = 0; largest > kUndampedUpTo && retry < kShiftRetries; ++retry) {
     smoother_.compute(lower, std::max(1e-3, 4.0 * smoother_.shift()));
-    largest = largest_smoothed_eigenvalue();
+    largest = largest_smoothed_eigenvalue(system);
   }
   smoother_weight_ = largest > kUndampedUpTo ? kUndampedUpTo / largest : 1.0;
 }
 
-double TwoLevelPreconditioner::largest_smoothed_eigenvalue() const {
-  // The largest eigenvalue of S⁻¹A by power iteration (an estimate from below), from a fixed
-  // pseudo-random start.
-  const std::int64_t n = static_cast<std::int64_t>(width_) * height_;
+double TwoLevelPreconditioner::largest_smoothed_eigenvalue(const BlockOperator& system) const {
+  // The largest eigenvalue of S⁻¹A over the channels by power iteration (an estimate from
+  // below), from a fixed pseudo-random start.
+  const std::int64_t n = static_cast<std::int64_t>(width_) * height_ * kChannels;
   std::vector<double> x(static_cast<std::size_t>(n)), ax(x.size()), y(x.size());
   std::uint64_t state = 0x9E3779B97F4A7C15ULL;
   for (double& v : x) {
     state = state * 6364136223846793005ULL + 1442695040888963407ULL;
     v = static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
   }
-  const auto multiply = [&](const std::vector<double>& in, std::vector<double>& out) {
-    stencil_.multiply<1>(in.data(), out.data(), false);
-  };
   constexpr int kIterations = 10;
   double largest = 0.0;
   for (int iteration = 0; iteration < kIterations; ++iteration) {
-    multiply(x, ax);
-    smoother_.solve<1>(ax.data(), y.data());
+    system(x.data(), ax.data());
+    smoother_.solve<kChannels>(ax.data(), y.data());
     const double x_ax = std::inner_product(x.begin(), x.end(), ax.begin(), 0.0);
-    multiply(y, ax);
+    system(y.data(), ax.data());
     largest = std::inner_product(x.begin(), x.end(), ax.begin(), 0.0) / x_ax;  // (x, S⁻¹Ax)_A / (x, x)_A
     const double norm = std::sqrt(std::inner_product(y.begin(), y.end(), y.begin(), 0.0));
     for (std::int64_t i = 0; i < n; ++i) x[static_cast<std::size_t>(i)] = y[static_cast<std::size_t>(i)] / norm;
   }
   return largest;
-}
-
-template <int K>
-void TwoLevelPreconditioner::residual(const double* r, const double* z, double* out) const {
-  stencil_.multiply<K>(z, out, false);
-  const std::int64_t size = static_cast<std::int64_t>(width_) * height_ * K;
-  for (std::int64_t i = 0; i < size; ++i) out[i] = r[i] - out[i];
 }
 
 template <int K>
@@ -505,25 +494,25 @@ void TwoLevelPreconditioner::coarse_correct(const double* residual, double* z) c
       16);
 }
 
-template <int K>
-void TwoLevelPreconditioner::apply(const double* r, double* z) const {
+void TwoLevelPreconditioner::apply(const BlockOperator& system, const double* r, double* z) const {
   // Smooth, correct the remaining residual on the coarse grid, smooth again: each stage acts on
   // what the previous one left, where the additive form sums independent corrections (on the
   // facade photos at 320 px this cuts CG iterations ~5x for ~2x the cost of one application).
-  const std::int64_t size = static_cast<std::int64_t>(width_) * height_ * K;
+  const std::int64_t size = static_cast<std::int64_t>(width_) * height_ * kChannels;
   work_.resize(static_cast<std::size_t>(size));
-  smoother_.solve<K>(r, z);
+  const auto residual = [&] {  // work_ = r − A z
+    system(z, work_.data());
+    for (std::int64_t i = 0; i < size; ++i) work_[static_cast<std::size_t>(i)] = r[i] - work_[static_cast<std::size_t>(i)];
+  };
+  smoother_.solve<kChannels>(r, z);
   if (smoother_weight_ != 1.0)
     for (std::int64_t i = 0; i < size; ++i) z[i] *= smoother_weight_;
-  residual<K>(r, z, work_.data());
-  coarse_correct<K>(work_.data(), z);
-  residual<K>(r, z, work_.data());
-  smoother_.solve<K>(work_.data(), work_.data());
+  residual();
+  coarse_correct<kChannels>(work_.data(), z);
+  residual();
+  smoother_.solve<kChannels>(work_.data(), work_.data());
   for (std::int64_t i = 0; i < size; ++i) z[i] += smoother_weight_ * work_[static_cast<std::size_t>(i)];
 }
-
-template void TwoLevelPreconditioner::apply<1>(const double*, double*) const;
-template void TwoLevelPreconditioner::apply<3>(const double*, double*) const;
 
 void multiply_lower(const SparseLower& lower, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
   y.noalias() = lower.selfadjointView<Eigen::Lower>() * x;

@@ -104,21 +104,28 @@ class IncompleteFactor {
 // row of S Π, without forming Π.
 SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const ImageF& guide, int spacing);
 
-// The preconditioner of the iterative solver for an image's system. It works on a stencil A:
-// the matting Laplacian and grey term, and the coherence terms' and pair terms' blocks within
-// each footprint (add_footprint_block), averaged over the channels. Incomplete Cholesky S of A
-// plus a coarse-grid correction, applied as a symmetric two-level cycle
-//   z = ωS⁻¹r;  z += Π (ΠᵀAΠ)⁻¹ Πᵀ(r − Az);  z += ωS⁻¹(r − Az),
-// ω = 1 unless the largest eigenvalue of S⁻¹A is estimated above 4 even after S is refactorised
-// with larger diagonal shifts (see the constructor).
+// Applies a linear operator to n·K interleaved values: out = Op(in).
+using BlockOperator = std::function<void(const double* in, double* out)>;
+
+// The preconditioner of the iterative solver for an image's system A, on its three interleaved
+// channels. It is built from a stencil Ã that approximates A: the matting Laplacian and grey
+// term, and the coherence terms' and pair terms' blocks within each footprint
+// (add_footprint_block), averaged over the channels; Ã leaves out the pair terms' couplings
+// between their two footprints. Incomplete Cholesky S of Ã plus a coarse-grid correction,
+// applied as a symmetric two-level cycle on the residuals of A itself:
+//   z = ωS⁻¹r;  z += Π (ΠᵀÃΠ)⁻¹ Πᵀ(r − Az);  z += ωS⁻¹(r − Az),
+// so that the second smoothing step also corrects what the pair couplings left out of Ã do
+// (against residuals of Ã: 1.75x the CG iterations of the initialisation, 10 facade photos at
+// 640 px with 200 k dense points; 1.4x the iterations in all on the COLMAP model). ω = 1 unless the largest
+// eigenvalue of S⁻¹A is estimated above 4 even after S is refactorised with larger diagonal
+// shifts (see the constructor).
 // The coarse space is the matting prior's own local model: per node of a grid every `spacing`
 // pixels, its bilinear hat function times 1 and times each guide channel (S ≈ aᵀI + b
 // locally), which holds the error components incomplete Cholesky leaves (near-null-space of
-// the matting Laplacian, anchored only by the small grey term). A leaves out the pair terms'
-// couplings between their two footprints: in the coarse factor they fill in (with them: 2.4x
-// fewer CG iterations on 3 facade photos at 640 px, but a 2.5x slower setup and no faster in
-// all), and with dense points their blocks take gigabytes (see PointTerms);
-// conjugate gradients resolve those. The matrices and factors are kept in single precision, the
+// the matting Laplacian, anchored only by the small grey term). In the coarse factor the pair
+// couplings would fill in (with them: 2.4x fewer CG iterations on 3 facade photos at 640 px,
+// but a 2.5x slower setup and no faster in all), and with dense points their blocks take
+// gigabytes (see PointTerms). The matrices and factors are kept in single precision, the
 // vectors and sums in double (for the coarse factor this costs 3% more CG iterations, 2 photos
 // at 640 px). One application at a time (work buffers are shared). (Factorising S separately
 // on the two image halves, so that its triangular solves run on two threads, was measured and
@@ -126,20 +133,20 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Ima
 // 3 photos.)
 class TwoLevelPreconditioner {
  public:
-  TwoLevelPreconditioner(const GridStencil<double>& stencil, const ImageF& guide, int spacing);
-  // z = M⁻¹ r for K interleaved channels (K = 1 or 3).
-  template <int K>
-  void apply(const double* r, double* z) const;
+  static constexpr int kChannels = 3;
+  // `system`: A, or an operator at least as large as each one the preconditioner will serve
+  // (for the estimate of S⁻¹A's largest eigenvalue); used during construction only.
+  TwoLevelPreconditioner(const GridStencil<double>& stencil, const ImageF& guide, int spacing,
+                         const BlockOperator& system);
+  // z = M⁻¹ r for the three interleaved channels; `system`: the A that CG solves.
+  void apply(const BlockOperator& system, const double* r, double* z) const;
 
  private:
   template <int K>
-  void residual(const double* r, const double* z, double* out) const;  // out = r − A z
-  template <int K>
   void coarse_correct(const double* residual, double* z) const;  // z += Π Ac⁻¹ Πᵀ residual
-  double largest_smoothed_eigenvalue() const;  // of S⁻¹A, by power iteration
+  double largest_smoothed_eigenvalue(const BlockOperator& system) const;  // of S⁻¹A, by power iteration
 
   int width_, height_, spacing_, nodes_x_, nodes_y_;
-  GridStencil<float> stencil_;
   std::vector<float> guide_;           // 3 per pixel
   IncompleteFactor smoother_;
   // ω in z = ωS⁻¹r of both smoothing steps: 1, or less where S⁻¹A reaches far above 1.
@@ -149,9 +156,6 @@ class TwoLevelPreconditioner {
   mutable Eigen::MatrixXd coarse_work_;
   mutable std::vector<double> row_work_;  // the restriction's pixel rows, summed into rows of nodes
 };
-
-// Applies a linear operator to n·K interleaved values: out = Op(in).
-using BlockOperator = std::function<void(const double* in, double* out)>;
 
 // Preconditioned conjugate gradients on K independent systems A_c x_c = b_c (one per
 // interleaved channel, A and the preconditioner acting on each channel separately), run in

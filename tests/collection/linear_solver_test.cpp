@@ -162,8 +162,6 @@ TEST(GridStencil, ProductMatchesTheDenseMatrix) {
     for (const auto& [width, height] : {std::pair{23, 17}, std::pair{9, 6}, std::pair{4, 4}, std::pair{1, 7}}) {
       expect_product_matches_dense<double, 1>(width, height, accumulate);
       expect_product_matches_dense<double, 3>(width, height, accumulate);
-      expect_product_matches_dense<float, 1>(width, height, accumulate);
-      expect_product_matches_dense<float, 3>(width, height, accumulate);
     }
 }
 
@@ -196,8 +194,6 @@ TEST(GridStencil, Avx2AndBaselinePathsGiveTheSameBits) {
   for (const auto& [width, height] : {std::pair{23, 17}, std::pair{70, 9}, std::pair{7, 5}}) {
     expect_paths_give_the_same_bits<double, 1>(width, height);
     expect_paths_give_the_same_bits<double, 3>(width, height);
-    expect_paths_give_the_same_bits<float, 1>(width, height);
-    expect_paths_give_the_same_bits<float, 3>(width, height);
   }
 }
 
