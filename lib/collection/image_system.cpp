@@ -201,73 +201,111 @@ PointTerms::PointTerms(std::span<const PairTerm> pairs, std::span<const Coherenc
   used.erase(std::unique(used.begin(), used.end()), used.end());
   std::vector<int> index(footprints.size(), -1);
   start_.push_back(0);
+  int extent = 1;  // the most pixel indices a footprint spans
   for (const int point : used) {
     index[point] = static_cast<int>(weight_.size());
     const Footprint& f = footprints[point];
     pixels_.insert(pixels_.end(), f.pixels.begin(), f.pixels.end());
     start_.push_back(static_cast<int>(pixels_.size()));
     weight_.push_back(f.weight);
+    extent = std::max(extent, f.pixels.back() - f.pixels.front() + 1);
   }
-  pairs_.reserve(pairs.size());
-  for (const PairTerm& pair : pairs) {
-    Pair term;
-    term.p = index[pair.p];
-    term.q = index[pair.q];
-    const double root = std::sqrt(pair_weight * pair.weight);
+  const std::size_t count = weight_.size();
+  // Pair t's residual in channel c is cq·S̄(q) − cp·S̄(p), cq, cp = √(w_pair w) Q^±½: its
+  // gradient adds cq² to q's diagonal, cp² to p's and −cp·cq to the couplings between them.
+  pair_diagonal_.assign(3 * count, 0.0);
+  coherence_diagonal_.assign(3 * count, 0.0);
+  std::vector<std::array<double, 3>> cp(pairs.size()), cq(pairs.size());
+  coupling_start_.assign(count + 1, 0);
+  for (std::size_t t = 0; t < pairs.size(); ++t) {
+    const int p = index[pairs[t].p], q = index[pairs[t].q];
+    const double root = std::sqrt(pair_weight * pairs[t].weight);
     for (int c = 0; c < 3; ++c) {
-      term.cq[c] = root * std::sqrt(pair.ratio[c]);
-      term.cp[c] = root / std::sqrt(pair.ratio[c]);
+      cq[t][c] = root * std::sqrt(pairs[t].ratio[c]);
+      cp[t][c] = root / std::sqrt(pairs[t].ratio[c]);
+      pair_diagonal_[3 * q + c] += cq[t][c] * cq[t][c];
+      pair_diagonal_[3 * p + c] += cp[t][c] * cp[t][c];
     }
-    pairs_.push_back(term);
+    ++coupling_start_[p + 1];
+    ++coupling_start_[q + 1];
   }
-  for (const Coherence& c : coherence) coherence_.emplace_back(index[c.point], c.weight);
-  means_.resize(3 * weight_.size());
+  for (std::size_t f = 0; f < count; ++f) coupling_start_[f + 1] += coupling_start_[f];
+  coupled_.resize(static_cast<std::size_t>(coupling_start_[count]));
+  coupling_.resize(3 * coupled_.size());
+  std::vector<int> next(coupling_start_.begin(), coupling_start_.end() - 1);
+  for (std::size_t t = 0; t < pairs.size(); ++t) {
+    const int p = index[pairs[t].p], q = index[pairs[t].q];
+    for (const auto& [row, column] : {std::pair(p, q), std::pair(q, p)}) {
+      const int k = next[row]++;
+      coupled_[k] = column;
+      for (int c = 0; c < 3; ++c) coupling_[3 * k + c] = -cp[t][c] * cq[t][c];
+    }
+  }
+  for (const Coherence& c : coherence)
+    for (int ch = 0; ch < 3; ++ch) coherence_diagonal_[3 * index[c.point] + ch] += c.weight[ch];
+  constexpr int kBands = 32;
+  const int last_first = count > 0 ? pixels_[start_[count - 1]] : 0;
+  const int band = std::max(extent, last_first / kBands + 1);
+  band_start_.push_back(0);
+  for (std::size_t f = 0; f < count; ++f)
+    while (pixels_[start_[f]] >= band * static_cast<int>(band_start_.size())) band_start_.push_back(static_cast<int>(f));
+  band_start_.push_back(static_cast<int>(count));
+  means_.resize(3 * count);
   gradients_.resize(means_.size());
 }
 
 void PointTerms::multiply_add(bool with_coherence, const double* x, double* y) const {
   const std::int64_t count = static_cast<std::int64_t>(weight_.size());
-  const auto means = [&](std::int64_t first, std::int64_t last) {
-    for (std::int64_t f = first; f < last; ++f) {
-      double sum[3] = {0.0, 0.0, 0.0};
-      for (int k = start_[f]; k < start_[f + 1]; ++k)
-        for (int c = 0; c < 3; ++c) sum[c] += x[3 * pixels_[k] + c];
-      for (int c = 0; c < 3; ++c) means_[3 * f + c] = weight_[f] * sum[c];
-    }
-  };
   constexpr std::int64_t kParallelFootprints = 4096;
-  if (count >= kParallelFootprints) parallel_for(count, means, 1024);
-  else means(0, count);
-  std::fill(gradients_.begin(), gradients_.end(), 0.0);
-  for (const Pair& t : pairs_)
-    for (int c = 0; c < 3; ++c) {
-      const double residual = t.cq[c] * means_[3 * t.q + c] - t.cp[c] * means_[3 * t.p + c];
-      gradients_[3 * t.q + c] += t.cq[c] * residual;
-      gradients_[3 * t.p + c] -= t.cp[c] * residual;
-    }
-  if (with_coherence)
-    for (const auto& [f, weight] : coherence_)
-      for (int c = 0; c < 3; ++c) gradients_[3 * f + c] += weight[c] * means_[3 * f + c];
-  // Footprints overlap: spread one at a time.
-  for (std::int64_t f = 0; f < count; ++f) {
-    const double g[3] = {weight_[f] * gradients_[3 * f], weight_[f] * gradients_[3 * f + 1],
-                         weight_[f] * gradients_[3 * f + 2]};
-    for (int k = start_[f]; k < start_[f + 1]; ++k)
-      for (int c = 0; c < 3; ++c) y[3 * pixels_[k] + c] += g[c];
-  }
+  const auto run = [&](std::int64_t n, const std::function<void(std::int64_t, std::int64_t)>& body, std::int64_t grain) {
+    if (count >= kParallelFootprints) parallel_for(n, body, grain);
+    else body(0, n);
+  };
+  run(
+      count,
+      [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t f = first; f < last; ++f) {
+          double sum[3] = {0.0, 0.0, 0.0};
+          for (int k = start_[f]; k < start_[f + 1]; ++k)
+            for (int c = 0; c < 3; ++c) sum[c] += x[3 * pixels_[k] + c];
+          for (int c = 0; c < 3; ++c) means_[3 * f + c] = weight_[f] * sum[c];
+        }
+      },
+      1024);
+  run(
+      count,
+      [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t f = first; f < last; ++f)
+          for (int c = 0; c < 3; ++c) {
+            double g = (pair_diagonal_[3 * f + c] + (with_coherence ? coherence_diagonal_[3 * f + c] : 0.0)) *
+                       means_[3 * f + c];
+            for (int k = coupling_start_[f]; k < coupling_start_[f + 1]; ++k)
+              g += coupling_[3 * k + c] * means_[3 * coupled_[k] + c];
+            gradients_[3 * f + c] = weight_[f] * g;
+          }
+      },
+      1024);
+  // Footprints overlap: bands of even index first, then odd, each band's footprints in order.
+  const std::int64_t bands = static_cast<std::int64_t>(band_start_.size()) - 1;
+  for (int parity = 0; parity < 2; ++parity)
+    run(
+        (bands - parity + 1) / 2,
+        [&](std::int64_t first, std::int64_t last) {
+          for (std::int64_t b = 2 * first + parity; b < 2 * last + parity; b += 2)
+            for (int f = band_start_[b]; f < band_start_[b + 1]; ++f)
+              for (int k = start_[f]; k < start_[f + 1]; ++k)
+                for (int c = 0; c < 3; ++c) y[3 * pixels_[k] + c] += gradients_[3 * f + c];
+        },
+        1);
 }
 
 void PointTerms::add_footprint_blocks(GridStencil<double>& stencil) const {
-  // Per footprint, the channel mean of Σ over its terms of the coefficient².
-  std::vector<double> scale(weight_.size(), 0.0);
-  for (const Pair& t : pairs_)
-    for (int c = 0; c < 3; ++c) {
-      scale[t.q] += t.cq[c] * t.cq[c] / 3.0;
-      scale[t.p] += t.cp[c] * t.cp[c] / 3.0;
-    }
-  for (const auto& [f, weight] : coherence_) scale[f] += weight.mean();
-  for (std::size_t f = 0; f < weight_.size(); ++f)
-    add_footprint_block(stencil, std::span(pixels_).subspan(start_[f], start_[f + 1] - start_[f]), weight_[f], scale[f]);
+  // Per footprint, the channel mean of its diagonal: of Σ over its terms of the coefficient².
+  for (std::size_t f = 0; f < weight_.size(); ++f) {
+    double scale = 0.0;
+    for (int c = 0; c < 3; ++c) scale += (pair_diagonal_[3 * f + c] + coherence_diagonal_[3 * f + c]) / 3.0;
+    add_footprint_block(stencil, std::span(pixels_).subspan(start_[f], start_[f + 1] - start_[f]), weight_[f], scale);
+  }
 }
 
 void add_footprint_block(GridStencil<double>& stencil, std::span<const int> pixels, double weight, double scale) {

@@ -94,16 +94,18 @@ class PointTerms {
   void add_footprint_blocks(GridStencil<double>& stencil) const;
 
  private:
-  struct Pair {
-    int p = 0, q = 0;  // footprint indices
-    // The residual of channel c is cq[c]·S̄(q) − cp[c]·S̄(p): √(w_pair w) times Q^½ and Q^-½.
-    std::array<double, 3> cp{}, cq{};
-  };
   // The footprints the terms read, each once, ordered by first pixel; flattened.
   std::vector<int> start_, pixels_;
   std::vector<double> weight_;
-  std::vector<Pair> pairs_;
-  std::vector<std::pair<int, Eigen::Vector3d>> coherence_;  // footprint index, weight
+  // The terms on the footprint means S̄, 3 channels interleaved: the gradient of footprint f is
+  // diagonal_f S̄_f + Σ coupling_fg S̄_g (the pair terms; the coherence terms' own diagonal
+  // with_coherence), by rows, so that footprints are processed in parallel without scattering.
+  std::vector<double> pair_diagonal_, coherence_diagonal_;
+  std::vector<int> coupling_start_, coupled_;
+  std::vector<double> coupling_;
+  // Bands of footprints by first pixel, each band longer than any footprint: bands of one
+  // parity never write the same pixel, so each parity spreads its bands in parallel.
+  std::vector<int> band_start_;
   mutable std::vector<double> means_, gradients_;  // 3 per footprint: work buffers
 };
 

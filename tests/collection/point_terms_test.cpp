@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 
 #include "image_system.hpp"
+#include "intrinsic/core/parallel.hpp"
 
 namespace intrinsic::collection::detail {
 namespace {
@@ -16,10 +17,10 @@ namespace {
 constexpr int kWidth = 9, kHeight = 7;
 
 // The pixels within `radius` of (x, y), clipped at the border, as the solver lists them.
-Footprint rectangle(int x0, int y0, int radius) {
+Footprint rectangle(int x0, int y0, int radius, int width = kWidth, int height = kHeight) {
   Footprint f;
-  for (int y = std::max(0, y0 - radius); y <= std::min(kHeight - 1, y0 + radius); ++y)
-    for (int x = std::max(0, x0 - radius); x <= std::min(kWidth - 1, x0 + radius); ++x) f.pixels.push_back(x + y * kWidth);
+  for (int y = std::max(0, y0 - radius); y <= std::min(height - 1, y0 + radius); ++y)
+    for (int x = std::max(0, x0 - radius); x <= std::min(width - 1, x0 + radius); ++x) f.pixels.push_back(x + y * width);
   f.weight = 1.0 / static_cast<double>(f.pixels.size());
   return f;
 }
@@ -91,6 +92,66 @@ TEST(PointTerms, AddTheTermsMatrixTimesEachChannel) {
         EXPECT_NEAR(y[3 * i + c] - before[3 * i + c], expected[i], 1e-12)
             << "pixel " << i << " channel " << c << (with_coherence ? " with coherence" : "");
     }
+  }
+}
+
+// Enough footprints for the parallel passes (bands of footprints spread by parity): against
+// the terms summed one by one from their definitions, and the same bits on 1 and 2 threads.
+TEST(PointTerms, AddTheTermsMatrixTimesEachChannelInParallel) {
+  constexpr int kBigWidth = 160, kBigHeight = 120, kFootprints = 6000;
+  std::mt19937 random(13);
+  std::uniform_int_distribution<int> x_of(0, kBigWidth - 1), y_of(0, kBigHeight - 1), point(0, kFootprints - 1);
+  std::uniform_real_distribution<double> ratio(0.3, 3.0), weight(0.2, 1.0), value(-1.0, 1.0);
+  Terms t;
+  for (int k = 0; k < kFootprints; ++k)
+    t.footprints.push_back(rectangle(x_of(random), y_of(random), k % 7 == 0 ? 2 : 1, kBigWidth, kBigHeight));
+  for (int k = 0; k < 2 * kFootprints; ++k)
+    t.pairs.push_back({point(random), point(random), {ratio(random), ratio(random), ratio(random)}, weight(random)});
+  for (int k = 0; k < kFootprints / 3; ++k)
+    t.coherence.push_back({point(random), Eigen::Vector3d(weight(random), weight(random), weight(random))});
+  constexpr double kPairWeight = 0.8;
+  const PointTerms op(t.pairs, t.coherence, t.footprints, kPairWeight);
+  const int n = kBigWidth * kBigHeight;
+  std::vector<double> x(3 * n);
+  for (double& v : x) v = value(random);
+  const auto mean = [&](const Footprint& f, int c) {
+    double sum = 0.0;
+    for (const int pixel : f.pixels) sum += x[3 * pixel + c];
+    return f.weight * sum;
+  };
+  const auto spread = [&](const Footprint& f, int c, double g, std::vector<double>& y) {
+    for (const int pixel : f.pixels) y[3 * pixel + c] += f.weight * g;
+  };
+  for (const bool with_coherence : {false, true}) {
+    std::vector<double> expected(3 * n, 0.0);
+    for (int c = 0; c < 3; ++c) {
+      for (const PairTerm& pair : t.pairs) {
+        const double root_q = std::sqrt(pair.ratio[c]);
+        const double residual = root_q * mean(t.footprints[pair.q], c) - mean(t.footprints[pair.p], c) / root_q;
+        const double g = kPairWeight * pair.weight * residual;
+        spread(t.footprints[pair.q], c, root_q * g, expected);
+        spread(t.footprints[pair.p], c, -g / root_q, expected);
+      }
+      if (with_coherence)
+        for (const PointTerms::Coherence& term : t.coherence)
+          spread(t.footprints[term.point], c, term.weight[c] * mean(t.footprints[term.point], c), expected);
+    }
+    std::vector<double> one(3 * n, 0.0), two(3 * n, 0.0);
+    {
+      const ScopedThreadCount threads(1);
+      op.multiply_add(with_coherence, x.data(), one.data());
+    }
+    {
+      const ScopedThreadCount threads(2);
+      op.multiply_add(with_coherence, x.data(), two.data());
+    }
+    double largest = 0.0, error = 0.0;
+    for (int i = 0; i < 3 * n; ++i) {
+      largest = std::max(largest, std::abs(expected[i]));
+      error = std::max(error, std::abs(one[i] - expected[i]));
+    }
+    EXPECT_LT(error, 1e-12 * largest) << (with_coherence ? "with coherence" : "");
+    EXPECT_EQ(one, two) << (with_coherence ? "with coherence" : "");
   }
 }
 
