@@ -263,7 +263,7 @@ int main(int argc, char** argv) {
                                              {"--solver", "auto"}, {"--compare-solvers", "0"},
                                              {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-3"},
                                              {"--init-cg-tolerance", "1e-2"},
-                                             {"--coarse-spacing", "12"}, {"--baselines", "1"}, {"--dense-truth", "0"},
+                                             {"--coarse-spacing", "12"}, {"--cell-spacing", "48"}, {"--cell-min-pairs-per-pixel", "0.1"}, {"--baselines", "1"}, {"--dense-truth", "0"},
                                              {"--reference-rows", "0"},
                                              {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"},
                                              {"--pair-inlier-exponent", "4"}, {"--pair-weight", "1"},
@@ -335,6 +335,8 @@ int main(int argc, char** argv) {
   options.illumination.linear_solver.sweep_cg_tolerance = std::stod(args["--sweep-cg-tolerance"]);
   options.illumination.linear_solver.init_cg_tolerance = std::stod(args["--init-cg-tolerance"]);
   options.illumination.linear_solver.coarse_spacing = std::stoi(args["--coarse-spacing"]);
+  options.illumination.linear_solver.cell_spacing = std::stoi(args["--cell-spacing"]);
+  options.illumination.linear_solver.cell_min_pairs_per_pixel = std::stod(args["--cell-min-pairs-per-pixel"]);
 
   std::printf("load average before: %s\n", load_average().c_str());
   const Clock::time_point begin = Clock::now();

@@ -308,6 +308,33 @@ void PointTerms::add_footprint_blocks(GridStencil<double>& stencil) const {
   }
 }
 
+void PointTerms::add_cell_galerkin(const CellCorrection& cells, std::array<Eigen::MatrixXd, 3>& galerkin) const {
+  // Πᵀ of each footprint's averaging row: its weight times the model summed per cell.
+  struct Entry {
+    int unknown = 0;  // of the cell's first model term
+    Eigen::Vector4d value;
+  };
+  std::vector<std::vector<Entry>> rows(weight_.size());
+  for (std::size_t f = 0; f < weight_.size(); ++f)
+    for (int k = start_[f]; k < start_[f + 1]; ++k) {
+      const int unknown = 4 * cells.cell(pixels_[k]);
+      const Eigen::Vector4d value = weight_[f] * cells.model(pixels_[k]);
+      auto it = std::find_if(rows[f].begin(), rows[f].end(), [&](const Entry& e) { return e.unknown == unknown; });
+      if (it == rows[f].end()) rows[f].push_back({unknown, value});
+      else it->value += value;
+    }
+  const auto add = [&](std::size_t f, std::size_t g, int c, double scale) {
+    for (const Entry& a : rows[f])
+      for (const Entry& b : rows[g]) galerkin[c].block<4, 4>(a.unknown, b.unknown) += scale * a.value * b.value.transpose();
+  };
+  for (std::size_t f = 0; f < weight_.size(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      add(f, f, c, pair_diagonal_[3 * f + c]);
+      for (int k = coupling_start_[f]; k < coupling_start_[f + 1]; ++k)
+        add(f, static_cast<std::size_t>(coupled_[k]), c, coupling_[3 * k + c]);
+    }
+}
+
 void add_footprint_block(GridStencil<double>& stencil, std::span<const int> pixels, double weight, double scale) {
   const int width = stencil.width();
   const double value = scale * weight * weight;
@@ -430,6 +457,16 @@ ImageSystem::ImageSystem(const CollectionPhoto& photo, int slot, const Collectio
     preconditioner_ = std::make_unique<TwoLevelPreconditioner>(
         local, photo.radiance, options.linear_solver.coarse_spacing,
         [this](const double* in, double* out) { multiply(true, in, out); });
+    // The cells serve the initialisation only: with them in the sweeps too, at 200 k dense
+    // points, the sweeps took 20% longer for no fewer CG iterations in all (1715 against 1674).
+    const double pairs_per_pixel = static_cast<double>(terms.pairs[slot].size()) / static_cast<double>(photo.radiance.pixel_count());
+    if (options.linear_solver.cell_spacing > 0 && pairs_per_pixel >= options.linear_solver.cell_min_pairs_per_pixel) {
+      cells_ = std::make_unique<CellCorrection>(photo.radiance, options.linear_solver.cell_spacing);
+      const Eigen::MatrixXd base = cell_galerkin_matrix(base_, *cells_);
+      std::array<Eigen::MatrixXd, 3> galerkin{base, base, base};
+      point_terms_.add_cell_galerkin(*cells_, galerkin);
+      cells_->factorize(galerkin);
+    }
   }
 }
 
@@ -483,7 +520,8 @@ Eigen::VectorXd ImageSystem::solve(bool with_coherence, const Eigen::VectorXd& r
   Eigen::VectorXd x = guess;
   const BlockOperator system = [&](const double* in, double* out) { multiply(with_coherence, in, out); };
   cg_iterations_ += conjugate_gradient<3>(
-      system, [&](const double* r, double* z) { preconditioner_->apply(system, r, z); }, rhs, x,
+      system, [&](const double* r, double* z) { preconditioner_->apply(system, r, z, with_coherence ? nullptr : cells_.get()); },
+      rhs, x,
       with_coherence           ? options_.linear_solver.sweep_cg_tolerance
       : options_.sweeps > 0    ? options_.linear_solver.init_cg_tolerance
                                : options_.linear_solver.cg_tolerance,

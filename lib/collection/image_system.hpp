@@ -92,6 +92,8 @@ class PointTerms {
   // coherence terms, and the pair terms without the couplings between a pair's two footprints
   // (add_footprint_block). For a preconditioner.
   void add_footprint_blocks(GridStencil<double>& stencil) const;
+  // Adds ΠᵀPΠ per channel to `galerkin`, P the pair terms, Π that of `cells`.
+  void add_cell_galerkin(const CellCorrection& cells, std::array<Eigen::MatrixXd, 3>& galerkin) const;
 
  private:
   // The footprints the terms read, each once, ordered by first pixel; flattened.
@@ -185,6 +187,7 @@ class ImageSystem {
   std::array<std::unique_ptr<CholeskyFactor>, 3> factors_;  // direct: the sweep matrices
   std::array<bool, 3> factor_has_coherence_{};
   std::unique_ptr<TwoLevelPreconditioner> preconditioner_;  // iterative
+  std::unique_ptr<CellCorrection> cells_;  // iterative, with cells: for the initialisation
   long cg_iterations_ = 0;
 };
 

@@ -24,6 +24,9 @@ void LinearSolverOptions::validate() const {
   require(init_cg_tolerance > 0.0 && init_cg_tolerance < 1.0, "LinearSolverOptions.init_cg_tolerance must be in (0, 1)");
   require(cg_max_iterations >= 1, "LinearSolverOptions.cg_max_iterations must be >= 1");
   require(coarse_spacing >= 2, "LinearSolverOptions.coarse_spacing must be >= 2");
+  require(cell_spacing == 0 || cell_spacing >= 2, "LinearSolverOptions.cell_spacing must be 0 or >= 2");
+  require(std::isfinite(cell_min_pairs_per_pixel) && cell_min_pairs_per_pixel >= 0.0,
+          "LinearSolverOptions.cell_min_pairs_per_pixel must be >= 0");
 }
 
 namespace detail {
@@ -340,6 +343,99 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Ima
   return coarse;
 }
 
+CellCorrection::CellCorrection(const ImageF& guide, int spacing)
+    : width_(guide.width()),
+      height_(guide.height()),
+      spacing_(spacing),
+      cells_x_((guide.width() + spacing - 1) / spacing),
+      cells_y_((guide.height() + spacing - 1) / spacing),
+      guide_(guide.values().begin(), guide.values().end()) {}
+
+int CellCorrection::cell(std::int64_t pixel) const {
+  const int x = static_cast<int>(pixel % width_), y = static_cast<int>(pixel / width_);
+  return x / spacing_ + (y / spacing_) * cells_x_;
+}
+
+Eigen::Vector4d CellCorrection::model(std::int64_t pixel) const {
+  const float* c = guide_.data() + pixel * 3;
+  return Eigen::Vector4d(1.0, c[0], c[1], c[2]);
+}
+
+void CellCorrection::factorize(const std::array<Eigen::MatrixXd, 3>& galerkin) {
+  for (int c = 0; c < 3; ++c) {
+    // A cell of one colour has dependent columns; a tiny ridge keeps the matrix definite (as
+    // for the coarse grid's).
+    Eigen::MatrixXd a = galerkin[c];
+    a.diagonal().array() += 1e-9 * a.diagonal().cwiseAbs().maxCoeff();
+    factors_[c].compute(a);
+    require(factors_[c].info() == Eigen::Success, "CellCorrection: the cells' Galerkin matrix is not positive definite");
+  }
+}
+
+void CellCorrection::add(const double* residual, double* z) const {
+  work_.resize(unknowns(), 3);
+  // Πᵀr by rows of cells, each into its own cells; then each pixel from its cell, by rows.
+  parallel_for(
+      cells_y_,
+      [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t cy = first; cy < last; ++cy) {
+          std::vector<Eigen::Matrix<double, 4, 3>> sums(static_cast<std::size_t>(cells_x_), Eigen::Matrix<double, 4, 3>::Zero());
+          for (int y = static_cast<int>(cy) * spacing_; y < std::min(height_, static_cast<int>(cy + 1) * spacing_); ++y)
+            for (int cx = 0; cx < cells_x_; ++cx) {
+              Eigen::Matrix<double, 4, 3>& sum = sums[static_cast<std::size_t>(cx)];
+              for (int x = cx * spacing_; x < std::min(width_, (cx + 1) * spacing_); ++x) {
+                const std::int64_t pixel = x + static_cast<std::int64_t>(y) * width_;
+                const Eigen::Vector4d g = model(pixel);
+                sum += g * Eigen::Map<const Eigen::RowVector3d>(residual + 3 * pixel);
+              }
+            }
+          for (int cx = 0; cx < cells_x_; ++cx)
+            for (int c = 0; c < 3; ++c)
+              work_.col(c).segment<4>(4 * (cx + static_cast<int>(cy) * cells_x_)) = sums[static_cast<std::size_t>(cx)].col(c);
+        }
+      },
+      1);
+  for (int c = 0; c < 3; ++c) work_.col(c) = factors_[c].solve(work_.col(c));
+  parallel_for(
+      height_,
+      [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t y = first; y < last; ++y) {
+          const int cy = static_cast<int>(y) / spacing_;
+          for (int cx = 0; cx < cells_x_; ++cx) {
+            Eigen::Matrix<double, 4, 3> e;
+            for (int c = 0; c < 3; ++c) e.col(c) = work_.col(c).segment<4>(4 * (cx + cy * cells_x_));
+            for (int x = cx * spacing_; x < std::min(width_, (cx + 1) * spacing_); ++x) {
+              const std::int64_t pixel = x + y * width_;
+              Eigen::Map<Eigen::RowVector3d>(z + 3 * pixel) += model(pixel).transpose() * e;
+            }
+          }
+        }
+      },
+      16);
+}
+
+Eigen::MatrixXd cell_galerkin_matrix(const GridStencil<double>& stencil, const CellCorrection& cells) {
+  const int width = stencil.width(), height = stencil.height();
+  Eigen::MatrixXd galerkin = Eigen::MatrixXd::Zero(cells.unknowns(), cells.unknowns());
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const std::int64_t i = x + static_cast<std::int64_t>(y) * width;
+      const Eigen::Vector4d gi = cells.model(i);
+      const int ui = 4 * cells.cell(i);
+      for (int slot = 0; slot < GridStencil<double>::kSlots; ++slot) {
+        const double v = stencil.coefficient(slot, i);
+        const int qx = x + GridStencil<double>::dx_of(slot), qy = y + GridStencil<double>::dy_of(slot);
+        if (v == 0.0 || qx < 0 || qx >= width || qy >= height) continue;
+        const std::int64_t j = qx + static_cast<std::int64_t>(qy) * width;
+        const Eigen::Matrix4d block = v * gi * cells.model(j).transpose();
+        const int uj = 4 * cells.cell(j);
+        galerkin.block<4, 4>(ui, uj) += block;
+        if (slot != 0) galerkin.block<4, 4>(uj, ui) += block.transpose();
+      }
+    }
+  return galerkin;
+}
+
 TwoLevelPreconditioner::TwoLevelPreconditioner(const GridStencil<double>& stencil, const ImageF& guide,
                                                int spacing, const BlockOperator& system)
     : width_(guide.width()),
@@ -494,7 +590,8 @@ void TwoLevelPreconditioner::coarse_correct(const double* residual, double* z) c
       16);
 }
 
-void TwoLevelPreconditioner::apply(const BlockOperator& system, const double* r, double* z) const {
+void TwoLevelPreconditioner::apply(const BlockOperator& system, const double* r, double* z,
+                                   const CellCorrection* cells) const {
   // Smooth, correct the remaining residual on the coarse grid, smooth again: each stage acts on
   // what the previous one left, where the additive form sums independent corrections (on the
   // facade photos at 320 px this cuts CG iterations ~5x for ~2x the cost of one application).
@@ -509,6 +606,7 @@ void TwoLevelPreconditioner::apply(const BlockOperator& system, const double* r,
     for (std::int64_t i = 0; i < size; ++i) z[i] *= smoother_weight_;
   residual();
   coarse_correct<kChannels>(work_.data(), z);
+  if (cells) cells->add(work_.data(), z);
   residual();
   smoother_.solve<kChannels>(work_.data(), work_.data());
   for (std::int64_t i = 0; i < size; ++i) z[i] += smoother_weight_ * work_[static_cast<std::size_t>(i)];

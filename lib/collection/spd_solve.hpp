@@ -5,6 +5,7 @@
 #include <memory>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
@@ -107,6 +108,33 @@ SparseLower galerkin_coarse_matrix(const GridStencil<double>& stencil, const Ima
 // Applies a linear operator to n·K interleaved values: out = Op(in).
 using BlockOperator = std::function<void(const double* in, double* out)>;
 
+// A coarse correction on square cells of `spacing` pixels, z += Π (ΠᵀAΠ)⁻¹ Πᵀ r per channel,
+// Π per cell the matting prior's local model (1, guide) with no interpolation between cells.
+// Its Galerkin matrices are dense and small (4 unknowns a cell: 560 for 640x480 at spacing
+// 48), so they can hold what the two-level preconditioner's grid cannot: the pair terms'
+// couplings between their two footprints, across the photo.
+class CellCorrection {
+ public:
+  CellCorrection(const ImageF& guide, int spacing);
+  int unknowns() const { return 4 * cells_x_ * cells_y_; }
+  // Unknown 4·cell(pixel) + m is model term m: 1, guide_r, guide_g, guide_b.
+  int cell(std::int64_t pixel) const;
+  Eigen::Vector4d model(std::int64_t pixel) const;
+  // Factorises ΠᵀA_cΠ, one full symmetric matrix per channel.
+  void factorize(const std::array<Eigen::MatrixXd, 3>& galerkin);
+  // z += Π A_c⁻¹ Πᵀ r per channel, the three interleaved.
+  void add(const double* residual, double* z) const;
+
+ private:
+  int width_, height_, spacing_, cells_x_, cells_y_;
+  std::vector<float> guide_;  // 3 per pixel
+  std::array<Eigen::LLT<Eigen::MatrixXd>, 3> factors_;
+  mutable Eigen::MatrixXd work_;  // Πᵀr, a column per channel
+};
+
+// ΠᵀSΠ of a stencil for the cells, full.
+Eigen::MatrixXd cell_galerkin_matrix(const GridStencil<double>& stencil, const CellCorrection& cells);
+
 // The preconditioner of the iterative solver for an image's system A, on its three interleaved
 // channels. It is built from a stencil Ã that approximates A: the matting Laplacian and grey
 // term, and the coherence terms' and pair terms' blocks within each footprint
@@ -125,7 +153,7 @@ using BlockOperator = std::function<void(const double* in, double* out)>;
 // the matting Laplacian, anchored only by the small grey term). In the coarse factor the pair
 // couplings would fill in (with them: 2.4x fewer CG iterations on 3 facade photos at 640 px,
 // but a 2.5x slower setup and no faster in all), and with dense points their blocks take
-// gigabytes (see PointTerms). The matrices and factors are kept in single precision, the
+// gigabytes (see PointTerms); a CellCorrection can hold them on a coarser level instead. The matrices and factors are kept in single precision, the
 // vectors and sums in double (for the coarse factor this costs 3% more CG iterations, 2 photos
 // at 640 px). One application at a time (work buffers are shared). (Factorising S separately
 // on the two image halves, so that its triangular solves run on two threads, was measured and
@@ -138,8 +166,9 @@ class TwoLevelPreconditioner {
   // (for the estimate of S⁻¹A's largest eigenvalue); used during construction only.
   TwoLevelPreconditioner(const GridStencil<double>& stencil, const ImageF& guide, int spacing,
                          const BlockOperator& system);
-  // z = M⁻¹ r for the three interleaved channels; `system`: the A that CG solves.
-  void apply(const BlockOperator& system, const double* r, double* z) const;
+  // z = M⁻¹ r for the three interleaved channels; `system`: the A that CG solves; `cells`, when
+  // given, its correction on cells, added to the coarse-grid one from the same residual.
+  void apply(const BlockOperator& system, const double* r, double* z, const CellCorrection* cells = nullptr) const;
 
  private:
   template <int K>

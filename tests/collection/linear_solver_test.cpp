@@ -1,5 +1,5 @@
-// The CG preconditioner's parts (lib/collection internals): the coarse Galerkin matrix against
-// its definition, Πᵀ A Π with Π built explicitly; the stencil product against the dense matrix
+// The CG preconditioner's parts (lib/collection internals): the coarse Galerkin matrix and the
+// cells' correction against their definitions, Πᵀ A Π with Π built explicitly; the stencil product against the dense matrix
 // (and its AVX2 path against the baseline's);
 // the incomplete Cholesky factor against hand elimination; CHOLMOD's factor on two threads at once
 // against the same factor on one.
@@ -67,6 +67,66 @@ TEST(GalerkinCoarseMatrix, MatchesTheExplicitProduct) {
   expect_galerkin_matches_definition(19, 14, 3);
   expect_galerkin_matches_definition(9, 7, 2);
   expect_galerkin_matches_definition(7, 6, 1);  // every pixel a node
+}
+
+// Π of the cells: per pixel, (1, guide) in the four unknowns of its cell, written out.
+Eigen::MatrixXd cell_interpolation(const ImageF& guide, int spacing) {
+  const int cells_x = (guide.width() + spacing - 1) / spacing, cells_y = (guide.height() + spacing - 1) / spacing;
+  Eigen::MatrixXd p = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(guide.pixel_count()), 4 * cells_x * cells_y);
+  for (int y = 0; y < guide.height(); ++y)
+    for (int x = 0; x < guide.width(); ++x) {
+      const int column = 4 * (x / spacing + (y / spacing) * cells_x), row = x + y * guide.width();
+      p(row, column) = 1.0;
+      for (int c = 0; c < 3; ++c) p(row, column + 1 + c) = guide(x, y, c);
+    }
+  return p;
+}
+
+// The cells' Galerkin matrix against Πᵀ A Π, and the correction against Π (ΠᵀAΠ)⁻¹ Πᵀ r per
+// channel, A a different definite matrix per channel; cells cut at the right and bottom edges.
+TEST(CellCorrection, MatchesTheExplicitProducts) {
+  std::mt19937 random(19);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  for (const auto& [width, height, spacing] : {std::array{23, 17, 5}, std::array{12, 8, 4}}) {
+    ImageF guide(width, height, 3);
+    for (float& v : guide.values()) v = static_cast<float>(0.5 + 0.5 * uniform(random));
+    GridStencil<double> stencil(width, height);
+    for (int s = 0; s < GridStencil<double>::kSlots; ++s)
+      for (std::int64_t i = 0; i < stencil.pixels(); ++i) stencil.coefficient(s, i) = uniform(random);
+    const Eigen::MatrixXd lower = Eigen::MatrixXd(stencil.to_sparse_lower());
+    const Eigen::MatrixXd a = lower + lower.transpose() - Eigen::MatrixXd(lower.diagonal().asDiagonal());
+    const Eigen::MatrixXd p = cell_interpolation(guide, spacing);
+    CellCorrection cells(guide, spacing);
+    ASSERT_EQ(cells.unknowns(), p.cols());
+    const Eigen::MatrixXd galerkin = cell_galerkin_matrix(stencil, cells);
+    const Eigen::MatrixXd expected = p.transpose() * a * p;
+    EXPECT_LT((galerkin - expected).cwiseAbs().maxCoeff(), 1e-12 * expected.cwiseAbs().maxCoeff())
+        << width << "x" << height << ", spacing " << spacing;
+
+    const Eigen::Index n = static_cast<Eigen::Index>(guide.pixel_count());
+    std::array<Eigen::MatrixXd, 3> definite;
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::MatrixXd b = Eigen::MatrixXd::Random(n, n);
+      definite[c] = p.transpose() * (b * b.transpose() + (c + 1.0) * Eigen::MatrixXd::Identity(n, n)) * p;
+    }
+    cells.factorize(definite);
+    std::vector<double> r(3 * n), z(3 * n);
+    for (double& v : r) v = uniform(random);
+    for (double& v : z) v = uniform(random);
+    const std::vector<double> before = z;
+    cells.add(r.data(), z.data());
+    for (int c = 0; c < 3; ++c) {
+      Eigen::VectorXd rc(n);
+      for (Eigen::Index i = 0; i < n; ++i) rc[i] = r[3 * i + c];
+      // With the ridge the factorisation adds (1e-9 of the largest diagonal entry).
+      Eigen::MatrixXd ridged = definite[c];
+      ridged.diagonal().array() += 1e-9 * definite[c].diagonal().cwiseAbs().maxCoeff();
+      const Eigen::VectorXd correction = p * ridged.ldlt().solve(p.transpose() * rc);
+      for (Eigen::Index i = 0; i < n; ++i)
+        EXPECT_NEAR(z[3 * i + c] - before[3 * i + c], correction[i], 1e-8 * correction.cwiseAbs().maxCoeff())
+            << "pixel " << i << " channel " << c;
+    }
+  }
 }
 
 // M = L Lᵀ of a factor, read back through its solve: M⁻¹ column by column.

@@ -155,6 +155,35 @@ TEST(PointTerms, AddTheTermsMatrixTimesEachChannelInParallel) {
   }
 }
 
+// The pair terms' Galerkin matrix on cells against Πᵀ P_c Π with Π written out (cells of 4
+// pixels: footprints across two and four cells).
+TEST(PointTerms, AddThePairTermsOnCells) {
+  const Terms t = make_terms();
+  constexpr double kPairWeight = 1.3;
+  constexpr int kSpacing = 4;
+  const PointTerms op(t.pairs, t.coherence, t.footprints, kPairWeight);
+  ImageF guide(kWidth, kHeight, 3);
+  std::mt19937 random(5);
+  std::uniform_real_distribution<float> colour(0.1f, 0.9f);
+  for (float& v : guide.values()) v = colour(random);
+  const CellCorrection cells(guide, kSpacing);
+  Eigen::MatrixXd p = Eigen::MatrixXd::Zero(kWidth * kHeight, cells.unknowns());
+  for (int y = 0; y < kHeight; ++y)
+    for (int x = 0; x < kWidth; ++x) {
+      const int column = 4 * (x / kSpacing + (y / kSpacing) * ((kWidth + kSpacing - 1) / kSpacing));
+      p(x + y * kWidth, column) = 1.0;
+      for (int c = 0; c < 3; ++c) p(x + y * kWidth, column + 1 + c) = guide(x, y, c);
+    }
+  std::array<Eigen::MatrixXd, 3> galerkin;
+  for (auto& g : galerkin) g = Eigen::MatrixXd::Identity(cells.unknowns(), cells.unknowns());
+  op.add_cell_galerkin(cells, galerkin);
+  for (int c = 0; c < 3; ++c) {
+    const Eigen::MatrixXd expected =
+        Eigen::MatrixXd::Identity(cells.unknowns(), cells.unknowns()) + p.transpose() * dense_matrix(t, c, kPairWeight, false) * p;
+    EXPECT_LT((galerkin[c] - expected).cwiseAbs().maxCoeff(), 1e-12 * expected.cwiseAbs().maxCoeff()) << "channel " << c;
+  }
+}
+
 TEST(PointTerms, GiveThePreconditionerTheBlocksWithinEachFootprint) {
   const Terms t = make_terms();
   constexpr double kPairWeight = 0.6;

@@ -47,6 +47,15 @@ struct LinearSolverOptions {
   // change (the pair couplings, which no grid holds, set them). (Earlier, one channel per CG as
   // of commit 8cf2078, 2 photos: 16 → 2113 iterations, 8 → 1533, 6 → 1350 for the same time.)
   int coarse_spacing = 12;
+  // The initialisation's preconditioner adds a correction on cells of cell_spacing pixels that
+  // holds the pair terms' couplings between their two footprints, which its grid leaves out, in
+  // photos with at least cell_min_pairs_per_pixel pair terms per pixel (0 spacing: never). It
+  // costs its setup and a few percent of each CG iteration. Facade, 10 photos at 640 px: 200 k
+  // dense points (0.38 pair terms a pixel) 2346 -> 1674 CG iterations, end to end 52.5 -> 48.2 s;
+  // 161 k (0.36 a pixel) 42.6 -> 39.6 s; 70 k (0.44) 30.2 -> 28.7 s; 0.26 a pixel 23.3 -> 23.2 s;
+  // the COLMAP model (0.012 a pixel) no fewer iterations, 16.9 -> 19.1 s (bench/RESULTS.md).
+  int cell_spacing = 48;
+  double cell_min_pairs_per_pixel = 0.1;
 
   void validate() const;  // throws InvalidArgument naming the bad field
   bool direct(std::size_t pixels) const {
