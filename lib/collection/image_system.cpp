@@ -465,7 +465,7 @@ ImageSystem::ImageSystem(const CollectionPhoto& photo, int slot, const Collectio
       const Eigen::MatrixXd base = cell_galerkin_matrix(base_, *cells_);
       std::array<Eigen::MatrixXd, 3> galerkin{base, base, base};
       point_terms_.add_cell_galerkin(*cells_, galerkin);
-      cells_->factorize(galerkin);
+      if (!cells_->factorize(galerkin)) cells_.reset();  // the preconditioner works without them
     }
   }
 }

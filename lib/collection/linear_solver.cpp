@@ -361,15 +361,16 @@ Eigen::Vector4d CellCorrection::model(std::int64_t pixel) const {
   return Eigen::Vector4d(1.0, c[0], c[1], c[2]);
 }
 
-void CellCorrection::factorize(const std::array<Eigen::MatrixXd, 3>& galerkin) {
+bool CellCorrection::factorize(const std::array<Eigen::MatrixXd, 3>& galerkin) {
   for (int c = 0; c < 3; ++c) {
     // A cell of one colour has dependent columns; a tiny ridge keeps the matrix definite (as
     // for the coarse grid's).
     Eigen::MatrixXd a = galerkin[c];
     a.diagonal().array() += 1e-9 * a.diagonal().cwiseAbs().maxCoeff();
     factors_[c].compute(a);
-    require(factors_[c].info() == Eigen::Success, "CellCorrection: the cells' Galerkin matrix is not positive definite");
+    if (factors_[c].info() != Eigen::Success) return false;
   }
+  return true;
 }
 
 void CellCorrection::add(const double* residual, double* z) const {

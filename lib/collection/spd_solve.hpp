@@ -120,8 +120,8 @@ class CellCorrection {
   // Unknown 4·cell(pixel) + m is model term m: 1, guide_r, guide_g, guide_b.
   int cell(std::int64_t pixel) const;
   Eigen::Vector4d model(std::int64_t pixel) const;
-  // Factorises ΠᵀA_cΠ, one full symmetric matrix per channel.
-  void factorize(const std::array<Eigen::MatrixXd, 3>& galerkin);
+  // Factorises ΠᵀA_cΠ, one full symmetric matrix per channel; false if one is not definite.
+  bool factorize(const std::array<Eigen::MatrixXd, 3>& galerkin);
   // z += Π A_c⁻¹ Πᵀ r per channel, the three interleaved.
   void add(const double* residual, double* z) const;
 

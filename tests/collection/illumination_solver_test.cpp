@@ -103,24 +103,24 @@ TEST(IlluminationSolver, IterativeAndDirectSolversAgree) {
   // Without and with the initialisation's correction on cells (cells of 8 pixels here).
   for (const double grey : {1e-3, 0.1})
     for (const int cell_spacing : {0, 8}) {
-    IlluminationOptions direct, iterative;
-    direct.grayscale_weight = iterative.grayscale_weight = grey;
-    direct.linear_solver.kind = LinearSolverKind::kCholmod;
-    iterative.linear_solver.kind = LinearSolverKind::kConjugateGradient;
-    iterative.linear_solver.cg_tolerance = 1e-10;
-    iterative.linear_solver.sweep_cg_tolerance = 1e-10;
-    iterative.linear_solver.init_cg_tolerance = 1e-10;
-    iterative.linear_solver.cell_spacing = cell_spacing;
-    iterative.linear_solver.cell_min_pairs_per_pixel = 0.0;
-    const IlluminationResult a = solve_illumination(problem.collection, problem.points, problem.ratios, direct);
-    const IlluminationResult b = solve_illumination(problem.collection, problem.points, problem.ratios, iterative);
-    EXPECT_TRUE(a.summary.direct);
-    EXPECT_FALSE(b.summary.direct);
-    EXPECT_GT(b.summary.cg_iterations, 0);
-    for (std::size_t k = 0; k < a.illumination.size(); ++k)
-      EXPECT_LT(intrinsic::test::max_abs_difference(a.illumination[k], b.illumination[k]), 1e-5)
-          << "grey " << grey << ", cells of " << cell_spacing;
-  }
+      IlluminationOptions direct, iterative;
+      direct.grayscale_weight = iterative.grayscale_weight = grey;
+      direct.linear_solver.kind = LinearSolverKind::kCholmod;
+      iterative.linear_solver.kind = LinearSolverKind::kConjugateGradient;
+      iterative.linear_solver.cg_tolerance = 1e-10;
+      iterative.linear_solver.sweep_cg_tolerance = 1e-10;
+      iterative.linear_solver.init_cg_tolerance = 1e-10;
+      iterative.linear_solver.cell_spacing = cell_spacing;
+      iterative.linear_solver.cell_min_pairs_per_pixel = 0.0;
+      const IlluminationResult a = solve_illumination(problem.collection, problem.points, problem.ratios, direct);
+      const IlluminationResult b = solve_illumination(problem.collection, problem.points, problem.ratios, iterative);
+      EXPECT_TRUE(a.summary.direct);
+      EXPECT_FALSE(b.summary.direct);
+      EXPECT_GT(b.summary.cg_iterations, 0);
+      for (std::size_t k = 0; k < a.illumination.size(); ++k)
+        EXPECT_LT(intrinsic::test::max_abs_difference(a.illumination[k], b.illumination[k]), 1e-5)
+            << "grey " << grey << ", cells of " << cell_spacing;
+    }
 }
 
 // The photos of a sweep's initialisation are solved at once on the threads there are: the result

@@ -42,16 +42,27 @@ Eigen::MatrixXd interpolation(const ImageF& guide, int spacing) {
   return p;
 }
 
+// A random guide in [0.5, 1] and a random stencil on it, with the stencil's dense matrix.
+struct RandomGrid {
+  ImageF guide;
+  GridStencil<double> stencil;
+  Eigen::MatrixXd a;
+};
+
+RandomGrid random_grid(int width, int height, std::mt19937& random) {
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  RandomGrid grid{ImageF(width, height, 3), GridStencil<double>(width, height), {}};
+  for (float& v : grid.guide.values()) v = static_cast<float>(0.5 + 0.5 * uniform(random));
+  for (int s = 0; s < GridStencil<double>::kSlots; ++s)
+    for (std::int64_t i = 0; i < grid.stencil.pixels(); ++i) grid.stencil.coefficient(s, i) = uniform(random);
+  const Eigen::MatrixXd lower = Eigen::MatrixXd(grid.stencil.to_sparse_lower());
+  grid.a = lower + lower.transpose() - Eigen::MatrixXd(lower.diagonal().asDiagonal());
+  return grid;
+}
+
 void expect_galerkin_matches_definition(int width, int height, int spacing) {
   std::mt19937 random(17);
-  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
-  ImageF guide(width, height, 3);
-  for (float& v : guide.values()) v = static_cast<float>(0.5 + 0.5 * uniform(random));
-  GridStencil<double> stencil(width, height);
-  for (int s = 0; s < GridStencil<double>::kSlots; ++s)
-    for (std::int64_t i = 0; i < stencil.pixels(); ++i) stencil.coefficient(s, i) = uniform(random);
-  const Eigen::MatrixXd lower = Eigen::MatrixXd(stencil.to_sparse_lower());
-  const Eigen::MatrixXd a = lower + lower.transpose() - Eigen::MatrixXd(lower.diagonal().asDiagonal());
+  const auto [guide, stencil, a] = random_grid(width, height, random);
   const Eigen::MatrixXd p = interpolation(guide, spacing);
   const Eigen::MatrixXd expected = p.transpose() * a * p;
   const Eigen::MatrixXd computed = Eigen::MatrixXd(galerkin_coarse_matrix(stencil, guide, spacing));
@@ -88,13 +99,7 @@ TEST(CellCorrection, MatchesTheExplicitProducts) {
   std::mt19937 random(19);
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
   for (const auto& [width, height, spacing] : {std::array{23, 17, 5}, std::array{12, 8, 4}}) {
-    ImageF guide(width, height, 3);
-    for (float& v : guide.values()) v = static_cast<float>(0.5 + 0.5 * uniform(random));
-    GridStencil<double> stencil(width, height);
-    for (int s = 0; s < GridStencil<double>::kSlots; ++s)
-      for (std::int64_t i = 0; i < stencil.pixels(); ++i) stencil.coefficient(s, i) = uniform(random);
-    const Eigen::MatrixXd lower = Eigen::MatrixXd(stencil.to_sparse_lower());
-    const Eigen::MatrixXd a = lower + lower.transpose() - Eigen::MatrixXd(lower.diagonal().asDiagonal());
+    const auto [guide, stencil, a] = random_grid(width, height, random);
     const Eigen::MatrixXd p = cell_interpolation(guide, spacing);
     CellCorrection cells(guide, spacing);
     ASSERT_EQ(cells.unknowns(), p.cols());
@@ -109,7 +114,7 @@ TEST(CellCorrection, MatchesTheExplicitProducts) {
       const Eigen::MatrixXd b = Eigen::MatrixXd::Random(n, n);
       definite[c] = p.transpose() * (b * b.transpose() + (c + 1.0) * Eigen::MatrixXd::Identity(n, n)) * p;
     }
-    cells.factorize(definite);
+    ASSERT_TRUE(cells.factorize(definite));
     std::vector<double> r(3 * n), z(3 * n);
     for (double& v : r) v = uniform(random);
     for (double& v : z) v = uniform(random);
