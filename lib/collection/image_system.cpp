@@ -325,7 +325,8 @@ void PointTerms::add_cell_galerkin(const CellCorrection& cells, std::array<Eigen
     }
   const auto add = [&](std::size_t f, std::size_t g, int c, double scale) {
     for (const Entry& a : rows[f])
-      for (const Entry& b : rows[g]) galerkin[c].block<4, 4>(a.unknown, b.unknown) += scale * a.value * b.value.transpose();
+      for (const Entry& b : rows[g])
+        galerkin[c].block<4, 4>(a.unknown, b.unknown) += scale * a.value * b.value.transpose();
   };
   for (std::size_t f = 0; f < weight_.size(); ++f)
     for (int c = 0; c < 3; ++c) {
@@ -459,7 +460,8 @@ ImageSystem::ImageSystem(const CollectionPhoto& photo, int slot, const Collectio
         [this](const double* in, double* out) { multiply(true, in, out); });
     // The cells serve the initialisation only: with them in the sweeps too, at 200 k dense
     // points, the sweeps took 20% longer for no fewer CG iterations in all (1715 against 1674).
-    const double pairs_per_pixel = static_cast<double>(terms.pairs[slot].size()) / static_cast<double>(photo.radiance.pixel_count());
+    const double pairs_per_pixel =
+        static_cast<double>(terms.pairs[slot].size()) / static_cast<double>(photo.radiance.pixel_count());
     if (options.linear_solver.cell_spacing > 0 && pairs_per_pixel >= options.linear_solver.cell_min_pairs_per_pixel) {
       cells_ = std::make_unique<CellCorrection>(photo.radiance, options.linear_solver.cell_spacing);
       const Eigen::MatrixXd base = cell_galerkin_matrix(base_, *cells_);
@@ -520,7 +522,8 @@ Eigen::VectorXd ImageSystem::solve(bool with_coherence, const Eigen::VectorXd& r
   Eigen::VectorXd x = guess;
   const BlockOperator system = [&](const double* in, double* out) { multiply(with_coherence, in, out); };
   cg_iterations_ += conjugate_gradient<3>(
-      system, [&](const double* r, double* z) { preconditioner_->apply(system, r, z, with_coherence ? nullptr : cells_.get()); },
+      system,
+      [&](const double* r, double* z) { preconditioner_->apply(system, r, z, with_coherence ? nullptr : cells_.get()); },
       rhs, x,
       with_coherence           ? options_.linear_solver.sweep_cg_tolerance
       : options_.sweeps > 0    ? options_.linear_solver.init_cg_tolerance

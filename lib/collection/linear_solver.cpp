@@ -380,10 +380,11 @@ void CellCorrection::add(const double* residual, double* z) const {
       cells_y_,
       [&](std::int64_t first, std::int64_t last) {
         for (std::int64_t cy = first; cy < last; ++cy) {
-          std::vector<Eigen::Matrix<double, 4, 3>> sums(static_cast<std::size_t>(cells_x_), Eigen::Matrix<double, 4, 3>::Zero());
+          using Sums = Eigen::Matrix<double, 4, 3>;  // per model term and channel
+          std::vector<Sums> sums(static_cast<std::size_t>(cells_x_), Sums::Zero());
           for (int y = static_cast<int>(cy) * spacing_; y < std::min(height_, static_cast<int>(cy + 1) * spacing_); ++y)
             for (int cx = 0; cx < cells_x_; ++cx) {
-              Eigen::Matrix<double, 4, 3>& sum = sums[static_cast<std::size_t>(cx)];
+              Sums& sum = sums[static_cast<std::size_t>(cx)];
               for (int x = cx * spacing_; x < std::min(width_, (cx + 1) * spacing_); ++x) {
                 const std::int64_t pixel = x + static_cast<std::int64_t>(y) * width_;
                 const Eigen::Vector4d g = model(pixel);
@@ -392,7 +393,8 @@ void CellCorrection::add(const double* residual, double* z) const {
             }
           for (int cx = 0; cx < cells_x_; ++cx)
             for (int c = 0; c < 3; ++c)
-              work_.col(c).segment<4>(4 * (cx + static_cast<int>(cy) * cells_x_)) = sums[static_cast<std::size_t>(cx)].col(c);
+              work_.col(c).segment<4>(4 * (cx + static_cast<int>(cy) * cells_x_)) =
+                  sums[static_cast<std::size_t>(cx)].col(c);
         }
       },
       1);

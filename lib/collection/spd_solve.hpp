@@ -144,21 +144,21 @@ Eigen::MatrixXd cell_galerkin_matrix(const GridStencil<double>& stencil, const C
 //   z = ωS⁻¹r;  z += Π (ΠᵀÃΠ)⁻¹ Πᵀ(r − Az);  z += ωS⁻¹(r − Az),
 // so that the second smoothing step also corrects what the pair couplings left out of Ã do
 // (against residuals of Ã: 1.75x the CG iterations of the initialisation, 10 facade photos at
-// 640 px with 200 k dense points; 1.4x the iterations in all on the COLMAP model). ω = 1 unless the largest
-// eigenvalue of S⁻¹A is estimated above 4 even after S is refactorised with larger diagonal
-// shifts (see the constructor).
+// 640 px with 200 k dense points; 1.4x the iterations in all on the COLMAP model). ω = 1 unless
+// the largest eigenvalue of S⁻¹A is estimated above 4 even after S is refactorised with larger
+// diagonal shifts (see the constructor).
 // The coarse space is the matting prior's own local model: per node of a grid every `spacing`
 // pixels, its bilinear hat function times 1 and times each guide channel (S ≈ aᵀI + b
 // locally), which holds the error components incomplete Cholesky leaves (near-null-space of
 // the matting Laplacian, anchored only by the small grey term). In the coarse factor the pair
 // couplings would fill in (with them: 2.4x fewer CG iterations on 3 facade photos at 640 px,
 // but a 2.5x slower setup and no faster in all), and with dense points their blocks take
-// gigabytes (see PointTerms); a CellCorrection can hold them on a coarser level instead. The matrices and factors are kept in single precision, the
-// vectors and sums in double (for the coarse factor this costs 3% more CG iterations, 2 photos
-// at 640 px). One application at a time (work buffers are shared). (Factorising S separately
-// on the two image halves, so that its triangular solves run on two threads, was measured and
-// dropped: on the facade photos at 640 px it took 2.5x the CG iterations, 4927 against 1528 for
-// 3 photos.)
+// gigabytes (see PointTerms); a CellCorrection can hold them on a coarser level instead. The
+// factors are kept in single precision, the vectors and sums in double (for the coarse factor
+// this costs 3% more CG iterations, 2 photos at 640 px). One application at a time (work
+// buffers are shared). (Factorising S separately on the two image halves, so that its
+// triangular solves run on two threads, was measured and dropped: on the facade photos at
+// 640 px it took 2.5x the CG iterations, 4927 against 1528 for 3 photos.)
 class TwoLevelPreconditioner {
  public:
   static constexpr int kChannels = 3;

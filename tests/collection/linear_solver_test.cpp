@@ -1,6 +1,6 @@
 // The CG preconditioner's parts (lib/collection internals): the coarse Galerkin matrix and the
-// cells' correction against their definitions, Πᵀ A Π with Π built explicitly; the stencil product against the dense matrix
-// (and its AVX2 path against the baseline's);
+// cells' correction against their definitions, Πᵀ A Π with Π built explicitly; the stencil
+// product against the dense matrix (and its AVX2 path against the baseline's);
 // the incomplete Cholesky factor against hand elimination; CHOLMOD's factor on two threads at once
 // against the same factor on one.
 #include <gtest/gtest.h>

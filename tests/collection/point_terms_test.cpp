@@ -178,8 +178,8 @@ TEST(PointTerms, AddThePairTermsOnCells) {
   for (auto& g : galerkin) g = Eigen::MatrixXd::Identity(cells.unknowns(), cells.unknowns());
   op.add_cell_galerkin(cells, galerkin);
   for (int c = 0; c < 3; ++c) {
-    const Eigen::MatrixXd expected =
-        Eigen::MatrixXd::Identity(cells.unknowns(), cells.unknowns()) + p.transpose() * dense_matrix(t, c, kPairWeight, false) * p;
+    const Eigen::MatrixXd expected = Eigen::MatrixXd::Identity(cells.unknowns(), cells.unknowns()) +
+                                     p.transpose() * dense_matrix(t, c, kPairWeight, false) * p;
     EXPECT_LT((galerkin[c] - expected).cwiseAbs().maxCoeff(), 1e-12 * expected.cwiseAbs().maxCoeff()) << "channel " << c;
   }
 }
