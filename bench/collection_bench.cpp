@@ -6,10 +6,10 @@
 //                    [--threads 2] [--footprint R] [--encoding srgb|gamma2.2] [--out DIR]
 //                    [--solver auto|cholmod|cg] [--compare-solvers 0|1]
 //                    [--cg-tolerance 1e-5] [--sweep-cg-tolerance 1e-3] [--init-cg-tolerance 1e-2]
-//                    [--coarse-spacing 12]
+//                    [--coarse-spacing 12] [--cell-spacing 48] [--cell-min-pairs-per-pixel 0.1]
 //                    [--baselines 0|1] [--grey-target single-image|luminance|truth] [--grey-weight 1e-3]
 //                    [--pair-inlier-exponent 4] [--pair-weight 1] [--coherence-weight 10] [--epsilon 1e-6]
-//                    [--dense-truth STRIDE] [--reference-rows 0|1]
+//                    [--dense-truth STRIDE] [--reference-rows 0|1] [--stabilised-rows 0|1]
 //
 // facade: ../shared/data/synth-facade (path-traced, real-COLMAP sparse model in sparse/0); the
 //   first N of its ground-truth views are decomposed, every photo is used for the ratios.
@@ -23,8 +23,13 @@
 // --compare-solvers 1: solves the illumination systems of the same points and pairs again with
 //   CHOLMOD and with preconditioned CG, and prints the time of each, the peak memory after each
 //   and the largest difference between the two illuminations (relative to the largest value).
-// --cg-tolerance, --sweep-cg-tolerance, --init-cg-tolerance, --coarse-spacing: LinearSolverOptions of the
-//   collection method, to measure their effect; --baselines 0 leaves out the single-image solver and Color Retinex rows.
+// --cg-tolerance, --sweep-cg-tolerance, --init-cg-tolerance, --coarse-spacing, --cell-spacing,
+//   --cell-min-pairs-per-pixel: LinearSolverOptions of the collection method, to measure their
+//   effect; --baselines 0 leaves out the single-image solver and Color Retinex rows.
+// --stabilised-rows 1 adds the single-image solver with the collection's reflectance as its
+//   stabilisation model (eq. 8 of the video method, confidence 1, w_stab 1 and 10): a
+//   regularised reflectance layer from the collection's result, not the paper's image /
+//   illumination.
 // --grey-target, --grey-weight, --pair-inlier-exponent, --pair-weight, --coherence-weight,
 //   --epsilon: IlluminationOptions::grey_target, grayscale_weight, pair_inlier_exponent,
 //   pairwise_weight, coherence_weight and epsilon. --grey-target truth gives each decomposed photo
@@ -264,7 +269,7 @@ int main(int argc, char** argv) {
                                              {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-3"},
                                              {"--init-cg-tolerance", "1e-2"},
                                              {"--coarse-spacing", "12"}, {"--cell-spacing", "48"}, {"--cell-min-pairs-per-pixel", "0.1"}, {"--baselines", "1"}, {"--dense-truth", "0"},
-                                             {"--reference-rows", "0"},
+                                             {"--reference-rows", "0"}, {"--stabilised-rows", "0"},
                                              {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"},
                                              {"--pair-inlier-exponent", "4"}, {"--pair-weight", "1"},
                                              {"--coherence-weight", "10"}, {"--epsilon", "1e-6"}};
@@ -382,6 +387,27 @@ int main(int argc, char** argv) {
       problem.image = radiance[k];
       const solver::IntrinsicResult r =
           name == "Color Retinex" ? solver::color_retinex(problem) : solver::decompose(problem);
+      m.albedo.push_back(r.albedo);
+      m.shading.push_back(r.shading);
+    }
+    m.seconds = seconds_since(start);
+    methods.push_back(std::move(m));
+  }
+  for (const float w_stab : {1.0f, 10.0f}) {
+    if (args["--stabilised-rows"] != "1") break;
+    Method m{"single-image solver, collection reflectance as its model, w_stab " + std::to_string(static_cast<int>(w_stab)),
+             {}, {}, 0.0};
+    const Clock::time_point start = Clock::now();
+    solver::IntrinsicOptions solver_options;
+    solver_options.w_stab = w_stab;
+    for (std::size_t k = 0; k < radiance.size(); ++k) {
+      solver::IntrinsicProblem problem;
+      problem.image = radiance[k];
+      problem.reflectance_model = ImageF(radiance[k].width(), radiance[k].height(), 3);
+      problem.model_confidence = ImageF(radiance[k].width(), radiance[k].height(), 1, 1.0f);
+      for (std::size_t i = 0; i < problem.reflectance_model.size(); ++i)
+        problem.reflectance_model.data()[i] = std::log(std::max(result.albedo[k].data()[i], 1e-4f));
+      const solver::IntrinsicResult r = solver::decompose(problem, solver_options);
       m.albedo.push_back(r.albedo);
       m.shading.push_back(r.shading);
     }
