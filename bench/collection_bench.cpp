@@ -61,6 +61,7 @@
 
 #include "intrinsic/collection/coherent_decomposition.hpp"
 #include "intrinsic/collection/collection_loader.hpp"
+#include "intrinsic/core/color.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/core/pyramid.hpp"
 #include "intrinsic/eval/cross_view_coherence.hpp"
@@ -403,10 +404,8 @@ int main(int argc, char** argv) {
     for (std::size_t k = 0; k < radiance.size(); ++k) {
       solver::IntrinsicProblem problem;
       problem.image = radiance[k];
-      problem.reflectance_model = ImageF(radiance[k].width(), radiance[k].height(), 3);
+      problem.reflectance_model = log_image(result.albedo[k]);
       problem.model_confidence = ImageF(radiance[k].width(), radiance[k].height(), 1, 1.0f);
-      for (std::size_t i = 0; i < problem.reflectance_model.size(); ++i)
-        problem.reflectance_model.data()[i] = std::log(std::max(result.albedo[k].data()[i], 1e-4f));
       const solver::IntrinsicResult r = solver::decompose(problem, solver_options);
       m.albedo.push_back(r.albedo);
       m.shading.push_back(r.shading);
