@@ -1,5 +1,6 @@
 #include "intrinsic/volume/raycast.hpp"
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <chrono>
@@ -8,1074 +9,743 @@
 #include <cstring>
 #include <limits>
 #include <type_traits>
+#include <vector>
 
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/lanes.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "voxel_kernels.hpp"
 
-#if defined(__x86_64__)
-#include <immintrin.h>
-#endif
-
 namespace intrinsic::volume {
 namespace {
 
-using intrinsic::detail::floor_lanes;
 using intrinsic::detail::Lanes;
 using intrinsic::detail::use_avx2;
 
-// Per pixel, the camera-z interval where a ray can meet the surface. A hit lies in a surface
-// cell: 8 observed voxel centres around it with both signs among them (the trilinear field
-// has no other zeros). Each block's surface cells are boxed per octant (4x4x4 cells), and the
-// boxes' projections rasterised with the depth where each pixel's ray enters the box; rays start
-// at the nearest entry over their pixel.
-class RangeImage {
- public:
-  template <typename T>
-  RangeImage(const detail::GridView<T>& view, const TsdfVolume& volume, const PinholeCamera& camera,
-             const Rigid3f& camera_from_world, const RaycastOptions& options)
-      : width_(camera.width),
-        inverse_near_(static_cast<std::size_t>(camera.width) * camera.height, 0.0f),
-        far_(inverse_near_.size(), 0.0f) {
-    // The boxes' projected bounding rectangles, each chunk of blocks listing its own, then
-    // rasterised by bands of rows, each band by one task, so that no two tasks write the same
-    // pixel. Blocks whose cells cannot project into the image are not searched for surface cells.
-    const ViewGeometry geometry(camera, camera_from_world);
-    const std::int64_t chunk = chunk_size(volume.block_count(), 0);
-    std::vector<std::vector<Footprint>> footprints(static_cast<std::size_t>((volume.block_count() + chunk - 1) / chunk));
-    parallel_for(
-        static_cast<std::int64_t>(footprints.size()),
-        [&](std::int64_t first_chunk, std::int64_t last_chunk) {
-          for (std::int64_t k = first_chunk; k < last_chunk; ++k) {
-            std::vector<Footprint>& listed = footprints[static_cast<std::size_t>(k)];
-            for (std::int64_t b = k * chunk; b < std::min(volume.block_count(), (k + 1) * chunk); ++b) {
-              // The block's cells span its voxel centres and the first layer of its + neighbours'.
-              const Eigen::Vector3f block_cells = (volume.block_coordinates(b) * kBlockSide).cast<float>().array() + 0.5f;
-              if (project(block_cells * volume.voxel_size(), Eigen::Vector3f::Constant(kBlockSide * volume.voxel_size()),
-                          geometry, camera, options)
-                      .empty())
-                continue;
-              const std::array<CellBox, kBoxesPerBlock> boxes = surface_cells(view, volume, b);
-              for (const CellBox& box : boxes) {
-                if (box.high.x() < 0) continue;
-                // Cell (x, y, z) spans the voxel centres (x, y, z) + 0.5 to + 1.5.
-                const Eigen::Vector3f low = block_cells + box.low.cast<float>();
-                const Footprint f = project(low * volume.voxel_size(),
-                                            (box.high - box.low + Eigen::Vector3i::Ones()).cast<float>() * volume.voxel_size(),
-                                            geometry, camera, options);
-                if (!f.empty()) listed.push_back(f);
-              }
-            }
-          }
-        },
-        1);
-    constexpr int kBand = 16;
-    parallel_for(
-        (camera.height + kBand - 1) / kBand,
-        [&](std::int64_t first, std::int64_t last) {
-          const int y_begin = static_cast<int>(first) * kBand;
-          const int y_end = std::min(camera.height, static_cast<int>(last) * kBand);
-          for (const std::vector<Footprint>& listed : footprints)
-            for (const Footprint& f : listed) {
-              if (f.y1 < y_begin || f.y0 >= y_end) continue;
-              for (int y = std::max(f.y0, y_begin); y <= std::min(f.y1, y_end - 1); ++y) {
-                float* inverse_near = &inverse_near_[static_cast<std::size_t>(y) * width_];
-                float* far = &far_[static_cast<std::size_t>(y) * width_];
-                const float fy = static_cast<float>(y);
-                const std::array<float, 3> row_offset = {f.face_y[0] * fy + f.face_1[0], f.face_y[1] * fy + f.face_1[1],
-                                                         f.face_y[2] * fy + f.face_1[2]};
-                for (int x = f.x0; x <= f.x1; ++x) {
-                  const float fx = static_cast<float>(x);
-                  const float w = std::min(std::min(f.face_x[0] * fx + row_offset[0], f.face_x[1] * fx + row_offset[1]),
-                                           f.face_x[2] * fx + row_offset[2]);
-                  // In inverse depths: the entry is no nearer than the box's nearest corner.
-                  const float inverse_entry = std::min(f.inverse_z_min, w > 0.0f ? w : kInfinity);
-                  inverse_near[x] = std::max(inverse_near[x], inverse_entry);
-                  far[x] = std::max(far[x], f.z_max);
-                }
-              }
-            }
-        },
-        1);
+constexpr float kInfinity = std::numeric_limits<float>::infinity();
+
+// The view in the volume's voxel units (world / voxel_size), where voxel centres lie at
+// integer + 0.5.
+struct View {
+  View(const TsdfVolume& volume, const PinholeCamera& view_camera, const Rigid3f& world_from_camera,
+       const RaycastOptions& options)
+      : camera(view_camera), min_depth(options.min_depth), max_depth(options.max_depth) {
+    const float voxel = volume.voxel_size();
+    const Rigid3f camera_from_world = world_from_camera.inverse();
+    camera_from_voxel = camera_from_world.linear() * voxel;
+    camera_offset = camera_from_world.translation();
+    origin = world_from_camera.translation() / voxel;
+    const Eigen::Matrix3f rotation = world_from_camera.linear() / voxel;
+    ray_0 = rotation * camera.ray(0.0f, 0.0f);
+    ray_x = rotation * (camera.ray(1.0f, 0.0f) - camera.ray(0.0f, 0.0f));
+    ray_y = rotation * (camera.ray(0.0f, 1.0f) - camera.ray(0.0f, 0.0f));
+  }
+  // The ray of pixel (x, y) in voxel units per metre of camera z.
+  Eigen::Vector3f ray(int x, int y) const {
+    return ray_0 + static_cast<float>(x) * ray_x + static_cast<float>(y) * ray_y;
   }
 
-  // The interval for pixel (x, y); empty (near > far) when no box projects there.
-  std::pair<float, float> range(int x, int y) const {
-    const auto i = static_cast<std::size_t>(y) * width_ + static_cast<std::size_t>(x);
-    return {1.0f / inverse_near_[i], far_[i]};
-  }
-  // Row y of the intervals' near ends as 1 / depth (0: none), and of their far ends.
-  const float* inverse_near_row(int y) const { return &inverse_near_[static_cast<std::size_t>(y) * width_]; }
-  const float* far_row(int y) const { return &far_[static_cast<std::size_t>(y) * width_]; }
+  PinholeCamera camera;
+  float min_depth, max_depth;
+  Eigen::Matrix3f camera_from_voxel;  // camera coordinates of q: camera_from_voxel q + camera_offset
+  Eigen::Vector3f camera_offset;
+  Eigen::Vector3f origin;  // the camera centre
+  Eigen::Vector3f ray_0, ray_x, ray_y;
+};
 
- private:
-  static constexpr int kBoxSide = 4;  // cells per side of a box
-  static constexpr int kBoxesPerSide = kBlockSide / kBoxSide;
-  static constexpr int kBoxesPerBlock = kBoxesPerSide * kBoxesPerSide * kBoxesPerSide;
-  static constexpr int kPadded = kBlockSide + 1;  // a block's voxels and the first layer of its + neighbours
+// The pixels whose centres' rays may pass through a box, within the depth limits; empty when
+// x0 > x1.
+struct Footprint {
+  int x0 = 0, x1 = -1, y0 = 0, y1 = -1;
+  bool empty() const { return x0 > x1 || y0 > y1; }
+};
 
-  struct Footprint {
-    int x0 = 0, x1 = -1, y0 = 0, y1 = -1;  // pixel rectangle, empty when x0 > x1
-    float z_min = 0.0f, z_max = 0.0f;
-    float inverse_z_min = 0.0f;  // 1 / z_min, +inf when the box reaches the camera plane
-    // Where the ray of pixel (x, y) enters the box (slab method): at the deepest of its hits
-    // with the box's camera-facing face planes. The inverse depth of a plane hit is affine in
-    // the pixel, face_x[a] x + face_y[a] y + face_1[a] for axis a (+inf where the camera lies
-    // between the axis' faces), so the entry depth is 1 / the minimum over the axes.
-    std::array<float, 3> face_x{}, face_y{}, face_1{};
-
-    bool empty() const { return x0 > x1 || y0 > y1; }
-  };
-  // Cells by their first (lowest) corner in block-local coordinates; empty when high.x() < 0.
-  struct CellBox {
-    Eigen::Vector3i low = Eigen::Vector3i::Constant(kBlockSide);
-    Eigen::Vector3i high = Eigen::Vector3i::Constant(-1);
-  };
-
-  // The boxes of block b's surface cells, one per kBoxSide^3 part of the block (part index
-  // x + kBoxesPerSide (y + kBoxesPerSide z) over the parts' positions).
-  // The cells on the block's + faces have corners in the neighbouring blocks.
-  template <typename T>
-  static std::array<CellBox, kBoxesPerBlock> surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume,
-                                                     std::int64_t b) {
-    std::array<std::int64_t, 8> blocks{};  // this block and its + neighbours, by corner_offset
-    for (int c = 0; c < 8; ++c)
-      blocks[static_cast<std::size_t>(c)] =
-          c == 0 ? b : volume.find_block(volume.block_coordinates(b) + detail::corner_offset(c));
-    // Voxel class: bit 0 observed with tsdf > 0, bit 1 observed with tsdf <= 0.
-    auto classify = [&](std::size_t i) -> std::uint8_t {
-      return detail::observed(view, i) ? (view.tsdf[i] > T{} ? 1 : 2) : 0;
-    };
-    // This block's classes in one pass: classify's rule (detail::observed's) with its min_weight
-    // test taken out of the loop, so that the compiler vectorises it (measured: 13 M fewer
-    // instructions per 7-Scenes frame than calling classify per voxel).
-    std::array<std::uint8_t, kBlockVoxels> classes;
-    const T* tsdf = view.tsdf + b * kBlockVoxels;
-    if (view.min_weight <= 1) {
-      for (int i = 0; i < kBlockVoxels; ++i)
-        classes[static_cast<std::size_t>(i)] = tsdf[i] > T{} ? 1 : (tsdf[i] != detail::kUnobserved<T> ? 2 : 0);
-    } else {
-      const std::uint8_t* weight = view.weight + b * kBlockVoxels;
-      for (int i = 0; i < kBlockVoxels; ++i)
-        classes[static_cast<std::size_t>(i)] = weight[i] >= view.min_weight ? (tsdf[i] > T{} ? 1 : 2) : 0;
+// The footprint of the cube [low, low + size]^3 (voxel units).
+Footprint footprint(const View& view, const Eigen::Vector3f& low, float size) {
+  const PinholeCamera& camera = view.camera;
+  float z_min = kInfinity, z_max = -kInfinity;
+  float u_min = kInfinity, u_max = -kInfinity, v_min = kInfinity, v_max = -kInfinity;
+  bool straddles = false;  // a corner at or behind the camera plane
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3f p =
+        view.camera_from_voxel * (low + size * detail::corner_offset(c).cast<float>()) + view.camera_offset;
+    z_min = std::min(z_min, p.z());
+    z_max = std::max(z_max, p.z());
+    if (p.z() < 1e-3f) {
+      straddles = true;
+      continue;
     }
-    // Bit x of row (y, z): the class bits of voxel (x, y, z).
-    std::array<std::uint16_t, kPadded * kPadded> positive{}, negative{};
-    // This block's rows, 8 class bytes at a time, their bits gathered by a multiplication (bit i
-    // of the top byte collects byte i's low bit).
-    constexpr std::uint64_t kLowBits = 0x0101010101010101ull, kGather = 0x0102040810204080ull;
-    for (int z = 0; z < kBlockSide; ++z)
-      for (int y = 0; y < kBlockSide; ++y) {
-        std::uint64_t packed;
-        std::memcpy(&packed, classes.data() + (y + z * kBlockSide) * kBlockSide, sizeof packed);
-        positive[static_cast<std::size_t>(z * kPadded + y)] = static_cast<std::uint16_t>(((packed & kLowBits) * kGather) >> 56);
-        negative[static_cast<std::size_t>(z * kPadded + y)] = static_cast<std::uint16_t>((((packed >> 1) & kLowBits) * kGather) >> 56);
-      }
-    // The first layer of the + neighbours: x = 8 of every row, and the rows y = 8 and z = 8.
-    auto add_neighbour_voxel = [&](int x, int y, int z) {
-      const std::int64_t block = blocks[static_cast<std::size_t>((x >> 3) | ((y >> 3) << 1) | ((z >> 3) << 2))];
-      if (block < 0) return;
-      const std::uint8_t c = classify(static_cast<std::size_t>(block * kBlockVoxels + TsdfVolume::local_index({x, y, z})));
-      positive[static_cast<std::size_t>(z * kPadded + y)] |= static_cast<std::uint16_t>((c & 1u) << x);
-      negative[static_cast<std::size_t>(z * kPadded + y)] |= static_cast<std::uint16_t>((c >> 1) << x);
-    };
-    for (int z = 0; z < kPadded; ++z)
-      for (int y = 0; y < kPadded; ++y) {
-        if (y < kBlockSide && z < kBlockSide) {
-          add_neighbour_voxel(kBlockSide, y, z);
-          continue;
-        }
-        for (int x = 0; x < kPadded; ++x) add_neighbour_voxel(x, y, z);
-      }
-    std::array<CellBox, kBoxesPerBlock> boxes;
-    for (int z = 0; z < kBlockSide; ++z)
-      for (int y = 0; y < kBlockSide; ++y) {
-        // The 4 rows holding the corners of the cells (·, y, z); a cell's corners are bits x, x+1.
-        unsigned all_observed = 0xFF, any_positive = 0, any_negative = 0;
-        for (int r = 0; r < 4; ++r) {
-          const auto row = static_cast<std::size_t>((z + (r >> 1)) * kPadded + y + (r & 1));
-          const unsigned pos = positive[row], neg = negative[row], obs = pos | neg;
-          all_observed &= obs & (obs >> 1);
-          any_positive |= pos | (pos >> 1);
-          any_negative |= neg | (neg >> 1);
-        }
-        const unsigned cells = all_observed & any_positive & any_negative & 0xFFu;
-        for (int part = 0; part < kBoxesPerSide; ++part) {
-          const unsigned bits = (cells >> (kBoxSide * part)) & ((1u << kBoxSide) - 1u);
-          if (!bits) continue;
-          CellBox& box = boxes[static_cast<std::size_t>(part + kBoxesPerSide * (y / kBoxSide + kBoxesPerSide * (z / kBoxSide)))];
-          const int x_low = kBoxSide * part + std::countr_zero(bits), x_high = kBoxSide * part + 31 - std::countl_zero(bits);
-          box.low = box.low.cwiseMin(Eigen::Vector3i(x_low, y, z));
-          box.high = box.high.cwiseMax(Eigen::Vector3i(x_high, y, z));
-        }
-      }
-    return boxes;
+    const Eigen::Vector2f pixel = camera.project(p);
+    u_min = std::min(u_min, pixel.x());
+    u_max = std::max(u_max, pixel.x());
+    v_min = std::min(v_min, pixel.y());
+    v_max = std::max(v_max, pixel.y());
   }
+  Footprint f;
+  if (z_max < view.min_depth || z_min > view.max_depth) return f;
+  if (straddles) return {0, camera.width - 1, 0, camera.height - 1};  // covers whatever it may
+  f.x0 = std::max(0, -detail::floor_to_int(-u_min));
+  f.x1 = std::min(camera.width - 1, detail::floor_to_int(u_max));
+  f.y0 = std::max(0, -detail::floor_to_int(-v_min));
+  f.y1 = std::min(camera.height - 1, detail::floor_to_int(v_max));
+  return f;
+}
 
-  // What project() needs of the view, the same for every box.
-  struct ViewGeometry {
-    ViewGeometry(const PinholeCamera& camera, const Rigid3f& pose)
-        : camera_from_world(pose),
-          centre(pose.inverse().translation()),
-          ray_0(camera.ray(0.0f, 0.0f)),
-          ray_x(camera.ray(1.0f, 0.0f) - ray_0),
-          ray_y(camera.ray(0.0f, 1.0f) - ray_0) {}
-    Rigid3f camera_from_world;
-    Eigen::Vector3f centre;              // of the camera, world
-    Eigen::Vector3f ray_0, ray_x, ray_y;  // camera.ray(x, y) = ray_0 + x ray_x + y ray_y
+// The surface cells in view: cells of 8 observed voxel centres with both signs among them (the
+// trilinear field has no other zeros), each with its corners' values and its footprint.
+struct SurfaceCells {
+  // A cell's corners together, as the ray-cast reads them for one pixel at a time.
+  struct Corners {
+    std::array<float, 8> value;        // corner c's (detail::corner_offset)
+    std::array<std::int32_t, 4> first;  // the voxel of corner 0 (and padding)
   };
+  std::vector<Corners> corners;
+  std::vector<Footprint> footprints;
+  // The cells whose footprints reach into band b of kBand rows: band_cells[band_start[b],
+  // band_start[b + 1]), in the cells' order.
+  std::vector<std::int32_t> band_start, band_cells;
 
-  // The footprint of the box [origin, origin + size] (metres, world).
-  static Footprint project(const Eigen::Vector3f& origin, const Eigen::Vector3f& size, const ViewGeometry& view,
-                           const PinholeCamera& camera, const RaycastOptions& options) {
-    const Rigid3f& camera_from_world = view.camera_from_world;
-    Footprint f;
-    float z_min = std::numeric_limits<float>::infinity(), z_max = -z_min;
-    float u_min = z_min, u_max = -z_min, v_min = z_min, v_max = -z_min;
-    bool straddles = false;  // a corner at or behind the camera plane
-    for (int c = 0; c < 8; ++c) {
-      const Eigen::Vector3f p = camera_from_world * (origin + detail::corner_offset(c).cast<float>().cwiseProduct(size));
-      z_min = std::min(z_min, p.z());
-      z_max = std::max(z_max, p.z());
-      if (p.z() < 1e-3f) {
-        straddles = true;
+  std::size_t size() const { return corners.size(); }
+  // Sets the footprints and the bands of the cells whose corners were appended.
+  void finish(const View& view);
+};
+
+// Rows of pixels per splatting task.
+constexpr int kBand = 16;
+
+// Surface cells are listed by parts of kBlocksPerPart blocks, and named by their part and index
+// in it: a part holds at most 2^15 cells, and a volume at most 2^31 / 512 blocks, so a name
+// fits in 31 bits.
+constexpr std::int64_t kBlocksPerPart = 64;
+constexpr int kIndexBits = 15;
+std::int32_t cell_name(std::size_t part, std::size_t index) {
+  return static_cast<std::int32_t>((part << kIndexBits) | index);
+}
+
+constexpr int kPadded = kBlockSide + 1;  // a block's voxels and the first layer of its + neighbours
+
+// Appends block b's surface cells, where the block projects into the view. The cells on the
+// block's + faces have corners in the neighbouring blocks.
+template <typename T>
+void add_surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume, const View& geometry,
+                       std::int64_t b, SurfaceCells& out) {
+  const Eigen::Vector3i block = volume.block_coordinates(b);
+  // The block's cells span its voxel centres and the first layer of its + neighbours'.
+  const Eigen::Vector3f block_cells = (block * kBlockSide).cast<float>().array() + 0.5f;
+  if (footprint(geometry, block_cells, static_cast<float>(kBlockSide)).empty()) return;
+  std::array<std::int64_t, 8> blocks{};  // this block and its + neighbours, by corner_offset
+  for (int c = 0; c < 8; ++c)
+    blocks[static_cast<std::size_t>(c)] = c == 0 ? b : volume.find_block(block + detail::corner_offset(c));
+  // The voxel at padded coordinates (x, y, z), 0..8 each.
+  auto voxel_index = [&](int x, int y, int z) -> std::int64_t {
+    const std::int64_t owner = blocks[static_cast<std::size_t>((x >> 3) | ((y >> 3) << 1) | ((z >> 3) << 2))];
+    return owner < 0 ? -1 : owner * kBlockVoxels + TsdfVolume::local_index({x, y, z});
+  };
+  // Voxel class: bit 0 observed with tsdf > 0, bit 1 observed with tsdf <= 0.
+  auto classify = [&](std::size_t i) -> std::uint8_t {
+    return detail::observed(view, i) ? (view.tsdf[i] > T{} ? 1 : 2) : 0;
+  };
+  // This block's classes in one pass: classify's rule (detail::observed's) with its min_weight
+  // test taken out of the loop, so that the compiler vectorises it.
+  std::array<std::uint8_t, kBlockVoxels> classes;
+  const T* tsdf = view.tsdf + b * kBlockVoxels;
+  if (view.min_weight <= 1) {
+    for (int i = 0; i < kBlockVoxels; ++i)
+      classes[static_cast<std::size_t>(i)] = tsdf[i] > T{} ? 1 : (tsdf[i] != detail::kUnobserved<T> ? 2 : 0);
+  } else {
+    const std::uint8_t* weight = view.weight + b * kBlockVoxels;
+    for (int i = 0; i < kBlockVoxels; ++i)
+      classes[static_cast<std::size_t>(i)] = weight[i] >= view.min_weight ? (tsdf[i] > T{} ? 1 : 2) : 0;
+  }
+  // Bit x of row (y, z): the class bits of voxel (x, y, z).
+  std::array<std::uint16_t, kPadded * kPadded> positive{}, negative{};
+  // This block's rows, 8 class bytes at a time, their bits gathered by a multiplication (bit i
+  // of the top byte collects byte i's low bit).
+  constexpr std::uint64_t kLowBits = 0x0101010101010101ull, kGather = 0x0102040810204080ull;
+  for (int z = 0; z < kBlockSide; ++z)
+    for (int y = 0; y < kBlockSide; ++y) {
+      std::uint64_t packed;
+      std::memcpy(&packed, classes.data() + (y + z * kBlockSide) * kBlockSide, sizeof packed);
+      positive[static_cast<std::size_t>(z * kPadded + y)] = static_cast<std::uint16_t>(((packed & kLowBits) * kGather) >> 56);
+      negative[static_cast<std::size_t>(z * kPadded + y)] = static_cast<std::uint16_t>((((packed >> 1) & kLowBits) * kGather) >> 56);
+    }
+  // The first layer of the + neighbours: x = 8 of every row, and the rows y = 8 and z = 8.
+  auto add_neighbour_voxel = [&](int x, int y, int z) {
+    const std::int64_t i = voxel_index(x, y, z);
+    if (i < 0) return;
+    const std::uint8_t c = classify(static_cast<std::size_t>(i));
+    positive[static_cast<std::size_t>(z * kPadded + y)] |= static_cast<std::uint16_t>((c & 1u) << x);
+    negative[static_cast<std::size_t>(z * kPadded + y)] |= static_cast<std::uint16_t>((c >> 1) << x);
+  };
+  for (int z = 0; z < kPadded; ++z)
+    for (int y = 0; y < kPadded; ++y) {
+      if (y < kBlockSide && z < kBlockSide) {
+        add_neighbour_voxel(kBlockSide, y, z);
         continue;
       }
-      const Eigen::Vector2f pixel = camera.project(p);
-      u_min = std::min(u_min, pixel.x());
-      u_max = std::max(u_max, pixel.x());
-      v_min = std::min(v_min, pixel.y());
-      v_max = std::max(v_max, pixel.y());
+      for (int x = 0; x < kPadded; ++x) add_neighbour_voxel(x, y, z);
     }
-    if (z_max < options.min_depth || z_min > options.max_depth) return f;
-    f.z_min = z_min;
-    f.z_max = z_max;
-    f.inverse_z_min = z_min > 0.0f ? 1.0f / z_min : kInfinity;
-    const Eigen::Vector3f& centre = view.centre;
-    for (int a = 0; a < 3; ++a) {
-      f.face_1[static_cast<std::size_t>(a)] = kInfinity;
-      if (straddles || (centre[a] >= origin[a] && centre[a] <= origin[a] + size[a])) continue;
-      const float face = centre[a] < origin[a] ? origin[a] : origin[a] + size[a];
-      const Eigen::Vector3f normal = camera_from_world.linear().col(a) / (face - centre[a]);
-      f.face_x[static_cast<std::size_t>(a)] = normal.dot(view.ray_x);
-      f.face_y[static_cast<std::size_t>(a)] = normal.dot(view.ray_y);
-      f.face_1[static_cast<std::size_t>(a)] = normal.dot(view.ray_0);
+  for (int z = 0; z < kBlockSide; ++z)
+    for (int y = 0; y < kBlockSide; ++y) {
+      // The 4 rows holding the corners of the cells (·, y, z); a cell's corners are bits x, x+1.
+      unsigned all_observed = 0xFF, any_positive = 0, any_negative = 0;
+      for (int r = 0; r < 4; ++r) {
+        const auto row = static_cast<std::size_t>((z + (r >> 1)) * kPadded + y + (r & 1));
+        const unsigned pos = positive[row], neg = negative[row], obs = pos | neg;
+        all_observed &= obs & (obs >> 1);
+        any_positive |= pos | (pos >> 1);
+        any_negative |= neg | (neg >> 1);
+      }
+      for (unsigned cells = all_observed & any_positive & any_negative & 0xFFu; cells; cells &= cells - 1) {
+        const int x = std::countr_zero(cells);
+        const Eigen::Vector3i first = block * kBlockSide + Eigen::Vector3i(x, y, z);
+        SurfaceCells::Corners& corners = out.corners.emplace_back();
+        corners.first = {first.x(), first.y(), first.z(), 0};
+        if (x < kBlockSide - 1 && y < kBlockSide - 1 && z < kBlockSide - 1) {  // all corners in this block
+          static constexpr std::array<int, 8> kStep = {0, 1, 8, 9, 64, 65, 72, 73};
+          const std::size_t base = static_cast<std::size_t>(b * kBlockVoxels + TsdfVolume::local_index({x, y, z}));
+          for (int c = 0; c < 8; ++c) corners.value[c] = detail::decode(view.tsdf[base + kStep[c]]);
+        } else {
+          for (int c = 0; c < 8; ++c) {
+            const Eigen::Vector3i corner = Eigen::Vector3i(x, y, z) + detail::corner_offset(c);
+            corners.value[c] = detail::decode(view.tsdf[voxel_index(corner.x(), corner.y(), corner.z())]);
+          }
+        }
+      }
     }
-    if (straddles) {  // covers whatever it may: the whole image
-      f.x0 = 0;
-      f.x1 = camera.width - 1;
-      f.y0 = 0;
-      f.y1 = camera.height - 1;
-      return f;
+}
+
+// What footprint() computes, for N cells at once.
+template <int N>
+[[gnu::always_inline]] inline void footprints_of(const View& view, SurfaceCells& cells, std::size_t begin,
+                                                         std::size_t end) {
+  using Floats = typename Lanes<N>::Floats;
+  using Ints = typename Lanes<N>::Ints;
+  const PinholeCamera& camera = view.camera;
+  // Corner c of a cell: its first corner's camera coordinates plus offset[c].
+  std::array<Eigen::Vector3f, 8> offset;
+  for (int c = 0; c < 8; ++c) offset[c] = view.camera_from_voxel * detail::corner_offset(c).cast<float>();
+  const Eigen::Matrix3f& m = view.camera_from_voxel;
+  const Eigen::Vector3f& t = view.camera_offset;
+  for (std::size_t at = begin; at < end; at += N) {
+    // The cells' first corners (voxel centres at first + 0.5).
+    Ints first_x{}, first_y{}, first_z{};
+    for (int k = 0; k < N && at + static_cast<std::size_t>(k) < end; ++k) {
+      const std::array<std::int32_t, 4>& first = cells.corners[at + static_cast<std::size_t>(k)].first;
+      first_x[k] = first[0];
+      first_y[k] = first[1];
+      first_z[k] = first[2];
     }
-    // Pixels whose centre lies within the rectangle, widened by one for the pixel's extent.
-    f.x0 = std::max(0, detail::floor_to_int(u_min));
-    f.x1 = std::min(camera.width - 1, detail::floor_to_int(u_max) + 1);
-    f.y0 = std::max(0, detail::floor_to_int(v_min));
-    f.y1 = std::min(camera.height - 1, detail::floor_to_int(v_max) + 1);
-    return f;
+    const Floats lx = __builtin_convertvector(first_x, Floats) + 0.5f, ly = __builtin_convertvector(first_y, Floats) + 0.5f,
+                 lz = __builtin_convertvector(first_z, Floats) + 0.5f;
+    const Floats px = m(0, 0) * lx + m(0, 1) * ly + m(0, 2) * lz + t.x();
+    const Floats py = m(1, 0) * lx + m(1, 1) * ly + m(1, 2) * lz + t.y();
+    const Floats pz = m(2, 0) * lx + m(2, 1) * ly + m(2, 2) * lz + t.z();
+    Floats z_min = pz + offset[0].z(), z_max = z_min, u_min = (px + offset[0].x()) / z_min, u_max = u_min,
+           v_min = (py + offset[0].y()) / z_min, v_max = v_min;
+    for (int c = 1; c < 8; ++c) {
+      const Floats z = pz + offset[c].z();
+      const Floats u = (px + offset[c].x()) / z, w = (py + offset[c].y()) / z;
+      z_min = z < z_min ? z : z_min;
+      z_max = z > z_max ? z : z_max;
+      u_min = u < u_min ? u : u_min;
+      u_max = u > u_max ? u : u_max;
+      v_min = w < v_min ? w : v_min;
+      v_max = w > v_max ? w : v_max;
+    }
+    Ints x0, x1, y0, y1;
+    intrinsic::detail::floor_lanes(-(camera.fx * u_min + camera.cx), x0);
+    intrinsic::detail::floor_lanes(camera.fx * u_max + camera.cx, x1);
+    intrinsic::detail::floor_lanes(-(camera.fy * v_min + camera.cy), y0);
+    intrinsic::detail::floor_lanes(camera.fy * v_max + camera.cy, y1);
+    const Ints outside = (z_max < view.min_depth) | (z_min > view.max_depth);
+    const Ints straddles = z_min < 1e-3f;
+    for (int k = 0; k < N && at + static_cast<std::size_t>(k) < end; ++k) {
+      Footprint& f = cells.footprints[at + static_cast<std::size_t>(k)];
+      if (outside[k])
+        f = Footprint{};
+      else if (straddles[k])  // covers whatever it may
+        f = {0, camera.width - 1, 0, camera.height - 1};
+      else
+        f = {std::max(0, -x0[k]), std::min(camera.width - 1, x1[k]), std::max(0, -y0[k]),
+             std::min(camera.height - 1, y1[k])};
+    }
   }
-
-  int width_;
-  static constexpr float kInfinity = std::numeric_limits<float>::infinity();
-  std::vector<float> inverse_near_, far_;  // the near end kept as 1 / depth (0: none)
-};
-
-// The march's block cache: 512 slots (8x8x8 blocks), as rays cross more than 4 blocks along an
-// axis (measured on 7-Scenes frames: 9.8% of lookups missed with 64 slots, 4.4% with 512, and the
-// ray-cast took 3% less time).
-using MarchBlockCache = detail::BasicBlockCache<3>;
-
-// The rays a thread marches together, one per lane, stored as arrays of lanes so that a step
-// advances all of them as vectors. Each step's voxel load depends on the previous step's value:
-// a lone ray would wait on memory at every step, and its steps are mostly index arithmetic.
-struct MarchLanes {
-  // Measured on 640x480 frames with AVX2: 16 (2 vectors, whose steps overlap) against 8, 24, 32.
-  static constexpr int kCount = 16;
-  // In voxel units per metre of camera z (the ray from the camera centre, in voxel units).
-  alignas(32) std::array<float, kCount> direction_x, direction_y, direction_z;
-  alignas(32) std::array<float, kCount> z, z_end;  // the next sample's camera z, and where to stop
-  alignas(32) std::array<float, kCount> voxel_step;  // camera z per voxel along the ray
-  // The last sample in front of the surface, while have_previous; at a crossing, tsdf is the
-  // value at z, the first sample at or behind it.
-  alignas(32) std::array<float, kCount> previous_z, previous_tsdf, tsdf;
-  alignas(32) std::array<std::int32_t, kCount> have_previous;  // -1 / 0
-  alignas(32) std::array<std::int32_t, kCount> marching;       // -1: the lane's ray is being marched
-  Eigen::Vector3f direction(int r) const { return {direction_x[r], direction_y[r], direction_z[r]}; }
-};
-
-// The rays of the pixels, and the limits of their marches.
-struct RayFan {
-  // The ray of pixel (x, y) in voxel units per metre of camera z, ray_0 + x ray_x + y ray_y: no
-  // division per pixel.
-  Eigen::Vector3f ray_0, ray_x, ray_y;
-  float min_depth = 0.0f, max_depth = 0.0f;
-  float end_voxels = 0.0f;  // how far past its range a ray's march may go, in voxels
-};
-
-// The marches of one row of pixels as they start: each ray's direction (RayFan's units), camera z
-// per voxel, first sample's z (a voxel before the nearest surface cell) and the z where it ends
-// (a step past the farthest, where a sample behind it can still land), and -1 in `valid` where
-// the pixel has a march (a non-empty range within the depth limits). Made a row at a time, as
-// vectors where the CPU has AVX2.
-struct RowRays {
-  explicit RowRays(int width)
-      : direction_x(width), direction_y(width), direction_z(width), voxel_step(width), z(width), z_end(width),
-        valid(width) {}
-  std::vector<float> direction_x, direction_y, direction_z, voxel_step, z, z_end;
-  std::vector<std::int32_t> valid;
-};
-
-// Pixel (x, y)'s march, into row.
-inline void row_ray(const RangeImage& ranges, const RayFan& fan, int x, int y, RowRays& row) {
-  const auto [z_near, z_far] = ranges.range(x, y);
-  const Eigen::Vector3f direction = fan.ray_0 + static_cast<float>(x) * fan.ray_x + static_cast<float>(y) * fan.ray_y;
-  const float voxel_step = 1.0f / direction.norm();
-  const float z = std::max(z_near - voxel_step, fan.min_depth);
-  const float z_end = std::min(z_far + fan.end_voxels * voxel_step, fan.max_depth);
-  const auto i = static_cast<std::size_t>(x);
-  row.direction_x[i] = direction.x();
-  row.direction_y[i] = direction.y();
-  row.direction_z[i] = direction.z();
-  row.voxel_step[i] = voxel_step;
-  row.z[i] = z;
-  row.z_end[i] = z_end;
-  row.valid[i] = z_near <= z_far && z <= z_end ? -1 : 0;
 }
 
-void row_rays_scalar(const RangeImage& ranges, const RayFan& fan, int y, RowRays& row) {
-  for (int x = 0; x < static_cast<int>(row.valid.size()); ++x) row_ray(ranges, fan, x, y, row);
+void footprints_of_baseline(const View& view, SurfaceCells& cells, std::size_t begin, std::size_t end) {
+  footprints_of<4>(view, cells, begin, end);
+}
+INTRINSIC_TARGET_AVX2 void footprints_of_avx2(const View& view, SurfaceCells& cells, std::size_t begin,
+                                                      std::size_t end) {
+  footprints_of<8>(view, cells, begin, end);
 }
 
-enum class Step { kMarching, kCrossed, kMissed };
+void SurfaceCells::finish(const View& view) {
+  const std::size_t n = size();
+  footprints.resize(n);
+  (use_avx2() ? &footprints_of_avx2 : &footprints_of_baseline)(view, *this, 0, n);
+  const int bands = (view.camera.height + kBand - 1) / kBand;
+  band_start.assign(static_cast<std::size_t>(bands) + 1, 0);
+  for (const Footprint& f : footprints)
+    if (!f.empty())
+      for (int band = f.y0 / kBand; band <= f.y1 / kBand; ++band) ++band_start[static_cast<std::size_t>(band) + 1];
+  for (int band = 0; band < bands; ++band)
+    band_start[static_cast<std::size_t>(band) + 1] += band_start[static_cast<std::size_t>(band)];
+  band_cells.resize(static_cast<std::size_t>(band_start.back()));
+  std::vector<std::int32_t> fill(band_start.begin(), band_start.end() - 1);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Footprint& f = footprints[k];
+    if (f.empty()) continue;
+    for (int band = f.y0 / kBand; band <= f.y1 / kBand; ++band)
+      band_cells[static_cast<std::size_t>(fill[static_cast<std::size_t>(band)]++)] = static_cast<std::int32_t>(k);
+  }
+}
 
-// Advances lane r's march by one sample: past an unallocated block, by a voxel through
-// unobserved ones, else by a fraction of the TSDF distance; stops at the first + to - crossing.
+// The surface cells in view, by parts.
 template <typename T>
-Step advance(const detail::GridView<T>& view, MarchBlockCache& cache, MarchLanes& m, int r,
-             const Eigen::Vector3f& origin, float truncation_voxels, float step_fraction) {
-  float& z = m.z[r];
-  if (!(z <= m.z_end[r])) return Step::kMissed;
-  const Eigen::Vector3f direction = m.direction(r);
-  const Eigen::Vector3f q = origin + z * direction;
-  const Eigen::Vector3i voxel = detail::floor_vector(q);
-  const Eigen::Vector3i block = TsdfVolume::block_of(voxel);
-  const std::int64_t block_index = cache.find(*view.hash, block);
-  if (block_index < 0) {
-    // Skip to where the ray leaves this unallocated block.
-    float exit = std::numeric_limits<float>::infinity();
-    for (int a = 0; a < 3; ++a) {
-      if (direction[a] == 0.0f) continue;
-      const float face = static_cast<float>((block[a] + (direction[a] > 0.0f ? 1 : 0)) * kBlockSide);
-      exit = std::min(exit, (face - q[a]) / direction[a]);
-    }
-    z += std::max(exit, 0.0f) + 1e-3f * m.voxel_step[r];
-    m.have_previous[r] = 0;
-    return Step::kMarching;
-  }
-  const auto i = static_cast<std::size_t>(block_index) * kBlockVoxels + static_cast<std::size_t>(TsdfVolume::local_index(voxel));
-  if (!detail::observed(view, i)) {
-    z += m.voxel_step[r];
-    m.have_previous[r] = 0;
-    return Step::kMarching;
-  }
-  const float tsdf = detail::decode(view.tsdf[i]);
-  if (tsdf <= 0.0f) {
-    if (!m.have_previous[r]) return Step::kMissed;  // entered behind a surface: seen from its back
-    m.tsdf[r] = tsdf;
-    return Step::kCrossed;
-  }
-  m.previous_z[r] = z;
-  m.previous_tsdf[r] = tsdf;
-  m.have_previous[r] = -1;
-  z += std::max(1.0f, step_fraction * tsdf * truncation_voxels) * m.voxel_step[r];
-  return Step::kMarching;
+void surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume, const View& geometry,
+                   std::vector<SurfaceCells>& parts) {
+  parts.resize(static_cast<std::size_t>((volume.block_count() + kBlocksPerPart - 1) / kBlocksPerPart));
+  parallel_for(
+      static_cast<std::int64_t>(parts.size()),
+      [&](std::int64_t first, std::int64_t last) {
+        for (std::int64_t k = first; k < last; ++k) {
+          SurfaceCells& part = parts[static_cast<std::size_t>(k)];
+          part.corners.clear();
+          for (std::int64_t b = k * kBlocksPerPart; b < std::min(volume.block_count(), (k + 1) * kBlocksPerPart); ++b)
+            add_surface_cells(view, volume, geometry, b, part);
+          part.finish(geometry);
+        }
+      },
+      1);
 }
 
-// Advances every marching lane by one sample (advance()); bit r of `crossed` / `missed` is set
-// where lane r crossed the surface / missed it, and the lane stops marching.
-template <typename T>
-void march_scalar(const detail::GridView<T>& view, MarchBlockCache& cache, MarchLanes& m, const Eigen::Vector3f& origin,
-                  float truncation_voxels, float step_fraction, unsigned& crossed, unsigned& missed) {
-  crossed = missed = 0;
-  for (int r = 0; r < MarchLanes::kCount; ++r) {
-    if (!m.marching[r]) continue;
-    const Step step = advance(view, cache, m, r, origin, truncation_voxels, step_fraction);
-    if (step == Step::kMarching) continue;
-    m.marching[r] = 0;
-    (step == Step::kCrossed ? crossed : missed) |= 1u << r;
+// Per pixel, the nearest surface cell where its ray crosses the surface (splat_band) and the
+// depth estimated there: the cell's name (cell_name), or ~name where the ray crosses from behind
+// (and sees nothing); -1 where none.
+struct NearestCells {
+  static constexpr int kPad = 8;  // a row's last vector may reach this far past its end
+  void resize(int width, int height) {
+    stride = width + kPad;
+    depth.resize(static_cast<std::size_t>(stride) * height);
+    cell.resize(static_cast<std::size_t>(stride) * height);
   }
+  int stride = 0;
+  std::vector<float> depth;
+  std::vector<std::int32_t> cell;  // -1 where none
+};
+
+}  // namespace
+
+struct RaycastWorkspace::Buffers {
+  std::vector<SurfaceCells> parts;
+  NearestCells nearest;
+};
+
+namespace {
+
+// The trilinear field of a cell with corner values v (and differences[i] = v[2i + 1] - v[2i]) at
+// the point l + t d of the cell's unit cube.
+template <typename Floats>
+[[gnu::always_inline]] inline void trilinear_on_ray(const std::array<float, 8>& v, const std::array<float, 4>& differences,
+                                                    const std::array<float, 3>& l, const std::array<Floats, 3>& d,
+                                                    const Floats& t, Floats& out) {
+  const Floats fx = l[0] + t * d[0], fy = l[1] + t * d[1], fz = l[2] + t * d[2];
+  const Floats x00 = v[0] + fx * differences[0], x10 = v[2] + fx * differences[1];
+  const Floats x01 = v[4] + fx * differences[2], x11 = v[6] + fx * differences[3];
+  const Floats y0 = x00 + fy * (x10 - x00), y1 = x01 + fy * (x11 - x01);
+  out = y0 + fz * (y1 - y0);
 }
 
-#if defined(__x86_64__)
-// The AVX2 kernels: march_scalar and refine_scalar with 8 lanes to a vector, every lane computing
-// what the scalar rules compute for its ray, in the same order, so that both paths give the same
-// bits. Cache entries and voxels are gathered; the rare lanes that miss a cache, and the
-// crossings that need bisection, are handled one at a time.
-using Floats8 = Lanes<8>::Floats;
-using Ints8 = Lanes<8>::Ints;
-
-// out[k] = the 32-bit word at byte offset 4 index[k] from base where mask[k] is set, else 0
-// (lanes not set read nothing).
-INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline Ints8 gather_words(const void* base, const Ints8& index,
-                                                                      const Ints8& mask) {
-  return reinterpret_cast<Ints8>(_mm256_mask_i32gather_epi32(_mm256_setzero_si256(), static_cast<const int*>(base),
-                                                             reinterpret_cast<__m256i>(index),
-                                                             reinterpret_cast<__m256i>(mask), 4));
-}
-INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline unsigned lane_bits(const Ints8& mask) {
-  return static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(mask)));
-}
-// Whether each voxel in `mask` counts as observed (detail::observed), given its stored TSDF's test.
-template <typename T>
-INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline Ints8 observed_lanes(const detail::GridView<T>& view,
-                                                                        const Ints8& voxels, const Ints8& mask,
-                                                                        const Ints8& stored_observed) {
-  if (view.min_weight <= 1) return mask & stored_observed;
-  // The weight byte, cut out of the aligned word holding it.
-  const Ints8 words = gather_words(view.weight, voxels >> 2, mask);
-  return mask & (((words >> ((voxels & 3) << 3)) & 0xFF) >= view.min_weight);
-}
-// The decoded TSDF of the voxels in `mask`, and whether each counts as observed. An int16 value
-// is cut out of the aligned 32-bit word holding it, which lies inside the channel (a multiple of
-// a block's 512 voxels long).
-INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline void load_voxels(const detail::GridView<std::int16_t>& view,
-                                                                    const Ints8& voxels, const Ints8& mask,
-                                                                    Floats8& tsdf, Ints8& observed) {
-  const Ints8 words = gather_words(view.tsdf, voxels >> 1, mask);
-  const Ints8 value = (words << (16 - ((voxels & 1) << 4))) >> 16;  // sign-extended
-  tsdf = __builtin_convertvector(value, Floats8) * (1.0f / kTsdfScale);
-  observed = observed_lanes(view, voxels, mask, value != detail::kUnobserved<std::int16_t>);
-}
-INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline void load_voxels(const detail::GridView<float>& view,
-                                                                    const Ints8& voxels, const Ints8& mask,
-                                                                    Floats8& tsdf, Ints8& observed) {
-  tsdf = reinterpret_cast<Floats8>(gather_words(view.tsdf, voxels, mask));
-  observed = observed_lanes(view, voxels, mask, tsdf != detail::kUnobserved<float>);
-}
-
-// row_rays_scalar with 8 pixels to a vector, each lane computing what row_ray computes (Eigen's
-// order for a 3-vector's norm).
-INTRINSIC_TARGET_AVX2 void row_rays_avx2(const RangeImage& ranges, const RayFan& fan, int y, RowRays& row) {
-  const int width = static_cast<int>(row.valid.size());
-  const float* inverse_near = ranges.inverse_near_row(y);
-  const float* far = ranges.far_row(y);
-  const float fy = static_cast<float>(y);
-  Floats8 lane;
+// The cells of band `band` splatted into its rows, in vectors of N pixels.
+// A pixel's ray passes through a cell between the depths where it enters and leaves the cell's
+// box (the slab method, in inverse depths, which are affine in the pixel); where the trilinear
+// field is positive where it enters and not where it leaves (both clipped to the depth limits),
+// the ray crosses the surface from the front in that cell; the other way round, from behind.
+// Cells are disjoint along a ray, so the pixel keeps the nearest cell crossed, with the secant
+// estimate of the crossing. Each lane computes what the others do for its pixel, so that any N
+// gives the same bits.
+template <int N>
+[[gnu::always_inline]] inline void splat_band(const View& view, const std::vector<SurfaceCells>& parts, int band,
+                                              NearestCells& out) {
+  using Floats = typename Lanes<N>::Floats;
+  using Ints = typename Lanes<N>::Ints;
+  Floats lane;
   intrinsic::detail::lane_indices(lane);
-  int x = 0;
-  for (; x + 8 <= width; x += 8) {
-    auto load = [x](const float* values, Floats8& v) { std::memcpy(&v, values + x, sizeof v); };
-    auto store = [x](const auto& v, auto& values) { std::memcpy(values.data() + x, &v, sizeof v); };
-    const Floats8 fx = lane + static_cast<float>(x);
-    const Floats8 dx = fan.ray_0.x() + fx * fan.ray_x.x() + fy * fan.ray_y.x();
-    const Floats8 dy = fan.ray_0.y() + fx * fan.ray_x.y() + fy * fan.ray_y.y();
-    const Floats8 dz = fan.ray_0.z() + fx * fan.ray_x.z() + fy * fan.ray_y.z();
-    const Floats8 norm = reinterpret_cast<Floats8>(_mm256_sqrt_ps(reinterpret_cast<__m256>(dx * dx + (dy * dy + dz * dz))));
-    const Floats8 voxel_step = 1.0f / norm;
-    Floats8 inverse_z_near, z_far;
-    load(inverse_near, inverse_z_near);
-    load(far, z_far);
-    const Floats8 z_near = 1.0f / inverse_z_near;
-    const Floats8 first_z = z_near - voxel_step, end_z = z_far + fan.end_voxels * voxel_step;
-    const Floats8 z = first_z < fan.min_depth ? Floats8{} + fan.min_depth : first_z;  // std::max
-    const Floats8 z_end = fan.max_depth < end_z ? Floats8{} + fan.max_depth : end_z;  // std::min
-    store(dx, row.direction_x);
-    store(dy, row.direction_y);
-    store(dz, row.direction_z);
-    store(voxel_step, row.voxel_step);
-    store(z, row.z);
-    store(z_end, row.z_end);
-    store((z_near <= z_far) & (z <= z_end), row.valid);
-  }
-  for (; x < width; ++x) row_ray(ranges, fan, x, y, row);
-}
-
-template <typename T>
-INTRINSIC_TARGET_AVX2 void march_avx2(const detail::GridView<T>& view, MarchBlockCache& cache, MarchLanes& m,
-                                      const Eigen::Vector3f& origin, float truncation_voxels, float step_fraction,
-                                      unsigned& crossed, unsigned& missed) {
-  static_assert(MarchLanes::kCount % 8 == 0);
-  crossed = missed = 0;
-  for (int first = 0; first < MarchLanes::kCount; first += 8) {
-    auto load = [first](const auto& lanes, auto& v) { std::memcpy(&v, lanes.data() + first, sizeof v); };
-    auto store = [first](const auto& v, auto& lanes) { std::memcpy(lanes.data() + first, &v, sizeof v); };
-    Floats8 z, z_end, step, dx, dy, dz, previous_z, previous_tsdf, crossed_tsdf;
-    Ints8 marching, have_previous;
-    load(m.marching, marching);
-    load(m.z, z);
-    load(m.z_end, z_end);
-    load(m.voxel_step, step);
-    load(m.direction_x, dx);
-    load(m.direction_y, dy);
-    load(m.direction_z, dz);
-    load(m.have_previous, have_previous);
-    load(m.previous_z, previous_z);
-    load(m.previous_tsdf, previous_tsdf);
-    load(m.tsdf, crossed_tsdf);
-    const Ints8 live = marching & (z <= z_end);
-    Ints8 stopped = marching & ~live;
-    const Floats8 qx = origin.x() + z * dx, qy = origin.y() + z * dy, qz = origin.z() + z * dz;
-    Ints8 vx, vy, vz;
-    floor_lanes(qx, vx);
-    floor_lanes(qy, vy);
-    floor_lanes(qz, vz);
-    const Ints8 bx = vx >> 3, by = vy >> 3, bz = vz >> 3;
-    constexpr int kBits = MarchBlockCache::kBitsPerAxis, kMask = MarchBlockCache::kMask;  // MarchBlockCache::slot
-    const Ints8 slot = (bx & kMask) | ((by & kMask) << kBits) | ((bz & kMask) << (2 * kBits));
-    Ints8 block = gather_words(cache.index(), slot, live);
-    const Ints8 cached = (gather_words(cache.x(), slot, live) == bx) & (gather_words(cache.y(), slot, live) == by) &
-                         (gather_words(cache.z(), slot, live) == bz);
-    // One lane at a time: two lanes may share a slot.
-    for (unsigned bits = lane_bits(live & ~cached); bits; bits &= bits - 1) {
-      const int k = std::countr_zero(bits);
-      block[k] = cache.fill(*view.hash, slot[k], {bx[k], by[k], bz[k]});
+  const int y_begin = band * kBand, y_end = std::min(view.camera.height, y_begin + kBand);
+  for (std::size_t p = 0; p < parts.size(); ++p)
+  for (std::int32_t j = parts[p].band_start[static_cast<std::size_t>(band)]; j < parts[p].band_start[static_cast<std::size_t>(band) + 1]; ++j) {
+    const SurfaceCells& cells = parts[p];
+    const auto index = static_cast<std::size_t>(cells.band_cells[static_cast<std::size_t>(j)]);
+    const std::int32_t k = cell_name(p, index);
+    const SurfaceCells::Corners& corners = cells.corners[index];
+    const std::array<float, 8>& v = corners.value;
+    // The camera centre relative to the cell's box, [first + 0.5, first + 1.5] (voxel units).
+    std::array<float, 3> l, low_face, high_face;
+    std::array<bool, 3> inside;
+    for (int a = 0; a < 3; ++a) {
+      l[a] = view.origin[a] - (static_cast<float>(corners.first[a]) + 0.5f);
+      // The ray's inverse depth where it meets the faces: the ray's axis-a component over these.
+      low_face[a] = -1.0f / l[a];
+      high_face[a] = 1.0f / (1.0f - l[a]);
+      inside[a] = l[a] >= 0.0f && l[a] <= 1.0f;
     }
-    // Unallocated: skip to where the ray leaves the block.
-    const Ints8 skip = live & (block < 0);
-    Floats8 exit = Floats8{} + std::numeric_limits<float>::infinity();
-    auto leave = [&](const Ints8& b, const Floats8& q, const Floats8& d) {
-      const Floats8 face = __builtin_convertvector((b + (d > 0.0f ? Ints8{} + 1 : Ints8{})) * kBlockSide, Floats8);
-      const Floats8 t = (face - q) / d;
-      exit = (d != 0.0f) & (t < exit) ? t : exit;
-    };
-    leave(bx, qx, dx);
-    leave(by, qy, dy);
-    leave(bz, qz, dz);
-    const Floats8 skipped_z = z + ((exit < 0.0f ? Floats8{} : exit) + 1e-3f * step);
-    // Allocated: the voxel's value.
-    const Ints8 allocated = live & ~skip;
-    const Ints8 voxel = (block << 9) | (vx & 7) | ((vy & 7) << 3) | ((vz & 7) << 6);
-    Floats8 tsdf;
-    Ints8 observed;
-    load_voxels(view, voxel, allocated, tsdf, observed);
-    const Ints8 unobserved = allocated & ~observed;
-    const Ints8 behind = allocated & observed & (tsdf <= 0.0f);
-    const Ints8 in_front = allocated & observed & ~(tsdf <= 0.0f);
-    stopped |= behind & ~have_previous;  // entered behind a surface: seen from its back
-    const Ints8 crossing = behind & have_previous;
-    const Floats8 advanced = step_fraction * tsdf * truncation_voxels;
-    const Floats8 stepped_z = z + (advanced < 1.0f ? Floats8{} + 1.0f : advanced) * step;
-    previous_z = in_front ? z : previous_z;
-    previous_tsdf = in_front ? tsdf : previous_tsdf;
-    crossed_tsdf = crossing ? tsdf : crossed_tsdf;
-    z = skip ? skipped_z : (unobserved ? z + step : (in_front ? stepped_z : z));
-    have_previous = (skip | unobserved) ? Ints8{} : (in_front ? Ints8{} - 1 : have_previous);
-    marching &= ~(stopped | crossing);
-    store(marching, m.marching);
-    store(z, m.z);
-    store(have_previous, m.have_previous);
-    store(previous_z, m.previous_z);
-    store(previous_tsdf, m.previous_tsdf);
-    store(crossed_tsdf, m.tsdf);
-    crossed |= lane_bits(crossing) << first;
-    missed |= lane_bits(stopped) << first;
+    const std::array<float, 4> differences = {v[1] - v[0], v[3] - v[2], v[5] - v[4], v[7] - v[6]};
+    const Footprint& f = cells.footprints[index];
+    for (int y = std::max(f.y0, y_begin); y <= std::min(f.y1, y_end - 1); ++y) {
+      const Eigen::Vector3f row_ray = view.ray_0 + static_cast<float>(y) * view.ray_y;
+      float* depth = out.depth.data() + static_cast<std::size_t>(y) * out.stride;
+      std::int32_t* nearest = out.cell.data() + static_cast<std::size_t>(y) * out.stride;
+      for (int x = f.x0; x <= f.x1; x += N) {
+        const Floats xs = static_cast<float>(x) + lane;
+        std::array<Floats, 3> d;
+        Floats enter = Floats{} + kInfinity, leave = Floats{} - kInfinity;  // inverse depths
+        for (int a = 0; a < 3; ++a) {
+          d[a] = row_ray[a] + xs * view.ray_x[a];
+          const Floats w0 = d[a] * low_face[a], w1 = d[a] * high_face[a];
+          const Floats near = w0 > w1 ? w0 : w1, far = w0 > w1 ? w1 : w0;
+          if (!inside[a]) enter = near < enter ? near : enter;
+          const Floats exit = inside[a] ? near : far;
+          leave = exit > leave ? exit : leave;
+        }
+        Floats t_in = 1.0f / enter, t_out = 1.0f / leave;
+        t_in = t_in > view.min_depth ? t_in : view.min_depth;
+        t_out = leave > 0.0f && t_out < view.max_depth ? t_out : view.max_depth;
+        Floats old_depth;
+        Ints old_cell;
+        std::memcpy(&old_depth, depth + x, sizeof old_depth);
+        std::memcpy(&old_cell, nearest + x, sizeof old_cell);
+        const Ints passes = (xs <= static_cast<float>(f.x1)) & (enter > 0.0f) & (enter > leave) & (t_in < t_out) &
+                            (t_in < old_depth);
+        // The field where the ray enters and where it leaves.
+        Floats f_in, f_out;
+        trilinear_on_ray(v, differences, l, d, t_in, f_in);
+        trilinear_on_ray(v, differences, l, d, t_out, f_out);
+        const Ints front = (f_in > 0.0f) & (f_out <= 0.0f), back = (f_in <= 0.0f) & (f_out > 0.0f);
+        const Floats crossing = t_in + (t_out - t_in) * (f_in / (f_in - f_out));
+        const Ints take = passes & (front | back);
+        const Floats new_depth = take ? crossing : old_depth;
+        const Ints new_cell = take ? (front ? k : ~k) : old_cell;
+        std::memcpy(depth + x, &new_depth, sizeof new_depth);
+        std::memcpy(nearest + x, &new_cell, sizeof new_cell);
+      }
+    }
   }
 }
-#else
-void row_rays_avx2(const RangeImage& ranges, const RayFan& fan, int y, RowRays& row) {
-  row_rays_scalar(ranges, fan, y, row);
+
+void splat_band_baseline(const View& view, const std::vector<SurfaceCells>& parts, int band, NearestCells& out) {
+  splat_band<4>(view, parts, band, out);
 }
+INTRINSIC_TARGET_AVX2 void splat_band_avx2(const View& view, const std::vector<SurfaceCells>& parts, int band,
+                                           NearestCells& out) {
+  splat_band<8>(view, parts, band, out);
+}
+
+// Splats every surface cell into the bands of rows its footprint covers, each band by one task.
+void nearest_cells(const View& view, const std::vector<SurfaceCells>& parts, NearestCells& out) {
+  const PinholeCamera& camera = view.camera;
+  out.resize(camera.width, camera.height);
+  const auto splat = use_avx2() ? &splat_band_avx2 : &splat_band_baseline;
+  parallel_for(
+      (camera.height + kBand - 1) / kBand,
+      [&](std::int64_t first, std::int64_t last) {
+        for (auto band = static_cast<int>(first); band < static_cast<int>(last); ++band) {
+          const int y_begin = band * kBand, y_end = std::min(camera.height, y_begin + kBand);
+          const auto rows = static_cast<std::ptrdiff_t>(y_begin) * out.stride;
+          const auto size = static_cast<std::size_t>(y_end - y_begin) * static_cast<std::size_t>(out.stride);
+          std::fill_n(out.depth.begin() + rows, size, kInfinity);
+          std::fill_n(out.cell.begin() + rows, size, -1);
+          splat(view, parts, band, out);
+        }
+      },
+      1);
+}
+
+// The trilinear field's zero on the ray origin + t direction near t (camera z), starting in
+// `cell` (first corner and corners' values set): Newton steps, or, where they leave two voxels
+// around the start, do not settle in 4 steps or meet a rising field, a bracket of a sign change
+// found in half-voxel steps around the start and bisected. On success t is the zero and `cell`
+// the cell it lies in, with its fraction; false where no crossing is found or a cell needed
+// has an unobserved corner.
 template <typename T>
-void march_avx2(const detail::GridView<T>& view, MarchBlockCache& cache, MarchLanes& m, const Eigen::Vector3f& origin,
-                float truncation_voxels, float step_fraction, unsigned& crossed, unsigned& missed) {
-  march_scalar(view, cache, m, origin, truncation_voxels, step_fraction, crossed, missed);
-}
-#endif
-
-// The cells a thread gathered lately, direct-mapped by their first corner. A voxel spans several
-// pixels, so neighbouring rays meet the surface in the same cells and most gathers are answered
-// here, without the block lookups and the 8 loads. The entries' first corners and values are
-// arrays, so that the vector refinement looks up all its lanes at once; the corners' indices,
-// which only the attributes need, are kept apart and asked for by indices().
-class CellCache {
- public:
-  static constexpr int kSlots = 1024;
-  CellCache() : index_(kSlots) {
-    first_x_.fill(std::numeric_limits<std::int32_t>::min());  // none yet
-    first_y_ = first_z_ = first_x_;
-    observed_.fill(0);
-  }
-  static int slot(int x, int y, int z) {
-    return static_cast<int>((static_cast<std::uint32_t>(x) * 73856093u ^ static_cast<std::uint32_t>(y) * 19349663u ^
-                             static_cast<std::uint32_t>(z) * 83492791u) &
-                            (kSlots - 1));
-  }
-  // The cell around q (detail::locate_cell) with its corners' values; false when a corner is
-  // unobserved (detail::load_cell).
-  template <typename T>
-  bool gather(const detail::GridView<T>& view, detail::BlockCache& blocks, const Eigen::Vector3f& q, detail::Cell& cell) {
-    detail::locate_cell(q, cell);
-    const Eigen::Vector3i& v = cell.first;
-    const int s = slot(v.x(), v.y(), v.z());
-    if (first_x_[s] != v.x() || first_y_[s] != v.y() || first_z_[s] != v.z()) return fill(view, blocks, s, cell);
-    for (int c = 0; c < 8; ++c) cell.tsdf[c] = tsdf_[c][s];
-    return observed_[s] != 0;
-  }
-  // Loads cell.first's corners into slot s.
-  template <typename T>
-  bool fill(const detail::GridView<T>& view, detail::BlockCache& blocks, int s, detail::Cell& cell) {
-    first_x_[s] = cell.first.x();
-    first_y_[s] = cell.first.y();
-    first_z_[s] = cell.first.z();
-    const bool observed = detail::load_cell(view, blocks, cell);
-    observed_[s] = observed ? -1 : 0;
-    for (int c = 0; c < 8; ++c) tsdf_[c][s] = cell.tsdf[c];
-    if (observed) index_[static_cast<std::size_t>(s)] = cell.index;
-    return observed;
-  }
-  // Fills the corners' indices of a cell whose corners are all observed: from its entry if it is
-  // still cached, else from the blocks.
-  void indices(const BlockHash& hash, detail::BlockCache& blocks, detail::Cell& cell) const {
-    const Eigen::Vector3i& v = cell.first;
-    const int s = slot(v.x(), v.y(), v.z());
-    if (first_x_[s] == v.x() && first_y_[s] == v.y() && first_z_[s] == v.z() && observed_[s])
-      cell.index = index_[static_cast<std::size_t>(s)];
-    else
-      detail::cell_indices(hash, blocks, cell);
-  }
-
-  // Entries by slot: first corner, -1 where all 8 corners are observed, corner c's value.
-  const std::int32_t* first_x() const { return first_x_.data(); }
-  const std::int32_t* first_y() const { return first_y_.data(); }
-  const std::int32_t* first_z() const { return first_z_.data(); }
-  const std::int32_t* observed() const { return observed_.data(); }
-  const float* tsdf(int c) const { return tsdf_[c].data(); }
-
- private:
-  alignas(32) std::array<std::int32_t, kSlots> first_x_, first_y_, first_z_, observed_;
-  alignas(32) std::array<std::array<float, kSlots>, 8> tsdf_{};
-  std::vector<std::array<std::int64_t, 8>> index_;
-};
-
-// kFlat: a surface point where the field's gradient vanishes, which gives no normal and no hit.
-enum class Crossing { kSurface, kNone, kUnknown, kFlat };
-
-// A crossing under refinement: the estimate of its depth on the ray, the trilinear field there,
-// the cell it lies in and, once refined, the outcome and, for kSurface, the unit normal.
-struct Refinement {
-  float z = 0.0f, f = 0.0f;
-  detail::Cell cell;
-  Crossing result = Crossing::kSurface;
-  Eigen::Vector3f normal = Eigen::Vector3f::Zero();
-};
-
-// A surface point's normal: the normalised gradient of the trilinear field at it (kFlat where
-// the gradient is about 0).
-void set_normal(Refinement& r) {
-  const Eigen::Vector3f gradient = detail::interpolant_gradient(r.cell);
-  const float norm = gradient.norm();
-  if (norm > 1e-6f)
-    r.normal = gradient / norm;
-  else
-    r.result = Crossing::kFlat;
-}
-
-// The trilinear field's crossing when Newton steps do not settle within the nearest-voxel
-// bracket (where the ray grazes the surface): the bracket's ends move out until the field's
-// signs bracket a crossing, which is then bisected. kNone: the field stays positive two voxels
-// past the nearest-voxel crossing (a ray grazing a surface's rim), and the march goes on from
-// there.
-template <typename T>
-Crossing bisect(const detail::GridView<T>& view, detail::BlockCache& cache, CellCache& cells, MarchLanes& m, int r,
-                const Eigen::Vector3f& origin, float tolerance, Refinement& out) {
-  const Eigen::Vector3f direction = m.direction(r);
-  const float voxel_step = m.voxel_step[r];
+bool find_zero(const detail::GridView<T>& view, detail::BlockCache& blocks, const Eigen::Vector3f& origin,
+               const Eigen::Vector3f& direction, float voxel_step, float tolerance, float& t, detail::Cell& cell) {
+  // The field at t into f; false where unobserved.
   auto value_at = [&](float z, float& f) {
-    if (!cells.gather(view, cache, origin + z * direction, out.cell)) return false;
-    f = detail::interpolate(out.cell);
+    const Eigen::Vector3f q = origin + z * direction;
+    const Eigen::Vector3f fraction = q.array() - 0.5f - cell.first.cast<float>().array();
+    if (fraction.minCoeff() >= 0.0f && fraction.maxCoeff() <= 1.0f)
+      cell.fraction = fraction;
+    else if (!detail::gather_cell(view, blocks, q, cell))
+      return false;
+    f = detail::interpolate(cell);
     return true;
   };
-  float f = 0.0f, front = m.previous_z[r], back = m.z[r];
-  for (int moves = 0;; ++moves, back += voxel_step) {
-    if (!value_at(back, f)) return Crossing::kUnknown;
-    if (f <= 0.0f) break;
-    if (moves == 2) {
-      m.previous_z[r] = back;
-      m.previous_tsdf[r] = f;
-      m.z[r] = back + voxel_step;
-      return Crossing::kNone;
+  const float start = t;
+  float f = 0.0f;
+  if (!value_at(t, f)) return false;
+  for (int step = 0; step < 4; ++step) {
+    if (std::abs(f) < tolerance) return true;
+    const float slope = detail::interpolant_gradient(cell).dot(direction);
+    if (!(slope < 0.0f)) break;
+    const float next = t - f / slope;
+    if (!(std::abs(next - start) < 2.0f * voxel_step)) break;
+    t = next;
+    if (!value_at(t, f)) return false;
+  }
+  if (std::abs(f) < tolerance) return true;
+  // The bracket [front, back]: the field > 0 at front, <= 0 at back.
+  float front = start, back = start, f_start = 0.0f;
+  if (!value_at(start, f_start)) return false;
+  const float half = 0.5f * voxel_step;
+  bool bracketed = false;
+  for (int move = 1; move <= 4 && !bracketed; ++move) {
+    const float z = f_start > 0.0f ? start + static_cast<float>(move) * half : start - static_cast<float>(move) * half;
+    if (!value_at(z, f)) return false;
+    bracketed = (f > 0.0f) != (f_start > 0.0f);
+    (f > 0.0f ? front : back) = z;
+  }
+  if (!bracketed) return false;
+  t = back;
+  if (!value_at(t, f)) return false;
+  while (back - front > 0.01f * voxel_step && !(std::abs(f) < tolerance)) {
+    t = 0.5f * (front + back);
+    if (!value_at(t, f)) return false;
+    (f > 0.0f ? front : back) = t;
+  }
+  return true;
+}
+
+const SurfaceCells::Corners& corners_of(const std::vector<SurfaceCells>& parts, std::int32_t name) {
+  return parts[static_cast<std::size_t>(name >> kIndexBits)].corners[static_cast<std::size_t>(name & ((1 << kIndexBits) - 1))];
+}
+
+// What a ray-cast writes, and what it needs to solve a pixel's crossing.
+template <typename T>
+struct Solve {
+  const detail::GridView<T>& view;
+  const View& geometry;
+  const std::vector<SurfaceCells>& parts;
+  const NearestCells& nearest;
+  float voxel_size;
+  float tolerance;  // of the field at a crossing, in TSDF units
+  bool attributes;
+  RaycastResult& out;
+};
+
+// Writes the attributes of pixel (x, y)'s surface point, in `cell` (first corner and fraction set).
+template <typename T>
+void write_attributes(const Solve<T>& s, detail::BlockCache& blocks, int x, int y, detail::Cell& cell) {
+  if (!detail::cell_indices(*s.view.hash, blocks, cell)) return;
+  VoxelSample sample;
+  detail::interpolate_attributes(s.view, cell, sample);
+  Eigen::Map<Eigen::Vector3f>(s.out.log_reflectance.pixel(x, y)) = sample.log_reflectance;
+  s.out.reflectance_weight(x, y) = sample.reflectance_weight;
+  s.out.stroke_id(x, y) = sample.stroke_id;
+}
+
+// Writes the surface point of pixel (x, y): the zero at camera z t on its ray, in `cell` (first
+// corner, values and fraction set), with the field's gradient there; false where the gradient
+// vanishes (no normal, no hit).
+template <typename T>
+bool write_hit(const Solve<T>& s, detail::BlockCache& blocks, int x, int y, float t, const Eigen::Vector3f& direction,
+               detail::Cell& cell, const Eigen::Vector3f& gradient) {
+  const float norm = gradient.norm();
+  if (!(norm > 1e-6f)) return false;
+  s.out.depth(x, y) = t;
+  Eigen::Map<Eigen::Vector3f>(s.out.vertices.pixel(x, y)) = (s.geometry.origin + t * direction) * s.voxel_size;
+  Eigen::Map<Eigen::Vector3f>(s.out.normals.pixel(x, y)) = gradient / norm;
+  if (s.attributes) write_attributes(s, blocks, x, y, cell);
+  return true;
+}
+
+// Rows [first, last) of the ray-cast, N pixels at a time: Newton steps from each pixel's plane
+// crossing on the trilinear field of its cell, as vectors; a lane whose steps leave its cell or
+// do not settle is solved alone by find_zero. Returns the hits.
+template <int N, typename T>
+[[gnu::always_inline]] inline std::int64_t solve_rows(const Solve<T>& s, int first, int last) {
+  using Floats = typename Lanes<N>::Floats;
+  using Ints = typename Lanes<N>::Ints;
+  const View& view = s.geometry;
+  const int width = view.camera.width;
+  Floats lane;
+  intrinsic::detail::lane_indices(lane);
+  detail::BlockCache blocks;
+  std::int64_t hits = 0;
+  for (int y = first; y < last; ++y) {
+    auto clear_row = [&](auto& image) { std::fill(image.row(y), image.row(y) + width * image.channels(), 0); };
+    clear_row(s.out.depth);
+    clear_row(s.out.vertices);
+    clear_row(s.out.normals);
+    if (s.attributes) {
+      clear_row(s.out.log_reflectance);
+      clear_row(s.out.reflectance_weight);
+      clear_row(s.out.stroke_id);
     }
-    front = back;
-  }
-  for (int moves = 0;; ++moves, front -= voxel_step) {
-    if (!value_at(front, f)) return Crossing::kUnknown;
-    if (f > 0.0f) break;
-    if (moves == 2) return Crossing::kUnknown;
-    back = front;
-  }
-  float zc = back;
-  while (back - front > 0.01f * voxel_step) {
-    zc = 0.5f * (front + back);
-    if (!value_at(zc, f)) return Crossing::kUnknown;
-    if (std::abs(f) < tolerance) break;
-    (f > 0.0f ? front : back) = zc;
-  }
-  out.z = zc;
-  return Crossing::kSurface;
-}
-
-// The surface points of the crossings of the lanes in `crossed` (bit r: lane r), each between
-// its ray's previous_z and z: a secant estimate from the nearest-voxel values, then Newton steps
-// along the ray on the trilinear field until it is within `tolerance` of zero; where Newton
-// leaves the bracket or does not settle in 4 steps, bisect. kSurface fills out[r].z (camera depth),
-// the unit normal (set_normal) and the surface point's cell: its first corner and the point's
-// fraction in it, which the attributes need; kFlat: no normal there; kUnknown: a corner of a cell
-// needed is unobserved. Each step runs over all the crossings in turn: one crossing's
-// steps form a chain (a division, a cell lookup, an interpolation), and the chains of different
-// rays overlap.
-template <typename T>
-void refine_scalar(const detail::GridView<T>& view, detail::BlockCache& cache, CellCache& cells, MarchLanes& m,
-                   const Eigen::Vector3f& origin, unsigned crossed, float tolerance,
-                   std::array<Refinement, MarchLanes::kCount>& out) {
-  enum class Phase { kNewton, kSettled, kBisect, kUnknown };
-  std::array<Phase, MarchLanes::kCount> phase{};
-  auto each = [crossed](auto&& body) {
-    for (unsigned bits = crossed; bits; bits &= bits - 1) body(std::countr_zero(bits));
-  };
-  each([&](int k) {
-    Refinement& r = out[k];
-    r.z = m.previous_z[k] + (m.z[k] - m.previous_z[k]) * m.previous_tsdf[k] / (m.previous_tsdf[k] - m.tsdf[k]);
-    phase[k] = cells.gather(view, cache, origin + r.z * m.direction(k), r.cell) ? Phase::kNewton : Phase::kUnknown;
-    if (phase[k] == Phase::kNewton) r.f = detail::interpolate(r.cell);
-  });
-  bool stepping = true;
-  for (int iteration = 0; iteration < 4 && stepping; ++iteration) {
-    stepping = false;
-    each([&](int k) {
-      if (phase[k] != Phase::kNewton) return;
-      Refinement& r = out[k];
-      if (std::abs(r.f) < tolerance) {
-        phase[k] = Phase::kSettled;
-        return;
+    const Eigen::Vector3f row_ray = view.ray_0 + static_cast<float>(y) * view.ray_y;
+    const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(s.nearest.stride);
+    for (int x = 0; x < width; x += N) {
+      Ints id;
+      std::memcpy(&id, s.nearest.cell.data() + row + static_cast<std::size_t>(x), sizeof id);
+      const Ints valid = id >= 0;  // the row's padding holds -1
+      bool any = false;
+      for (int k = 0; k < N; ++k) any = any || valid[k];
+      if (!any) continue;
+      Floats start;
+      std::memcpy(&start, s.nearest.depth.data() + row + static_cast<std::size_t>(x), sizeof start);
+      std::array<Floats, 8> v{};
+      Floats first_x{}, first_y{}, first_z{};
+      for (int k = 0; k < N; ++k) {
+        if (!valid[k]) continue;
+        const SurfaceCells::Corners& corners = corners_of(s.parts, id[k]);
+        for (int c = 0; c < 8; ++c) v[c][k] = corners.value[c];
+        first_x[k] = static_cast<float>(corners.first[0]) + 0.5f;
+        first_y[k] = static_cast<float>(corners.first[1]) + 0.5f;
+        first_z[k] = static_cast<float>(corners.first[2]) + 0.5f;
       }
-      const Eigen::Vector3f direction = m.direction(k);
-      const float slope = detail::interpolant_gradient(r.cell).dot(direction);
-      if (!(slope < 0.0f)) {
-        phase[k] = Phase::kBisect;
-        return;
+      const Floats xs = static_cast<float>(x) + lane;
+      const Floats dx = row_ray.x() + xs * view.ray_x.x(), dy = row_ray.y() + xs * view.ray_x.y(),
+                   dz = row_ray.z() + xs * view.ray_x.z();
+      // Two voxels along the ray, squared, in camera z.
+      const Floats reach = 4.0f / (dx * dx + dy * dy + dz * dz);
+      Floats t = start, fx{}, fy{}, fz{}, gx{}, gy{}, gz{};
+      Ints newton = valid, settled{}, unknown{};
+      for (int step = 0;; ++step) {
+        fx = (view.origin.x() + t * dx) - first_x;
+        fy = (view.origin.y() + t * dy) - first_y;
+        fz = (view.origin.z() + t * dz) - first_z;
+        // Lanes whose point left its cell load the cell around it.
+        const Ints inside = (fx >= 0.0f) & (fx <= 1.0f) & (fy >= 0.0f) & (fy <= 1.0f) & (fz >= 0.0f) & (fz <= 1.0f);
+        for (int k = 0; k < N; ++k) {
+          if (!newton[k] || inside[k]) continue;
+          detail::Cell cell;
+          detail::locate_cell({view.origin.x() + t[k] * dx[k], view.origin.y() + t[k] * dy[k],
+                               view.origin.z() + t[k] * dz[k]},
+                              cell);
+          if (!detail::load_cell(s.view, blocks, cell)) {
+            newton[k] = 0;
+            unknown[k] = -1;
+            continue;
+          }
+          for (int c = 0; c < 8; ++c) v[c][k] = cell.tsdf[c];
+          first_x[k] = static_cast<float>(cell.first.x()) + 0.5f;
+          first_y[k] = static_cast<float>(cell.first.y()) + 0.5f;
+          first_z[k] = static_cast<float>(cell.first.z()) + 0.5f;
+          fx[k] = cell.fraction.x();
+          fy[k] = cell.fraction.y();
+          fz[k] = cell.fraction.z();
+        }
+        const Floats x00 = v[0] + fx * (v[1] - v[0]), x10 = v[2] + fx * (v[3] - v[2]);
+        const Floats x01 = v[4] + fx * (v[5] - v[4]), x11 = v[6] + fx * (v[7] - v[6]);
+        const Floats y0 = x00 + fy * (x10 - x00), y1 = x01 + fy * (x11 - x01);
+        const Floats f = y0 + fz * (y1 - y0);
+        const Ints close = newton & (f < s.tolerance) & (f > -s.tolerance);
+        settled |= close;
+        newton &= ~close;
+        const Floats d10 = v[1] - v[0], d32 = v[3] - v[2], d54 = v[5] - v[4], d76 = v[7] - v[6];
+        const Floats d20 = v[2] - v[0], d31 = v[3] - v[1], d64 = v[6] - v[4], d75 = v[7] - v[5];
+        const Floats d40 = v[4] - v[0], d51 = v[5] - v[1], d62 = v[6] - v[2], d73 = v[7] - v[3];
+        const Floats gx0 = d10 + fy * (d32 - d10), gx1 = d54 + fy * (d76 - d54);
+        const Floats gy0 = d20 + fx * (d31 - d20), gy1 = d64 + fx * (d75 - d64);
+        const Floats gz0 = d40 + fx * (d51 - d40), gz1 = d62 + fx * (d73 - d62);
+        gx = gx0 + fz * (gx1 - gx0);
+        gy = gy0 + fz * (gy1 - gy0);
+        gz = gz0 + fy * (gz1 - gz0);
+        bool stepping = false;
+        for (int k = 0; k < N; ++k) stepping = stepping || newton[k];
+        if (!stepping || step == 4) break;
+        const Floats slope = gx * dx + gy * dy + gz * dz;
+        const Floats next = t - f / slope;
+        const Floats moved = next - start;
+        newton &= (slope < 0.0f) & (moved * moved < reach);
+        t = newton ? next : t;
       }
-      r.z -= r.f / slope;
-      if (!(r.z > m.previous_z[k] - m.voxel_step[k] && r.z < m.z[k] + m.voxel_step[k])) {
-        phase[k] = Phase::kBisect;
-        return;
-      }
-      stepping = true;
-      // Still inside the same cell: only the position within it changes.
-      const Eigen::Vector3f q = origin + r.z * direction;
-      const Eigen::Vector3f fraction = q.array() - 0.5f - r.cell.first.cast<float>().array();
-      if (fraction.minCoeff() >= 0.0f && fraction.maxCoeff() <= 1.0f) {
-        r.cell.fraction = fraction;
-        r.f = detail::interpolate(r.cell);
-      } else if (cells.gather(view, cache, q, r.cell)) {
-        r.f = detail::interpolate(r.cell);
-      } else {
-        phase[k] = Phase::kUnknown;
-      }
-    });
-  }
-  each([&](int k) {
-    if (phase[k] == Phase::kSettled)
-      out[k].result = Crossing::kSurface;
-    else if (phase[k] == Phase::kUnknown)
-      out[k].result = Crossing::kUnknown;
-    else  // kBisect, or kNewton not settled in 4 steps
-      out[k].result = bisect(view, cache, cells, m, k, origin, tolerance, out[k]);
-    if (out[k].result == Crossing::kSurface) set_normal(out[k]);
-  });
-}
-
-#if defined(__x86_64__)
-// The cells around the points (qx, qy, qz) of the lanes in `mask`, as CellCache::gather: their
-// first corners, the points' fractions in them, the corners' values, and -1 where all corners are
-// observed. Lanes whose cell is not cached load it one at a time (two lanes may share a slot).
-template <typename T>
-INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline void gather_cells(
-    const detail::GridView<T>& view, detail::BlockCache& blocks, CellCache& cells, const Ints8& mask,
-    const Floats8& qx, const Floats8& qy, const Floats8& qz, Ints8& first_x, Ints8& first_y, Ints8& first_z,
-    Floats8& fx, Floats8& fy, Floats8& fz, std::array<Floats8, 8>& values, Ints8& observed) {
-  const Floats8 sx = qx - 0.5f, sy = qy - 0.5f, sz = qz - 0.5f;
-  floor_lanes(sx, first_x);
-  floor_lanes(sy, first_y);
-  floor_lanes(sz, first_z);
-  fx = sx - __builtin_convertvector(first_x, Floats8);
-  fy = sy - __builtin_convertvector(first_y, Floats8);
-  fz = sz - __builtin_convertvector(first_z, Floats8);
-  // CellCache::slot, lane by lane (in unsigned lanes: the products wrap).
-  typedef std::uint32_t Unsigned8 __attribute__((vector_size(32)));
-  const Ints8 slot = reinterpret_cast<Ints8>(
-      (reinterpret_cast<Unsigned8>(first_x) * 73856093u ^ reinterpret_cast<Unsigned8>(first_y) * 19349663u ^
-       reinterpret_cast<Unsigned8>(first_z) * 83492791u) &
-      static_cast<std::uint32_t>(CellCache::kSlots - 1));
-  const Ints8 cached = (gather_words(cells.first_x(), slot, mask) == first_x) &
-                       (gather_words(cells.first_y(), slot, mask) == first_y) &
-                       (gather_words(cells.first_z(), slot, mask) == first_z);
-  observed = gather_words(cells.observed(), slot, mask);
-  for (int c = 0; c < 8; ++c) values[c] = reinterpret_cast<Floats8>(gather_words(cells.tsdf(c), slot, mask));
-  for (unsigned bits = lane_bits(mask & ~cached); bits; bits &= bits - 1) {
-    const int k = std::countr_zero(bits);
-    detail::Cell cell;
-    cell.first = {first_x[k], first_y[k], first_z[k]};
-    observed[k] = cells.fill(view, blocks, slot[k], cell) ? -1 : 0;
-    for (int c = 0; c < 8; ++c) values[c][k] = cell.tsdf[c];
-  }
-}
-
-// detail::interpolate and detail::interpolant_gradient, lane by lane.
-INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline Floats8 interpolate_lanes(const std::array<Floats8, 8>& v,
-                                                                             const Floats8& fx, const Floats8& fy,
-                                                                             const Floats8& fz) {
-  const Floats8 x00 = v[0] + fx * (v[1] - v[0]), x10 = v[2] + fx * (v[3] - v[2]);
-  const Floats8 x01 = v[4] + fx * (v[5] - v[4]), x11 = v[6] + fx * (v[7] - v[6]);
-  const Floats8 y0 = x00 + fy * (x10 - x00), y1 = x01 + fy * (x11 - x01);
-  return y0 + fz * (y1 - y0);
-}
-INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline Floats8 lerp_lanes(const Floats8& a, const Floats8& b,
-                                                                      const Floats8& t) {
-  return a + t * (b - a);
-}
-INTRINSIC_TARGET_AVX2 [[gnu::always_inline]] inline void gradient_lanes(const std::array<Floats8, 8>& v,
-                                                                       const Floats8& fx, const Floats8& fy,
-                                                                       const Floats8& fz, Floats8& gx, Floats8& gy,
-                                                                       Floats8& gz) {
-  gx = lerp_lanes(lerp_lanes(v[1] - v[0], v[3] - v[2], fy), lerp_lanes(v[5] - v[4], v[7] - v[6], fy), fz);
-  gy = lerp_lanes(lerp_lanes(v[2] - v[0], v[3] - v[1], fx), lerp_lanes(v[6] - v[4], v[7] - v[5], fx), fz);
-  gz = lerp_lanes(lerp_lanes(v[4] - v[0], v[5] - v[1], fx), lerp_lanes(v[6] - v[2], v[7] - v[3], fx), fy);
-}
-
-// refine_scalar's Newton steps with 8 lanes in AVX2 vectors, each lane computing what it would;
-// the crossings whose steps leave the bracket or do not settle are bisected one at a time.
-template <typename T>
-INTRINSIC_TARGET_AVX2 void refine_avx2(const detail::GridView<T>& view, detail::BlockCache& blocks, CellCache& cells,
-                                       MarchLanes& m, const Eigen::Vector3f& origin, unsigned crossed, float tolerance,
-                                       std::array<Refinement, MarchLanes::kCount>& out) {
-  for (int first = 0; first < MarchLanes::kCount; first += 8) {
-    const unsigned group = (crossed >> first) & 0xFFu;
-    if (!group) continue;
-    auto load = [first](const auto& lanes, auto& v) { std::memcpy(&v, lanes.data() + first, sizeof v); };
-    Floats8 z, previous_z, previous_tsdf, tsdf, dx, dy, dz, step;
-    load(m.z, z);
-    load(m.previous_z, previous_z);
-    load(m.previous_tsdf, previous_tsdf);
-    load(m.tsdf, tsdf);
-    load(m.direction_x, dx);
-    load(m.direction_y, dy);
-    load(m.direction_z, dz);
-    load(m.voxel_step, step);
-    Ints8 mask;
-    for (int k = 0; k < 8; ++k) mask[k] = (group >> k) & 1u ? -1 : 0;
-    Floats8 rz = previous_z + (z - previous_z) * previous_tsdf / (previous_tsdf - tsdf);
-    Ints8 first_x, first_y, first_z, observed;
-    Floats8 fx, fy, fz;
-    std::array<Floats8, 8> v;
-    gather_cells(view, blocks, cells, mask, origin.x() + rz * dx, origin.y() + rz * dy, origin.z() + rz * dz, first_x,
-                 first_y, first_z, fx, fy, fz, v, observed);
-    Ints8 newton = mask & observed, unknown = mask & ~observed, settled{};
-    Floats8 f = interpolate_lanes(v, fx, fy, fz);
-    for (int iteration = 0; iteration < 4 && lane_bits(newton); ++iteration) {
-      const Ints8 close = newton & (((f < 0.0f) ? -f : f) < tolerance);
-      settled |= close;
-      newton &= ~close;
-      if (!lane_bits(newton)) break;  // all settled: skip the step's gradient
-      Floats8 gx, gy, gz;
-      gradient_lanes(v, fx, fy, fz, gx, gy, gz);
-      const Floats8 slope = gx * dx + (gy * dy + gz * dz);  // Eigen's order for a 3-vector's dot
-      const Floats8 next_z = rz - f / slope;
-      const Ints8 stepped = newton & (slope < 0.0f) & (next_z > previous_z - step) & (next_z < z + step);
-      newton = stepped;  // the others are bisected
-      rz = stepped ? next_z : rz;
-      const Floats8 qx = origin.x() + rz * dx, qy = origin.y() + rz * dy, qz = origin.z() + rz * dz;
-      // Still inside the same cell: only the position within it changes.
-      const Floats8 nx = qx - 0.5f - __builtin_convertvector(first_x, Floats8);
-      const Floats8 ny = qy - 0.5f - __builtin_convertvector(first_y, Floats8);
-      const Floats8 nz = qz - 0.5f - __builtin_convertvector(first_z, Floats8);
-      const Ints8 inside = (nx >= 0.0f) & (ny >= 0.0f) & (nz >= 0.0f) & (nx <= 1.0f) & (ny <= 1.0f) & (nz <= 1.0f);
-      const Ints8 same = stepped & inside;
-      fx = same ? nx : fx;
-      fy = same ? ny : fy;
-      fz = same ? nz : fz;
-      const Ints8 moved = stepped & ~inside;
-      if (lane_bits(moved)) {
-        Ints8 mx, my, mz, moved_observed;
-        Floats8 mfx, mfy, mfz;
-        std::array<Floats8, 8> mv;
-        gather_cells(view, blocks, cells, moved, qx, qy, qz, mx, my, mz, mfx, mfy, mfz, mv, moved_observed);
-        first_x = moved ? mx : first_x;
-        first_y = moved ? my : first_y;
-        first_z = moved ? mz : first_z;
-        fx = moved ? mfx : fx;
-        fy = moved ? mfy : fy;
-        fz = moved ? mfz : fz;
-        for (int c = 0; c < 8; ++c) v[c] = moved ? mv[c] : v[c];
-        unknown |= moved & ~moved_observed;
-        newton &= ~(moved & ~moved_observed);
-      }
-      f = newton ? interpolate_lanes(v, fx, fy, fz) : f;
-    }
-    // set_normal for the settled lanes, lane by lane (Eigen's order for a 3-vector's norm).
-    Floats8 gx, gy, gz;
-    gradient_lanes(v, fx, fy, fz, gx, gy, gz);
-    const Floats8 norm = reinterpret_cast<Floats8>(_mm256_sqrt_ps(reinterpret_cast<__m256>(gx * gx + (gy * gy + gz * gz))));
-    const Ints8 flat = ~(norm > 1e-6f);
-    const Floats8 nx = gx / norm, ny = gy / norm, nz = gz / norm;
-    for (unsigned bits = group; bits; bits &= bits - 1) {
-      const int k = std::countr_zero(bits), r = first + k;
-      Refinement& refined = out[r];
-      refined.z = rz[k];
-      refined.cell.first = {first_x[k], first_y[k], first_z[k]};
-      refined.cell.fraction = {fx[k], fy[k], fz[k]};
-      if (settled[k]) {
-        refined.result = flat[k] ? Crossing::kFlat : Crossing::kSurface;
-        refined.normal = {nx[k], ny[k], nz[k]};
-      } else if (unknown[k]) {
-        refined.result = Crossing::kUnknown;
-      } else {  // left the bracket, or not settled in 4 steps
-        refined.result = bisect(view, blocks, cells, m, r, origin, tolerance, refined);
-        if (refined.result == Crossing::kSurface) set_normal(refined);
+      // The settled lanes' surface points and normals.
+      Floats norm = gx * gx + gy * gy + gz * gz;
+      for (int k = 0; k < N; ++k) norm[k] = std::sqrt(norm[k]);
+      const Ints surface = settled & (norm > 1e-6f);
+      const Floats nx = gx / norm, ny = gy / norm, nz = gz / norm;
+      const float voxel = s.voxel_size;
+      const Floats vx = (view.origin.x() + t * dx) * voxel, vy = (view.origin.y() + t * dy) * voxel,
+                   vz = (view.origin.z() + t * dz) * voxel;
+      for (int k = 0; k < N; ++k) {
+        if (!valid[k] || unknown[k]) continue;
+        const int px = x + k;
+        if (settled[k]) {
+          if (!surface[k]) continue;
+          ++hits;
+          s.out.depth(px, y) = t[k];
+          float* vertex = s.out.vertices.pixel(px, y);
+          vertex[0] = vx[k];
+          vertex[1] = vy[k];
+          vertex[2] = vz[k];
+          float* normal = s.out.normals.pixel(px, y);
+          normal[0] = nx[k];
+          normal[1] = ny[k];
+          normal[2] = nz[k];
+          if (s.attributes) {
+            detail::Cell cell;
+            cell.first = {static_cast<int>(first_x[k] - 0.5f), static_cast<int>(first_y[k] - 0.5f),
+                          static_cast<int>(first_z[k] - 0.5f)};
+            cell.fraction = {fx[k], fy[k], fz[k]};
+            write_attributes(s, blocks, px, y, cell);
+          }
+          continue;
+        }
+        const Eigen::Vector3f direction(dx[k], dy[k], dz[k]);
+        detail::Cell cell;
+        // Not settled: from the start again, with bisection where Newton fails.
+        const SurfaceCells::Corners& corners = corners_of(s.parts, id[k]);
+        cell.first = {corners.first[0], corners.first[1], corners.first[2]};
+        cell.tsdf = corners.value;
+        float zero = start[k];
+        if (find_zero(s.view, blocks, view.origin, direction, 1.0f / direction.norm(), s.tolerance, zero, cell))
+          hits += write_hit(s, blocks, px, y, zero, direction, cell, detail::interpolant_gradient(cell));
       }
     }
   }
+  return hits;
 }
-#else
+
 template <typename T>
-void refine_avx2(const detail::GridView<T>& view, detail::BlockCache& blocks, CellCache& cells, MarchLanes& m,
-                 const Eigen::Vector3f& origin, unsigned crossed, float tolerance,
-                 std::array<Refinement, MarchLanes::kCount>& out) {
-  refine_scalar(view, blocks, cells, m, origin, crossed, tolerance, out);
+std::int64_t solve_rows_baseline(const Solve<T>& s, int first, int last) {
+  return solve_rows<4>(s, first, last);
 }
-#endif
+template <typename T>
+INTRINSIC_TARGET_AVX2 std::int64_t solve_rows_avx2(const Solve<T>& s, int first, int last) {
+  return solve_rows<8>(s, first, last);
+}
 
 template <typename T>
 std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume, const PinholeCamera& camera,
                        const Rigid3f& world_from_camera, const RaycastOptions& options, bool attributes,
                        RaycastResult& out) {
-  const RangeImage ranges(view, volume, camera, world_from_camera.inverse(), options);
-  const float inv_voxel = 1.0f / volume.voxel_size();
-  const Eigen::Vector3f origin = world_from_camera.translation() * inv_voxel;
-  const Eigen::Matrix3f rotation = world_from_camera.linear() * inv_voxel;
-  const float truncation_voxels = volume.options().truncation * inv_voxel;
-  RayFan fan;
-  fan.ray_0 = rotation * camera.ray(0.0f, 0.0f);
-  fan.ray_x = rotation * (camera.ray(1.0f, 0.0f) - camera.ray(0.0f, 0.0f));
-  fan.ray_y = rotation * (camera.ray(0.0f, 1.0f) - camera.ray(0.0f, 0.0f));
-  fan.min_depth = options.min_depth;
-  fan.max_depth = options.max_depth;
-  fan.end_voxels = 1.0f + std::max(1.0f, options.step_fraction * truncation_voxels);
-  const bool avx2 = use_avx2();
-  const auto row_rays = avx2 ? &row_rays_avx2 : &row_rays_scalar;
-  const auto march = avx2 ? &march_avx2<T> : &march_scalar<T>;
-  const auto refine = avx2 ? &refine_avx2<T> : &refine_scalar<T>;
-  const float tolerance = 0.01f / truncation_voxels;  // 1% of a voxel, in TSDF units
-  constexpr int kRaysInFlight = MarchLanes::kCount;
+  const View geometry(volume, camera, world_from_camera, options);
+  RaycastWorkspace::Buffers& buffers = out.workspace.buffers();
+  surface_cells(view, volume, geometry, buffers.parts);
+  nearest_cells(geometry, buffers.parts, buffers.nearest);
+  const float truncation_voxels = volume.options().truncation / volume.voxel_size();
+  const Solve<T> solve{view, geometry, buffers.parts, buffers.nearest, volume.voxel_size(), 0.01f / truncation_voxels, attributes, out};
+  const auto rows = use_avx2() ? &solve_rows_avx2<T> : &solve_rows_baseline<T>;
   return parallel_reduce(
       camera.height, std::int64_t{0},
-      [&](std::int64_t first, std::int64_t last) {
-        MarchLanes lanes{};
-        std::array<int, kRaysInFlight> pixel_x{}, pixel_y{};
-        RowRays row(camera.width);  // the marches of the row being started
-        MarchBlockCache march_blocks;
-        detail::BlockCache blocks;  // the refinement's: neighbouring rays cross the same blocks
-        CellCache cells;
-        std::int64_t hits = 0;
-        // The next pixel to start, row by row. Each row's outputs are cleared (no surface) as it is
-        // entered, so that buffers can be reused uncleared; finish() writes the hits.
-        int next_x = 0, next_y = static_cast<int>(first);
-        const int y_end = static_cast<int>(last);
-        auto clear_row = [&](auto& image, int y) {
-          std::fill(image.row(y), image.row(y) + camera.width * image.channels(), 0);
-        };
-        // Starts the next pixel that has a march on lane r; false when none is left.
-        auto start = [&](int r) {
-          while (next_y < y_end) {
-            const int x = next_x, y = next_y;
-            if (x == 0) {
-              clear_row(out.depth, y);
-              clear_row(out.vertices, y);
-              clear_row(out.normals, y);
-              if (attributes) {
-                clear_row(out.log_reflectance, y);
-                clear_row(out.reflectance_weight, y);
-                clear_row(out.stroke_id, y);
-              }
-              row_rays(ranges, fan, y, row);
-            }
-            if (++next_x == camera.width) {
-              next_x = 0;
-              ++next_y;
-            }
-            const auto i = static_cast<std::size_t>(x);
-            if (!row.valid[i]) continue;
-            lanes.direction_x[r] = row.direction_x[i];
-            lanes.direction_y[r] = row.direction_y[i];
-            lanes.direction_z[r] = row.direction_z[i];
-            lanes.voxel_step[r] = row.voxel_step[i];
-            lanes.z[r] = row.z[i];
-            lanes.z_end[r] = row.z_end[i];
-            lanes.have_previous[r] = 0;
-            pixel_x[r] = x;
-            pixel_y[r] = y;
-            return true;
-          }
-          return false;
-        };
-        // Writes the surface point of a refined crossing.
-        auto finish = [&](int r, const Refinement& refined) {
-          ++hits;
-          const int x = pixel_x[r], y = pixel_y[r];
-          out.depth(x, y) = refined.z;
-          Eigen::Map<Eigen::Vector3f>(out.vertices.pixel(x, y)) = (origin + refined.z * lanes.direction(r)) * volume.voxel_size();
-          Eigen::Map<Eigen::Vector3f>(out.normals.pixel(x, y)) = refined.normal;
-          if (attributes) {
-            detail::Cell corners = refined.cell;
-            cells.indices(*view.hash, blocks, corners);
-            VoxelSample sample;
-            detail::interpolate_attributes(view, corners, sample);
-            Eigen::Map<Eigen::Vector3f>(out.log_reflectance.pixel(x, y)) = sample.log_reflectance;
-            out.reflectance_weight(x, y) = sample.reflectance_weight;
-            out.stroke_id(x, y) = sample.stroke_id;
-          }
-        };
-        // Lanes march until they cross; crossed lanes wait until no lane marches, and are then
-        // refined together. A lane that misses takes the next pixel at once.
-        int marching = 0;
-        auto next = [&](int r) {  // lane r's next ray, if any
-          lanes.marching[r] = start(r) ? -1 : 0;
-          marching += lanes.marching[r] != 0;
-        };
-        for (int r = 0; r < kRaysInFlight; ++r) next(r);
-        std::array<Refinement, kRaysInFlight> refined;
-        unsigned crossed = 0;
-        while (marching > 0 || crossed) {
-          if (marching > 0) {
-            unsigned crossed_bits, missed_bits;
-            march(view, march_blocks, lanes, origin, truncation_voxels, options.step_fraction, crossed_bits, missed_bits);
-            for (; missed_bits; missed_bits &= missed_bits - 1) {
-              --marching;
-              next(std::countr_zero(missed_bits));
-            }
-            marching -= std::popcount(crossed_bits);
-            crossed |= crossed_bits;
-            if (marching > 0) continue;
-          }
-          refine(view, blocks, cells, lanes, origin, crossed, tolerance, refined);
-          for (; crossed; crossed &= crossed - 1) {
-            const int r = std::countr_zero(crossed);
-            if (refined[r].result == Crossing::kNone) {  // marches on past the rim (bisect moved z)
-              lanes.marching[r] = -1;
-              ++marching;
-              continue;
-            }
-            if (refined[r].result == Crossing::kSurface) finish(r, refined[r]);
-            next(r);
-          }
-        }
-        return hits;
-      },
+      [&](std::int64_t first, std::int64_t last) { return rows(solve, static_cast<int>(first), static_cast<int>(last)); },
       [](std::int64_t a, std::int64_t b) { return a + b; }, 4);
 }
 
 }  // namespace
+
+RaycastWorkspace::RaycastWorkspace() = default;
+RaycastWorkspace::~RaycastWorkspace() = default;
+RaycastWorkspace::RaycastWorkspace(const RaycastWorkspace&) {}
+RaycastWorkspace::RaycastWorkspace(RaycastWorkspace&&) noexcept = default;
+RaycastWorkspace& RaycastWorkspace::operator=(const RaycastWorkspace&) { return *this; }
+RaycastWorkspace& RaycastWorkspace::operator=(RaycastWorkspace&&) noexcept = default;
+RaycastWorkspace::Buffers& RaycastWorkspace::buffers() {
+  if (!buffers_) buffers_ = std::make_unique<Buffers>();
+  return *buffers_;
+}
 
 void RaycastOptions::validate() const {
   auto check = [](bool ok, const char* field, const char* what) {
@@ -1084,8 +754,6 @@ void RaycastOptions::validate() const {
   check(std::isfinite(min_depth) && min_depth > 0.0f, "min_depth", "must be positive");
   check(std::isfinite(max_depth) && max_depth > min_depth, "max_depth", "must exceed min_depth");
   check(min_weight >= 1 && min_weight <= 255, "min_weight", "must be in 1..255");
-  check(std::isfinite(step_fraction) && step_fraction > 0.0f && step_fraction <= 1.0f, "step_fraction",
-        "must be in (0, 1]");
 }
 
 std::string RaycastResult::brief() const {

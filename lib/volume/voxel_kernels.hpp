@@ -106,18 +106,17 @@ decltype(auto) with_view(const TsdfVolume& volume, int min_weight, Body&& body) 
   return body(make_view<std::int16_t>(volume, min_weight));
 }
 
-// Remembers the blocks looked up lately, direct-mapped by the low kBits bits of each block
-// coordinate (a 2^kBits-blocks-wide cube without conflicts): consecutive samples along a ray,
-// neighbouring rays and a block's voxels mostly fall into blocks just seen. A hit compares the
-// coordinates only; the range test and the hash are needed on a miss alone. The entries are
-// arrays, so that the ray caster's vector march looks up all its lanes at once.
-template <int kBits>
-class BasicBlockCache {
+// Remembers the blocks looked up lately, direct-mapped by the low 2 bits of each block
+// coordinate (a 4-blocks-wide cube without conflicts, small enough to set up for every query):
+// consecutive samples along a ray, neighbouring rays and a block's voxels mostly fall into
+// blocks just seen. A hit compares the coordinates only; the range test and the hash are needed
+// on a miss alone.
+class BlockCache {
  public:
-  static constexpr int kBitsPerAxis = kBits;
+  static constexpr int kBits = 2;
   static constexpr int kSlots = 1 << (3 * kBits);
   static constexpr int kMask = (1 << kBits) - 1;
-  BasicBlockCache() {
+  BlockCache() {
     x_.fill(std::numeric_limits<std::int32_t>::min());  // a coordinate no voxel's block has
     y_ = z_ = x_;
     index_.fill(-1);
@@ -126,28 +125,17 @@ class BasicBlockCache {
   std::int64_t find(const BlockHash& hash, const Eigen::Vector3i& block) {
     const int s = slot(block.x(), block.y(), block.z());
     if (((block.x() ^ x_[s]) | (block.y() ^ y_[s]) | (block.z() ^ z_[s])) == 0) return index_[s];
-    return fill(hash, s, block);
-  }
-  // Looks the block up in the hash and keeps it in slot s, its slot(); a block outside the
-  // hash's range is kept as unallocated.
-  std::int32_t fill(const BlockHash& hash, int s, const Eigen::Vector3i& block) {
     x_[s] = block.x();
     y_[s] = block.y();
     z_[s] = block.z();
+    // A block outside the hash's range is kept as unallocated.
     index_[s] = BlockHash::in_range(block) ? hash.find(BlockHash::pack(block)) : -1;
     return index_[s];
   }
-  // Entries by slot: block coordinates and block index (-1: not allocated).
-  const std::int32_t* x() const { return x_.data(); }
-  const std::int32_t* y() const { return y_.data(); }
-  const std::int32_t* z() const { return z_.data(); }
-  const std::int32_t* index() const { return index_.data(); }
 
  private:
-  alignas(32) std::array<std::int32_t, kSlots> x_, y_, z_, index_;
+  std::array<std::int32_t, kSlots> x_, y_, z_, index_;
 };
-// 64 slots (4x4x4 blocks): small enough to set up for every query.
-using BlockCache = BasicBlockCache<2>;
 
 inline Eigen::Vector3i floor_vector(const Eigen::Vector3f& q) {
   return {floor_to_int(q.x()), floor_to_int(q.y()), floor_to_int(q.z())};

@@ -117,16 +117,31 @@ TEST(Raycast, FloatStorageGivesTheSameSurface) {
   expect_matches_exact(volume, corner_views()[1]);
 }
 
-// The first + to - crossing of the trilinear field along the pixel's ray, found by stepping a
-// tenth of a voxel from min_depth (every sample interpolated from 8 observed voxels) and
-// bisecting; 0 when the ray meets none or first meets the field behind a surface.
+// The first + to - crossing of the trilinear field along the pixel's ray, found by sampling it
+// every tenth of a voxel from min_depth and wherever the ray crosses a face between cells (the
+// field's pieces meet there, and a dip below zero at a face can be narrower than the step), every
+// sample interpolated from 8 observed voxels, then bisecting; 0 when the ray meets none or first
+// meets the field behind a surface.
 float reference_depth(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3f& pose, int x, int y,
                       const RaycastOptions& options) {
   const Eigen::Vector3f ray = camera.ray(static_cast<float>(x), static_cast<float>(y));
   const float step = 0.1f * volume.voxel_size() / ray.norm();  // camera z per tenth of a voxel
+  std::vector<float> samples;
+  for (float z = options.min_depth; z <= options.max_depth; z += step) samples.push_back(z);
+  // Cell faces lie at voxel centres: world coordinate (n + 1/2) voxel_size along each axis.
+  const Eigen::Vector3f origin = pose.translation() / volume.voxel_size();
+  const Eigen::Vector3f direction = pose.linear() * ray / volume.voxel_size();
+  for (int a = 0; a < 3; ++a) {
+    if (direction[a] == 0.0f) continue;
+    const float from = origin[a] + options.min_depth * direction[a], to = origin[a] + options.max_depth * direction[a];
+    for (float n = std::ceil(std::min(from, to) - 0.5f); n + 0.5f <= std::max(from, to); n += 1.0f)
+      samples.push_back((n + 0.5f - origin[a]) / direction[a]);
+  }
+  std::sort(samples.begin(), samples.end());
   auto tsdf_at = [&](float z) { return volume.sample(pose * (z * ray), options.min_weight); };
   std::optional<float> previous;
-  for (float z = options.min_depth; z <= options.max_depth; z += step) {
+  float previous_z = 0.0f;
+  for (const float z : samples) {
     const std::optional<VoxelSample> s = tsdf_at(z);
     if (!s) {
       previous.reset();
@@ -134,7 +149,7 @@ float reference_depth(const TsdfVolume& volume, const PinholeCamera& camera, con
     }
     if (s->tsdf <= 0.0f) {
       if (!previous) return 0.0f;
-      float front = z - step, back = z;
+      float front = previous_z, back = z;
       for (int i = 0; i < 30; ++i) {
         const float middle = 0.5f * (front + back);
         const std::optional<VoxelSample> m = tsdf_at(middle);
@@ -143,13 +158,14 @@ float reference_depth(const TsdfVolume& volume, const PinholeCamera& camera, con
       return 0.5f * (front + back);
     }
     previous = s->tsdf;
+    previous_z = z;
   }
   return 0.0f;
 }
 
 TEST(Raycast, FindsTheFirstCrossingThatADenseMarchFinds) {
-  // The ray-cast starts each ray just before the nearest surface cell over its pixel and steps
-  // by the TSDF; a dense march from the near plane is the reference that nothing is skipped.
+  // The ray-cast looks for crossings in the surface cells alone; a dense march from the near plane
+  // is the reference that nothing is skipped.
   // Compared away from silhouettes and grazing views (there the field around the rim has
   // unobserved corners, and whether a ray ends at the rim or goes on to the wall behind is a
   // matter of policy, not of skipping).
@@ -291,11 +307,11 @@ void expect_same_on_both_paths(const TsdfVolume& volume, const PinholeCamera& ca
   expect_same_images(avx2, baseline);
 }
 
-// The march and the Newton steps run as AVX2 vectors where the CPU has them, each lane computing
-// what the scalar (baseline) rules compute for its ray, in the same order: both paths give the
-// same images, bit for bit. Covered: both storages, attributes that change from pixel to pixel,
-// min_weight above 1, views from outside and from inside the fused region, rows of any width,
-// and grazing rays (the ball's rim) whose Newton steps leave the bracket and are bisected.
+// The footprints, the splatting and the Newton steps run as vectors of 8 lanes with AVX2 and of 4
+// on the baseline, each lane computing what the others do for its cell or pixel: both paths give
+// the same images, bit for bit. Covered: both storages, attributes that change from pixel to
+// pixel, min_weight above 1, views from outside and from inside the fused region, rows of any
+// width, and grazing rays (the ball's rim) whose Newton steps fail and are bisected.
 TEST(Raycast, Avx2AndBaselinePathsGiveTheSameBits) {
   if (!intrinsic::detail::use_avx2()) GTEST_SKIP() << "the AVX2 path is not taken on this machine";
   const AnalyticScene scene = corner_scene();
@@ -361,7 +377,8 @@ TEST(Raycast, SameOutputForAnyThreadCount) {
 }
 
 // Every pixel of a reused result is written: a ray-cast into the buffers of another view's (with
-// surfaces where this one has none) equals a ray-cast into fresh ones.
+// surfaces where this one has none) equals a ray-cast into fresh ones; and so does one into a
+// copy of a result.
 TEST(Raycast, ReusedBuffersHoldOnlyTheNewView) {
   const PinholeCamera camera = test::small_camera();
   ImageF reflectance(camera.width, camera.height, 3, -1.0f);
@@ -373,6 +390,12 @@ TEST(Raycast, ReusedBuffersHoldOnlyTheNewView) {
   const RaycastResult fresh = raycast(volume, camera, close_up);
   ASSERT_GT(fresh.hits, 1000);
   expect_same_images(reused, fresh);
+  // A copy of a result keeps its images, not its working memory: casting into both gives the same.
+  RaycastResult copy = reused;
+  raycast(volume, camera, corner_views()[1], {}, copy);
+  raycast(volume, camera, corner_views()[1], {}, reused);
+  expect_same_images(copy, reused);
+  expect_same_images(copy, raycast(volume, camera, corner_views()[1]));
 }
 
 TEST(Raycast, EmptyVolumeHasNoSurface) {
@@ -380,7 +403,7 @@ TEST(Raycast, EmptyVolumeHasNoSurface) {
   const RaycastResult cast = raycast(volume, test::small_camera(), Rigid3f::Identity());
   EXPECT_EQ(cast.hits, 0);
   RaycastOptions bad;
-  bad.step_fraction = 0.0f;
+  bad.min_weight = 0;
   EXPECT_THROW(raycast(volume, test::small_camera(), Rigid3f::Identity(), bad), InvalidArgument);
 }
 

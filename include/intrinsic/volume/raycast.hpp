@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include "intrinsic/core/camera.hpp"
@@ -16,14 +17,28 @@ struct RaycastOptions {
   float max_depth = 4.0f;
   // Voxels observed fewer times count as unknown.
   int min_weight = 1;
-  // Fraction of the TSDF distance taken as the next step while marching (< 1 leaves a margin
-  // for the truncation and interpolation error of the field).
-  float step_fraction = 0.8f;
   // Also interpolate log-reflectance and stroke ids (when the volume stores them).
   bool attributes = true;
 
   // Throws InvalidArgument naming the bad field.
   void validate() const;
+};
+
+// Working memory of a ray-cast, kept in its result so that casting again into the same result
+// does not allocate it anew. Not part of the output: a copy starts empty.
+class RaycastWorkspace {
+ public:
+  struct Buffers;
+  RaycastWorkspace();
+  ~RaycastWorkspace();
+  RaycastWorkspace(const RaycastWorkspace&);
+  RaycastWorkspace(RaycastWorkspace&&) noexcept;
+  RaycastWorkspace& operator=(const RaycastWorkspace&);
+  RaycastWorkspace& operator=(RaycastWorkspace&&) noexcept;
+  Buffers& buffers();
+
+ private:
+  std::unique_ptr<Buffers> buffers_;
 };
 
 // What a camera sees of the volume's zero level set. Pixels without a surface hold 0 in every
@@ -39,16 +54,20 @@ struct RaycastResult {
   ImageU8 stroke_id;
   std::int64_t hits = 0;
   double milliseconds = 0.0;
+  RaycastWorkspace workspace;
 
   std::string brief() const;
 };
 
-// Marches every pixel's ray through the allocated blocks, from just before the nearest surface
-// cell it can meet (8 observed voxel centres with both signs), with steps of the TSDF distance,
-// and finds the first + to - crossing of the trilinear field (refined by Newton steps along
-// the ray, or bisection where they leave the bracket; a ray whose voxel samples change sign where
-// the trilinear field does not, as where it grazes a rim, marches on). Normals are the normalised gradient of
-// the trilinear interpolant at the surface point.
+// The first surface along every pixel's ray, within [min_depth, max_depth]. The surface cells
+// (8 observed voxel centres with both signs among them; the trilinear field has no zeros
+// elsewhere) are splatted into the image: where a pixel's ray enters a cell with the field
+// positive and leaves it with the field not positive, it crosses the surface there, and the
+// nearest such cell holds the pixel's hit; where the nearest crossing goes the other way, the ray
+// meets the surface from behind and sees nothing. The crossing is then found by Newton steps
+// along the ray on the trilinear field, or bisection where they fail. A ray that enters and
+// leaves a cell on the positive side (grazing a rim) goes on to the cells behind. Normals are
+// the normalised gradient of the trilinear interpolant at the surface point.
 RaycastResult raycast(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3f& world_from_camera,
                       const RaycastOptions& options = {});
 // The same into `out`, reusing its images where they have the right size.
