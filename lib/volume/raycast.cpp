@@ -358,6 +358,76 @@ template <typename Floats>
   out = y0 + fz * (y1 - y0);
 }
 
+// What splat_cell needs of a cell: its name, corners and position relative to the camera, and the
+// rows and columns of its footprint in the band.
+struct SplatCell {
+  std::int32_t name;
+  const std::array<float, 8>& v;
+  const std::array<float, 4>& differences;  // v[2i + 1] - v[2i]
+  const std::array<float, 3>& l;            // the camera centre relative to the cell's box
+  const std::array<bool, 3>& inside;        // whether the camera lies between the box's a-faces
+  const std::array<float, 3>& low_face;     // inverse depth where a ray meets a face, over its axis-a component
+  const std::array<float, 3>& high_face;
+  int x0, x1, y0, y1;
+};
+
+// One cell's pixels in vectors of N lanes that cover N / kSpan rows of kSpan pixels each.
+template <int N, int kSpan>
+[[gnu::always_inline]] inline void splat_cell(const View& view, const SplatCell& c, NearestCells& out) {
+  using Floats = typename Lanes<N>::Floats;
+  using Ints = typename Lanes<N>::Ints;
+  constexpr int kRows = N / kSpan;
+  Floats dx, dy;  // lane k's pixel offset in the vector's rows
+  for (int k = 0; k < N; ++k) {
+    dx[k] = static_cast<float>(k % kSpan);
+    dy[k] = static_cast<float>(k / kSpan);
+  }
+  for (int y = c.y0; y <= c.y1; y += kRows) {
+    const int rows = std::min(kRows, c.y1 - y + 1);  // rows of the band this vector may touch
+    for (int x = c.x0; x <= c.x1; x += kSpan) {
+      const Floats xs = static_cast<float>(x) + dx, ys = static_cast<float>(y) + dy;
+      Floats old_depth{};
+      Ints old_cell{};
+      for (int g = 0; g < rows; ++g) {
+        const std::size_t at = static_cast<std::size_t>(y + g) * out.stride + static_cast<std::size_t>(x);
+        std::memcpy(reinterpret_cast<float*>(&old_depth) + g * kSpan, out.depth.data() + at, sizeof(float) * kSpan);
+        std::memcpy(reinterpret_cast<std::int32_t*>(&old_cell) + g * kSpan, out.cell.data() + at,
+                    sizeof(std::int32_t) * kSpan);
+      }
+      std::array<Floats, 3> d;
+      Floats enter = Floats{} + kInfinity, leave = Floats{} - kInfinity;  // inverse depths
+      for (int a = 0; a < 3; ++a) {
+        d[a] = (view.ray_0[a] + ys * view.ray_y[a]) + xs * view.ray_x[a];
+        const Floats w0 = d[a] * c.low_face[a], w1 = d[a] * c.high_face[a];
+        const Floats near = w0 > w1 ? w0 : w1, far = w0 > w1 ? w1 : w0;
+        if (!c.inside[a]) enter = near < enter ? near : enter;
+        const Floats exit = c.inside[a] ? near : far;
+        leave = exit > leave ? exit : leave;
+      }
+      Floats t_in = 1.0f / enter, t_out = 1.0f / leave;
+      t_in = t_in > view.min_depth ? t_in : view.min_depth;
+      t_out = leave > 0.0f && t_out < view.max_depth ? t_out : view.max_depth;
+      const Ints passes = (xs <= static_cast<float>(c.x1)) & (ys <= static_cast<float>(c.y1)) & (enter > 0.0f) &
+                          (enter > leave) & (t_in < t_out) & (t_in < old_depth);
+      // The field where the ray enters and where it leaves.
+      Floats f_in, f_out;
+      trilinear_on_ray(c.v, c.differences, c.l, d, t_in, f_in);
+      trilinear_on_ray(c.v, c.differences, c.l, d, t_out, f_out);
+      const Ints front = (f_in > 0.0f) & (f_out <= 0.0f), back = (f_in <= 0.0f) & (f_out > 0.0f);
+      const Floats crossing = t_in + (t_out - t_in) * (f_in / (f_in - f_out));
+      const Ints take = passes & (front | back);
+      const Floats new_depth = take ? crossing : old_depth;
+      const Ints new_cell = take ? (front ? c.name : ~c.name) : old_cell;
+      for (int g = 0; g < rows; ++g) {
+        const std::size_t at = static_cast<std::size_t>(y + g) * out.stride + static_cast<std::size_t>(x);
+        std::memcpy(out.depth.data() + at, reinterpret_cast<const float*>(&new_depth) + g * kSpan, sizeof(float) * kSpan);
+        std::memcpy(out.cell.data() + at, reinterpret_cast<const std::int32_t*>(&new_cell) + g * kSpan,
+                    sizeof(std::int32_t) * kSpan);
+      }
+    }
+  }
+}
+
 // The cells of band `band` splatted into its rows, in vectors of N pixels.
 // A pixel's ray passes through a cell between the depths where it enters and leaves the cell's
 // box (the slab method, in inverse depths, which are affine in the pixel); where the trilinear
@@ -369,10 +439,6 @@ template <typename Floats>
 template <int N>
 [[gnu::always_inline]] inline void splat_band(const View& view, const std::vector<SurfaceCells>& parts, int band,
                                               NearestCells& out) {
-  using Floats = typename Lanes<N>::Floats;
-  using Ints = typename Lanes<N>::Ints;
-  Floats lane;
-  intrinsic::detail::lane_indices(lane);
   const int y_begin = band * kBand, y_end = std::min(view.camera.height, y_begin + kBand);
   for (std::size_t p = 0; p < parts.size(); ++p)
   for (std::int32_t j = parts[p].band_start[static_cast<std::size_t>(band)]; j < parts[p].band_start[static_cast<std::size_t>(band) + 1]; ++j) {
@@ -393,44 +459,16 @@ template <int N>
     }
     const std::array<float, 4> differences = {v[1] - v[0], v[3] - v[2], v[5] - v[4], v[7] - v[6]};
     const Footprint& f = cells.footprints[index];
-    for (int y = std::max(f.y0, y_begin); y <= std::min(f.y1, y_end - 1); ++y) {
-      const Eigen::Vector3f row_ray = view.ray_0 + static_cast<float>(y) * view.ray_y;
-      float* depth = out.depth.data() + static_cast<std::size_t>(y) * out.stride;
-      std::int32_t* nearest = out.cell.data() + static_cast<std::size_t>(y) * out.stride;
-      for (int x = f.x0; x <= f.x1; x += N) {
-        const Floats xs = static_cast<float>(x) + lane;
-        std::array<Floats, 3> d;
-        Floats enter = Floats{} + kInfinity, leave = Floats{} - kInfinity;  // inverse depths
-        for (int a = 0; a < 3; ++a) {
-          d[a] = row_ray[a] + xs * view.ray_x[a];
-          const Floats w0 = d[a] * low_face[a], w1 = d[a] * high_face[a];
-          const Floats near = w0 > w1 ? w0 : w1, far = w0 > w1 ? w1 : w0;
-          if (!inside[a]) enter = near < enter ? near : enter;
-          const Floats exit = inside[a] ? near : far;
-          leave = exit > leave ? exit : leave;
-        }
-        Floats t_in = 1.0f / enter, t_out = 1.0f / leave;
-        t_in = t_in > view.min_depth ? t_in : view.min_depth;
-        t_out = leave > 0.0f && t_out < view.max_depth ? t_out : view.max_depth;
-        Floats old_depth;
-        Ints old_cell;
-        std::memcpy(&old_depth, depth + x, sizeof old_depth);
-        std::memcpy(&old_cell, nearest + x, sizeof old_cell);
-        const Ints passes = (xs <= static_cast<float>(f.x1)) & (enter > 0.0f) & (enter > leave) & (t_in < t_out) &
-                            (t_in < old_depth);
-        // The field where the ray enters and where it leaves.
-        Floats f_in, f_out;
-        trilinear_on_ray(v, differences, l, d, t_in, f_in);
-        trilinear_on_ray(v, differences, l, d, t_out, f_out);
-        const Ints front = (f_in > 0.0f) & (f_out <= 0.0f), back = (f_in <= 0.0f) & (f_out > 0.0f);
-        const Floats crossing = t_in + (t_out - t_in) * (f_in / (f_in - f_out));
-        const Ints take = passes & (front | back);
-        const Floats new_depth = take ? crossing : old_depth;
-        const Ints new_cell = take ? (front ? k : ~k) : old_cell;
-        std::memcpy(depth + x, &new_depth, sizeof new_depth);
-        std::memcpy(nearest + x, &new_cell, sizeof new_cell);
-      }
-    }
+    const int y_low = std::max(f.y0, y_begin), y_high = std::min(f.y1, y_end - 1);
+    // A vector covers rows of N / 4, N / 2 or N pixels: footprints are mostly 3 to 6 pixels wide.
+    const int width = f.x1 - f.x0 + 1;
+    const SplatCell cell{k, v, differences, l, inside, low_face, high_face, f.x0, f.x1, y_low, y_high};
+    if (width <= N / 4)
+      splat_cell<N, N / 4>(view, cell, out);
+    else if (width <= N / 2)
+      splat_cell<N, N / 2>(view, cell, out);
+    else
+      splat_cell<N, N>(view, cell, out);
   }
 }
 
