@@ -141,49 +141,44 @@ void add_surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume
     const std::int64_t owner = blocks[static_cast<std::size_t>((x >> 3) | ((y >> 3) << 1) | ((z >> 3) << 2))];
     return owner < 0 ? -1 : owner * kBlockVoxels + TsdfVolume::local_index({x, y, z});
   };
-  // Voxel class: bit 0 observed with tsdf > 0, bit 1 observed with tsdf <= 0.
-  auto classify = [&](std::size_t i) -> std::uint8_t {
-    return detail::observed(view, i) ? (view.tsdf[i] > T{} ? 1 : 2) : 0;
-  };
-  // This block's classes in one pass: classify's rule (detail::observed's) with its min_weight
-  // test taken out of the loop, so that the compiler vectorises it.
-  std::array<std::uint8_t, kBlockVoxels> classes;
-  const T* tsdf = view.tsdf + b * kBlockVoxels;
-  if (view.min_weight <= 1) {
-    for (int i = 0; i < kBlockVoxels; ++i)
-      classes[static_cast<std::size_t>(i)] = tsdf[i] > T{} ? 1 : (tsdf[i] != detail::kUnobserved<T> ? 2 : 0);
-  } else {
-    const std::uint8_t* weight = view.weight + b * kBlockVoxels;
-    for (int i = 0; i < kBlockVoxels; ++i)
-      classes[static_cast<std::size_t>(i)] = weight[i] >= view.min_weight ? (tsdf[i] > T{} ? 1 : 2) : 0;
-  }
-  // Bit x of row (y, z): the class bits of voxel (x, y, z).
+  // Bit x of row (y, z): voxel (x, y, z) is observed with tsdf > 0 (positive) or <= 0 (negative).
   std::array<std::uint16_t, kPadded * kPadded> positive{}, negative{};
-  // This block's rows, 8 class bytes at a time, their bits gathered by a multiplication (bit i
-  // of the top byte collects byte i's low bit).
-  constexpr std::uint64_t kLowBits = 0x0101010101010101ull, kGather = 0x0102040810204080ull;
-  for (int z = 0; z < kBlockSide; ++z)
-    for (int y = 0; y < kBlockSide; ++y) {
-      std::uint64_t packed;
-      std::memcpy(&packed, classes.data() + (y + z * kBlockSide) * kBlockSide, sizeof packed);
-      positive[static_cast<std::size_t>(z * kPadded + y)] = static_cast<std::uint16_t>(((packed & kLowBits) * kGather) >> 56);
-      negative[static_cast<std::size_t>(z * kPadded + y)] = static_cast<std::uint16_t>((((packed >> 1) & kLowBits) * kGather) >> 56);
+  // The classes of `count` voxels from voxel i of a block by detail::observed's rule, with its
+  // min_weight test taken out of the loop so that the compiler vectorises it; their bits are
+  // gathered 8 at a time by a multiplication (bit i of the top byte collects byte i's low bit).
+  auto add_rows = [&](std::int64_t owner, int i, int count, int row) {
+    if (owner < 0) return;
+    std::array<std::uint8_t, kBlockVoxels> classes;
+    const T* tsdf = view.tsdf + owner * kBlockVoxels + i;
+    if (view.min_weight <= 1) {
+      for (int k = 0; k < count; ++k)
+        classes[static_cast<std::size_t>(k)] = tsdf[k] > T{} ? 1 : (tsdf[k] != detail::kUnobserved<T> ? 2 : 0);
+    } else {
+      const std::uint8_t* weight = view.weight + owner * kBlockVoxels + i;
+      for (int k = 0; k < count; ++k)
+        classes[static_cast<std::size_t>(k)] = weight[k] >= view.min_weight ? (tsdf[k] > T{} ? 1 : 2) : 0;
     }
-  // The first layer of the + neighbours: x = 8 of every row, and the rows y = 8 and z = 8.
-  auto add_neighbour_voxel = [&](int x, int y, int z) {
-    const std::int64_t i = voxel_index(x, y, z);
-    if (i < 0) return;
-    const std::uint8_t c = classify(static_cast<std::size_t>(i));
-    positive[static_cast<std::size_t>(z * kPadded + y)] |= static_cast<std::uint16_t>((c & 1u) << x);
-    negative[static_cast<std::size_t>(z * kPadded + y)] |= static_cast<std::uint16_t>((c >> 1) << x);
+    constexpr std::uint64_t kLowBits = 0x0101010101010101ull, kGather = 0x0102040810204080ull;
+    for (int r = 0; r < count / kBlockSide; ++r) {
+      std::uint64_t packed;
+      std::memcpy(&packed, classes.data() + r * kBlockSide, sizeof packed);
+      const auto at = static_cast<std::size_t>(row + r);
+      positive[at] = static_cast<std::uint16_t>(((packed & kLowBits) * kGather) >> 56);
+      negative[at] = static_cast<std::uint16_t>((((packed >> 1) & kLowBits) * kGather) >> 56);
+    }
   };
+  // This block's rows (y, z), then the first row or slice of its + neighbours in y and z.
+  for (int z = 0; z < kBlockSide; ++z) add_rows(b, z * kBlockSide * kBlockSide, kBlockSide * kBlockSide, z * kPadded);
+  for (int z = 0; z < kBlockSide; ++z) add_rows(blocks[2], z * kBlockSide * kBlockSide, kBlockSide, z * kPadded + kBlockSide);
+  add_rows(blocks[4], 0, kBlockSide * kBlockSide, kBlockSide * kPadded);
+  add_rows(blocks[6], 0, kBlockSide, kBlockSide * kPadded + kBlockSide);
+  // Bit 8 of every row: the first layer of the + neighbours in x, one voxel at a time.
   for (int z = 0; z < kPadded; ++z)
     for (int y = 0; y < kPadded; ++y) {
-      if (y < kBlockSide && z < kBlockSide) {
-        add_neighbour_voxel(kBlockSide, y, z);
-        continue;
-      }
-      for (int x = 0; x < kPadded; ++x) add_neighbour_voxel(x, y, z);
+      const std::int64_t i = voxel_index(kBlockSide, y, z);
+      if (i < 0 || !detail::observed(view, static_cast<std::size_t>(i))) continue;
+      const auto at = static_cast<std::size_t>(z * kPadded + y);
+      (view.tsdf[i] > T{} ? positive : negative)[at] |= std::uint16_t{1} << kBlockSide;
     }
   for (int z = 0; z < kBlockSide; ++z)
     for (int y = 0; y < kBlockSide; ++y) {
