@@ -7,3 +7,5 @@ intrinsic_add_module(NAME volume
     cube_cases.cpp
     mesh.cpp
   DEPENDS core io)
+# The ray caster's normals take square roots lane by lane; without errno they need no check.
+set_source_files_properties(raycast.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)

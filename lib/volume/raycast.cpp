@@ -593,6 +593,19 @@ bool write_hit(const Solve<T>& s, detail::BlockCache& blocks, int x, int y, floa
   return true;
 }
 
+// Whether any lane of a mask is set, tested by words of 64 bits.
+template <int kBytes>
+struct Words {
+  typedef std::int64_t Type __attribute__((vector_size(kBytes)));
+};
+template <typename Ints>
+[[gnu::always_inline]] inline bool any_lane(const Ints& mask) {
+  const auto words = reinterpret_cast<const typename Words<sizeof(Ints)>::Type&>(mask);
+  std::int64_t any = 0;
+  for (std::size_t w = 0; w < sizeof(Ints) / sizeof(std::int64_t); ++w) any |= words[w];
+  return any != 0;
+}
+
 // v[c][k] = values[k][c]: the corner values of lane k's cell, by corner, transposed by shuffles.
 template <int N, typename Floats>
 [[gnu::always_inline]] inline void transpose_corners(const std::array<const float*, N>& values, std::array<Floats, 8>& v) {
@@ -658,9 +671,7 @@ template <int N, typename T>
       Ints id;
       std::memcpy(&id, s.nearest.cell.data() + row + static_cast<std::size_t>(x), sizeof id);
       const Ints valid = id >= 0;  // the row's padding holds -1
-      bool any = false;
-      for (int k = 0; k < N; ++k) any = any || valid[k];
-      if (!any) continue;
+      if (!any_lane(valid)) continue;
       Floats start;
       std::memcpy(&start, s.nearest.depth.data() + row + static_cast<std::size_t>(x), sizeof start);
       std::array<const float*, N> values;
@@ -692,8 +703,9 @@ template <int N, typename T>
         fz = (view.origin.z() + t * dz) - first_z;
         // Lanes whose point left its cell load the cell around it.
         const Ints inside = (fx >= 0.0f) & (fx <= 1.0f) & (fy >= 0.0f) & (fy <= 1.0f) & (fz >= 0.0f) & (fz <= 1.0f);
-        for (int k = 0; k < N; ++k) {
-          if (!newton[k] || inside[k]) continue;
+        const Ints leaving = newton & ~inside;
+        for (int k = 0; k < N && any_lane(leaving); ++k) {
+          if (!leaving[k]) continue;
           detail::Cell cell;
           detail::locate_cell({view.origin.x() + t[k] * dx[k], view.origin.y() + t[k] * dy[k],
                                view.origin.z() + t[k] * dz[k]},
@@ -727,9 +739,7 @@ template <int N, typename T>
         gx = gx0 + fz * (gx1 - gx0);
         gy = gy0 + fz * (gy1 - gy0);
         gz = gz0 + fy * (gz1 - gz0);
-        bool stepping = false;
-        for (int k = 0; k < N; ++k) stepping = stepping || newton[k];
-        if (!stepping || step == 4) break;
+        if (!any_lane(newton) || step == 4) break;
         const Floats slope = gx * dx + gy * dy + gz * dz;
         const Floats next = t - f / slope;
         const Floats moved = next - start;
