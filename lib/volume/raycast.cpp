@@ -101,6 +101,10 @@ struct SurfaceCells {
   };
   std::vector<Corners> corners;
   std::vector<Footprint> footprints;
+  // Per axis a, the inverse depth where a ray meets the cell's low and high a-faces, over the
+  // ray's axis-a component (in voxel units): -1 / l[a] and 1 / (1 - l[a]), where l is the camera
+  // centre relative to the cell's box [first + 0.5, first + 1.5].
+  std::vector<std::array<float, 6>> faces;
   // The cells whose footprints reach into band b of kBand rows: band_cells[band_start[b],
   // band_start[b + 1]), in the cells' order.
   std::vector<std::int32_t> band_start, band_cells;
@@ -233,6 +237,12 @@ template <int N>
     }
     const Floats lx = __builtin_convertvector(first_x, Floats) + 0.5f, ly = __builtin_convertvector(first_y, Floats) + 0.5f,
                  lz = __builtin_convertvector(first_z, Floats) + 0.5f;
+    const std::array<Floats, 3> relative = {view.origin.x() - lx, view.origin.y() - ly, view.origin.z() - lz};
+    std::array<Floats, 6> faces;
+    for (int a = 0; a < 3; ++a) {
+      faces[a] = -1.0f / relative[a];
+      faces[a + 3] = 1.0f / (1.0f - relative[a]);
+    }
     const Floats px = m(0, 0) * lx + m(0, 1) * ly + m(0, 2) * lz + t.x();
     const Floats py = m(1, 0) * lx + m(1, 1) * ly + m(1, 2) * lz + t.y();
     const Floats pz = m(2, 0) * lx + m(2, 1) * ly + m(2, 2) * lz + t.z();
@@ -256,6 +266,7 @@ template <int N>
     const Ints outside = (z_max < view.min_depth) | (z_min > view.max_depth);
     const Ints straddles = z_min < 1e-3f;
     for (int k = 0; k < N && at + static_cast<std::size_t>(k) < end; ++k) {
+      for (int a = 0; a < 6; ++a) cells.faces[at + static_cast<std::size_t>(k)][a] = faces[a][k];
       Footprint& f = cells.footprints[at + static_cast<std::size_t>(k)];
       if (outside[k])
         f = Footprint{};
@@ -279,6 +290,7 @@ INTRINSIC_TARGET_AVX2 void footprints_of_avx2(const View& view, SurfaceCells& ce
 void SurfaceCells::finish(const View& view) {
   const std::size_t n = size();
   footprints.resize(n);
+  faces.resize(n);
   (use_avx2() ? &footprints_of_avx2 : &footprints_of_baseline)(view, *this, 0, n);
   const int bands = (view.camera.height + kBand - 1) / kBand;
   band_start.assign(static_cast<std::size_t>(bands) + 1, 0);
@@ -361,8 +373,7 @@ struct SplatCell {
   const std::array<float, 4>& differences;  // v[2i + 1] - v[2i]
   const std::array<float, 3>& l;            // the camera centre relative to the cell's box
   const std::array<bool, 3>& inside;        // whether the camera lies between the box's a-faces
-  const std::array<float, 3>& low_face;     // inverse depth where a ray meets a face, over its axis-a component
-  const std::array<float, 3>& high_face;
+  const std::array<float, 6>& faces;        // SurfaceCells::faces
   int x0, x1, y0, y1;
 };
 
@@ -393,7 +404,7 @@ template <int N, int kSpan>
       Floats enter = Floats{} + kInfinity, leave = Floats{} - kInfinity;  // inverse depths
       for (int a = 0; a < 3; ++a) {
         d[a] = (view.ray_0[a] + ys * view.ray_y[a]) + xs * view.ray_x[a];
-        const Floats w0 = d[a] * c.low_face[a], w1 = d[a] * c.high_face[a];
+        const Floats w0 = d[a] * c.faces[a], w1 = d[a] * c.faces[a + 3];
         const Floats near = w0 > w1 ? w0 : w1, far = w0 > w1 ? w1 : w0;
         if (!c.inside[a]) enter = near < enter ? near : enter;
         const Floats exit = c.inside[a] ? near : far;
@@ -443,13 +454,10 @@ template <int N>
     const SurfaceCells::Corners& corners = cells.corners[index];
     const std::array<float, 8>& v = corners.value;
     // The camera centre relative to the cell's box, [first + 0.5, first + 1.5] (voxel units).
-    std::array<float, 3> l, low_face, high_face;
+    std::array<float, 3> l;
     std::array<bool, 3> inside;
     for (int a = 0; a < 3; ++a) {
       l[a] = view.origin[a] - (static_cast<float>(corners.first[a]) + 0.5f);
-      // The ray's inverse depth where it meets the faces: the ray's axis-a component over these.
-      low_face[a] = -1.0f / l[a];
-      high_face[a] = 1.0f / (1.0f - l[a]);
       inside[a] = l[a] >= 0.0f && l[a] <= 1.0f;
     }
     const std::array<float, 4> differences = {v[1] - v[0], v[3] - v[2], v[5] - v[4], v[7] - v[6]};
@@ -457,7 +465,7 @@ template <int N>
     const int y_low = std::max(f.y0, y_begin), y_high = std::min(f.y1, y_end - 1);
     // A vector covers rows of N / 4, N / 2 or N pixels: footprints are mostly 3 to 6 pixels wide.
     const int width = f.x1 - f.x0 + 1;
-    const SplatCell cell{k, v, differences, l, inside, low_face, high_face, f.x0, f.x1, y_low, y_high};
+    const SplatCell cell{k, v, differences, l, inside, cells.faces[index], f.x0, f.x1, y_low, y_high};
     if (width <= N / 4)
       splat_cell<N, N / 4>(view, cell, out);
     else if (width <= N / 2)
