@@ -172,9 +172,10 @@ void add_surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume
     }
   };
   // This block's rows (y, z), then the first row or slice of its + neighbours in y and z.
-  for (int z = 0; z < kBlockSide; ++z) add_rows(b, z * kBlockSide * kBlockSide, kBlockSide * kBlockSide, z * kPadded);
-  for (int z = 0; z < kBlockSide; ++z) add_rows(blocks[2], z * kBlockSide * kBlockSide, kBlockSide, z * kPadded + kBlockSide);
-  add_rows(blocks[4], 0, kBlockSide * kBlockSide, kBlockSide * kPadded);
+  constexpr int kSlice = kBlockSide * kBlockSide;
+  for (int z = 0; z < kBlockSide; ++z) add_rows(b, z * kSlice, kSlice, z * kPadded);
+  for (int z = 0; z < kBlockSide; ++z) add_rows(blocks[2], z * kSlice, kBlockSide, z * kPadded + kBlockSide);
+  add_rows(blocks[4], 0, kSlice, kBlockSide * kPadded);
   add_rows(blocks[6], 0, kBlockSide, kBlockSide * kPadded + kBlockSide);
   // Bit 8 of every row: the first layer of the + neighbours in x, one voxel at a time.
   for (int z = 0; z < kPadded; ++z)
@@ -214,7 +215,7 @@ void add_surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume
     }
 }
 
-// What footprint() computes, for N cells at once.
+// What footprint() computes, for N cells at once, and their SurfaceCells::faces.
 template <int N>
 [[gnu::always_inline]] inline void footprints_of(const View& view, SurfaceCells& cells, std::size_t begin,
                                                          std::size_t end) {
@@ -235,8 +236,9 @@ template <int N>
       first_y[k] = first[1];
       first_z[k] = first[2];
     }
-    const Floats lx = __builtin_convertvector(first_x, Floats) + 0.5f, ly = __builtin_convertvector(first_y, Floats) + 0.5f,
-                 lz = __builtin_convertvector(first_z, Floats) + 0.5f;
+    const Floats lx = __builtin_convertvector(first_x, Floats) + 0.5f;
+    const Floats ly = __builtin_convertvector(first_y, Floats) + 0.5f;
+    const Floats lz = __builtin_convertvector(first_z, Floats) + 0.5f;
     const std::array<Floats, 3> relative = {view.origin.x() - lx, view.origin.y() - ly, view.origin.z() - lz};
     std::array<Floats, 6> faces;
     for (int a = 0; a < 3; ++a) {
@@ -355,7 +357,8 @@ namespace {
 // The trilinear field of a cell with corner values v (and differences[i] = v[2i + 1] - v[2i]) at
 // the point l + t d of the cell's unit cube.
 template <typename Floats>
-[[gnu::always_inline]] inline void trilinear_on_ray(const std::array<float, 8>& v, const std::array<float, 4>& differences,
+[[gnu::always_inline]] inline void trilinear_on_ray(const std::array<float, 8>& v,
+                                                    const std::array<float, 4>& differences,
                                                     const std::array<float, 3>& l, const std::array<Floats, 3>& d,
                                                     const Floats& t, Floats& out) {
   const Floats fx = l[0] + t * d[0], fy = l[1] + t * d[1], fz = l[2] + t * d[2];
@@ -377,7 +380,14 @@ struct SplatCell {
   int x0, x1, y0, y1;
 };
 
-// One cell's pixels in vectors of N lanes that cover N / kSpan rows of kSpan pixels each.
+// One cell's pixels in vectors of N lanes that cover N / kSpan rows of kSpan pixels each. A
+// pixel's ray passes through the cell between the depths where it enters and leaves the cell's
+// box (the slab method, in inverse depths, which are affine in the pixel); where the trilinear
+// field is positive where it enters and not where it leaves (both clipped to the depth limits),
+// the ray crosses the surface from the front in that cell; the other way round, from behind.
+// Cells are disjoint along a ray, so the pixel keeps the nearest cell crossed, with the secant
+// estimate of the crossing. Each lane computes what the others do for its pixel, so that any N
+// gives the same bits.
 template <int N, int kSpan>
 [[gnu::always_inline]] inline void splat_cell(const View& view, const SplatCell& c, NearestCells& out) {
   using Floats = typename Lanes<N>::Floats;
@@ -426,7 +436,8 @@ template <int N, int kSpan>
       const Ints new_cell = take ? (front ? c.name : ~c.name) : old_cell;
       for (int g = 0; g < rows; ++g) {
         const std::size_t at = static_cast<std::size_t>(y + g) * out.stride + static_cast<std::size_t>(x);
-        std::memcpy(out.depth.data() + at, reinterpret_cast<const float*>(&new_depth) + g * kSpan, sizeof(float) * kSpan);
+        std::memcpy(out.depth.data() + at, reinterpret_cast<const float*>(&new_depth) + g * kSpan,
+                    sizeof(float) * kSpan);
         std::memcpy(out.cell.data() + at, reinterpret_cast<const std::int32_t*>(&new_cell) + g * kSpan,
                     sizeof(std::int32_t) * kSpan);
       }
@@ -434,44 +445,38 @@ template <int N, int kSpan>
   }
 }
 
-// The cells of band `band` splatted into its rows, in vectors of N pixels.
-// A pixel's ray passes through a cell between the depths where it enters and leaves the cell's
-// box (the slab method, in inverse depths, which are affine in the pixel); where the trilinear
-// field is positive where it enters and not where it leaves (both clipped to the depth limits),
-// the ray crosses the surface from the front in that cell; the other way round, from behind.
-// Cells are disjoint along a ray, so the pixel keeps the nearest cell crossed, with the secant
-// estimate of the crossing. Each lane computes what the others do for its pixel, so that any N
-// gives the same bits.
+// The cells whose footprints reach into band `band`, splatted into its rows in the cells' order.
 template <int N>
 [[gnu::always_inline]] inline void splat_band(const View& view, const std::vector<SurfaceCells>& parts, int band,
                                               NearestCells& out) {
   const int y_begin = band * kBand, y_end = std::min(view.camera.height, y_begin + kBand);
-  for (std::size_t p = 0; p < parts.size(); ++p)
-  for (std::int32_t j = parts[p].band_start[static_cast<std::size_t>(band)]; j < parts[p].band_start[static_cast<std::size_t>(band) + 1]; ++j) {
+  for (std::size_t p = 0; p < parts.size(); ++p) {
     const SurfaceCells& cells = parts[p];
-    const auto index = static_cast<std::size_t>(cells.band_cells[static_cast<std::size_t>(j)]);
-    const std::int32_t k = cell_name(p, index);
-    const SurfaceCells::Corners& corners = cells.corners[index];
-    const std::array<float, 8>& v = corners.value;
-    // The camera centre relative to the cell's box, [first + 0.5, first + 1.5] (voxel units).
-    std::array<float, 3> l;
-    std::array<bool, 3> inside;
-    for (int a = 0; a < 3; ++a) {
-      l[a] = view.origin[a] - (static_cast<float>(corners.first[a]) + 0.5f);
-      inside[a] = l[a] >= 0.0f && l[a] <= 1.0f;
+    const auto b = static_cast<std::size_t>(band);
+    for (std::int32_t j = cells.band_start[b]; j < cells.band_start[b + 1]; ++j) {
+      const auto index = static_cast<std::size_t>(cells.band_cells[static_cast<std::size_t>(j)]);
+      const SurfaceCells::Corners& corners = cells.corners[index];
+      const std::array<float, 8>& v = corners.value;
+      // The camera centre relative to the cell's box, [first + 0.5, first + 1.5] (voxel units).
+      std::array<float, 3> l;
+      std::array<bool, 3> inside;
+      for (int a = 0; a < 3; ++a) {
+        l[a] = view.origin[a] - (static_cast<float>(corners.first[a]) + 0.5f);
+        inside[a] = l[a] >= 0.0f && l[a] <= 1.0f;
+      }
+      const std::array<float, 4> differences = {v[1] - v[0], v[3] - v[2], v[5] - v[4], v[7] - v[6]};
+      const Footprint& f = cells.footprints[index];
+      const SplatCell cell{cell_name(p, index), v, differences, l, inside, cells.faces[index],
+                           f.x0, f.x1, std::max(f.y0, y_begin), std::min(f.y1, y_end - 1)};
+      // A vector covers rows of N / 4, N / 2 or N pixels: footprints are mostly 3 to 6 pixels wide.
+      const int width = f.x1 - f.x0 + 1;
+      if (width <= N / 4)
+        splat_cell<N, N / 4>(view, cell, out);
+      else if (width <= N / 2)
+        splat_cell<N, N / 2>(view, cell, out);
+      else
+        splat_cell<N, N>(view, cell, out);
     }
-    const std::array<float, 4> differences = {v[1] - v[0], v[3] - v[2], v[5] - v[4], v[7] - v[6]};
-    const Footprint& f = cells.footprints[index];
-    const int y_low = std::max(f.y0, y_begin), y_high = std::min(f.y1, y_end - 1);
-    // A vector covers rows of N / 4, N / 2 or N pixels: footprints are mostly 3 to 6 pixels wide.
-    const int width = f.x1 - f.x0 + 1;
-    const SplatCell cell{k, v, differences, l, inside, cells.faces[index], f.x0, f.x1, y_low, y_high};
-    if (width <= N / 4)
-      splat_cell<N, N / 4>(view, cell, out);
-    else if (width <= N / 2)
-      splat_cell<N, N / 2>(view, cell, out);
-    else
-      splat_cell<N, N>(view, cell, out);
   }
 }
 
@@ -503,16 +508,15 @@ void nearest_cells(const View& view, const std::vector<SurfaceCells>& parts, Nea
       1);
 }
 
-// The trilinear field's zero on the ray origin + t direction near t (camera z), starting in
-// `cell` (first corner and corners' values set): Newton steps, or, where they leave two voxels
-// around the start, do not settle in 4 steps or meet a rising field, a bracket of a sign change
-// found in half-voxel steps around the start and bisected. On success t is the zero and `cell`
-// the cell it lies in, with its fraction; false where no crossing is found or a cell needed
-// has an unobserved corner.
+// The trilinear field's zero on the ray origin + t direction near t (camera z), where Newton
+// steps failed, starting in `cell` (first corner and corners' values set): a bracket of a sign
+// change found in half-voxel steps around t, then bisected. On success t is the zero and `cell`
+// the cell it lies in, with its fraction; false where no crossing is found or a cell needed has
+// an unobserved corner.
 template <typename T>
-bool find_zero(const detail::GridView<T>& view, detail::BlockCache& blocks, const Eigen::Vector3f& origin,
-               const Eigen::Vector3f& direction, float voxel_step, float tolerance, float& t, detail::Cell& cell) {
-  // The field at t into f; false where unobserved.
+bool bisect_zero(const detail::GridView<T>& view, detail::BlockCache& blocks, const Eigen::Vector3f& origin,
+                 const Eigen::Vector3f& direction, float voxel_step, float tolerance, float& t, detail::Cell& cell) {
+  // The field at z into f; false where unobserved.
   auto value_at = [&](float z, float& f) {
     const Eigen::Vector3f q = origin + z * direction;
     const Eigen::Vector3f fraction = q.array() - 0.5f - cell.first.cast<float>().array();
@@ -525,17 +529,6 @@ bool find_zero(const detail::GridView<T>& view, detail::BlockCache& blocks, cons
   };
   const float start = t;
   float f = 0.0f;
-  if (!value_at(t, f)) return false;
-  for (int step = 0; step < 4; ++step) {
-    if (std::abs(f) < tolerance) return true;
-    const float slope = detail::interpolant_gradient(cell).dot(direction);
-    if (!(slope < 0.0f)) break;
-    const float next = t - f / slope;
-    if (!(std::abs(next - start) < 2.0f * voxel_step)) break;
-    t = next;
-    if (!value_at(t, f)) return false;
-  }
-  if (std::abs(f) < tolerance) return true;
   // The bracket [front, back]: the field > 0 at front, <= 0 at back.
   float front = start, back = start, f_start = 0.0f;
   if (!value_at(start, f_start)) return false;
@@ -559,7 +552,8 @@ bool find_zero(const detail::GridView<T>& view, detail::BlockCache& blocks, cons
 }
 
 const SurfaceCells::Corners& corners_of(const std::vector<SurfaceCells>& parts, std::int32_t name) {
-  return parts[static_cast<std::size_t>(name >> kIndexBits)].corners[static_cast<std::size_t>(name & ((1 << kIndexBits) - 1))];
+  const auto part = static_cast<std::size_t>(name >> kIndexBits);
+  return parts[part].corners[static_cast<std::size_t>(name & ((1 << kIndexBits) - 1))];
 }
 
 // What a ray-cast writes, and what it needs to solve a pixel's crossing.
@@ -616,7 +610,8 @@ template <typename Ints>
 
 // v[c][k] = values[k][c]: the corner values of lane k's cell, by corner, transposed by shuffles.
 template <int N, typename Floats>
-[[gnu::always_inline]] inline void transpose_corners(const std::array<const float*, N>& values, std::array<Floats, 8>& v) {
+[[gnu::always_inline]] inline void transpose_corners(const std::array<const float*, N>& values,
+                                                     std::array<Floats, 8>& v) {
   using Ints = typename Lanes<N>::Ints;
   if constexpr (N == 8) {
     std::array<Floats, 8> r;
@@ -640,8 +635,10 @@ template <int N, typename Floats>
     for (int half = 0; half < 2; ++half) {
       std::array<Floats, 4> r;
       for (int k = 0; k < 4; ++k) std::memcpy(&r[k], values[k] + 4 * half, sizeof(Floats));
-      const Floats t0 = __builtin_shuffle(r[0], r[1], Ints{0, 4, 1, 5}), t1 = __builtin_shuffle(r[0], r[1], Ints{2, 6, 3, 7});
-      const Floats t2 = __builtin_shuffle(r[2], r[3], Ints{0, 4, 1, 5}), t3 = __builtin_shuffle(r[2], r[3], Ints{2, 6, 3, 7});
+      const Floats t0 = __builtin_shuffle(r[0], r[1], Ints{0, 4, 1, 5});
+      const Floats t1 = __builtin_shuffle(r[0], r[1], Ints{2, 6, 3, 7});
+      const Floats t2 = __builtin_shuffle(r[2], r[3], Ints{0, 4, 1, 5});
+      const Floats t3 = __builtin_shuffle(r[2], r[3], Ints{2, 6, 3, 7});
       v[4 * half] = __builtin_shuffle(t0, t2, Ints{0, 1, 4, 5});
       v[4 * half + 1] = __builtin_shuffle(t0, t2, Ints{2, 3, 6, 7});
       v[4 * half + 2] = __builtin_shuffle(t1, t3, Ints{0, 1, 4, 5});
@@ -650,9 +647,10 @@ template <int N, typename Floats>
   }
 }
 
-// Rows [first, last) of the ray-cast, N pixels at a time: Newton steps from each pixel's plane
-// crossing on the trilinear field of its cell, as vectors; a lane whose steps leave its cell or
-// do not settle is solved alone by find_zero. Returns the hits.
+// Rows [first, last) of the ray-cast, N pixels at a time: Newton steps along each pixel's ray on
+// the trilinear field, from the splatting's estimate in its cell, as vectors (a lane whose step
+// leaves its cell loads the next one); a lane whose steps fail or do not settle in 4 is solved
+// by bisect_zero. Returns the hits.
 template <int N, typename T>
 [[gnu::always_inline]] inline std::int64_t solve_rows(const Solve<T>& s, int first, int last) {
   using Floats = typename Lanes<N>::Floats;
@@ -788,12 +786,12 @@ template <int N, typename T>
         }
         const Eigen::Vector3f direction(dx[k], dy[k], dz[k]);
         detail::Cell cell;
-        // Not settled: from the start again, with bisection where Newton fails.
+        // Not settled: bisection from the start.
         const SurfaceCells::Corners& corners = corners_of(s.parts, id[k]);
         cell.first = {corners.first[0], corners.first[1], corners.first[2]};
         cell.tsdf = corners.value;
         float zero = start[k];
-        if (find_zero(s.view, blocks, view.origin, direction, 1.0f / direction.norm(), s.tolerance, zero, cell))
+        if (bisect_zero(s.view, blocks, view.origin, direction, 1.0f / direction.norm(), s.tolerance, zero, cell))
           hits += write_hit(s, blocks, px, y, zero, direction, cell, detail::interpolant_gradient(cell));
       }
     }
@@ -819,11 +817,14 @@ std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume
   surface_cells(view, volume, geometry, buffers.parts);
   nearest_cells(geometry, buffers.parts, buffers.nearest);
   const float truncation_voxels = volume.options().truncation / volume.voxel_size();
-  const Solve<T> solve{view, geometry, buffers.parts, buffers.nearest, volume.voxel_size(), 0.01f / truncation_voxels, attributes, out};
+  const float tolerance = 0.01f / truncation_voxels;  // 1% of a voxel, in TSDF units
+  const Solve<T> solve{view, geometry, buffers.parts, buffers.nearest, volume.voxel_size(), tolerance, attributes, out};
   const auto rows = use_avx2() ? &solve_rows_avx2<T> : &solve_rows_baseline<T>;
   return parallel_reduce(
       camera.height, std::int64_t{0},
-      [&](std::int64_t first, std::int64_t last) { return rows(solve, static_cast<int>(first), static_cast<int>(last)); },
+      [&](std::int64_t first, std::int64_t last) {
+        return rows(solve, static_cast<int>(first), static_cast<int>(last));
+      },
       [](std::int64_t a, std::int64_t b) { return a + b; }, 4);
 }
 
