@@ -331,8 +331,8 @@ void surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume, co
 }
 
 // Per pixel, the nearest surface cell where its ray crosses the surface (splat_band) and the
-// depth estimated there: the cell's name (cell_name), or ~name where the ray crosses from behind
-// (and sees nothing); -1 where none.
+// depth estimated there: the cell's name (cell_name) where the ray crosses from the front; a
+// negative value where it crosses from behind (~name) or nowhere (-1), both no hit.
 struct NearestCells {
   static constexpr int kPad = 8;  // a row's last vector may reach this far past its end
   void resize(int width, int height) {
