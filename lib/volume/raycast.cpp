@@ -26,8 +26,8 @@ constexpr float kInfinity = std::numeric_limits<float>::infinity();
 
 // The view in the volume's voxel units (world / voxel_size), where voxel centres lie at
 // integer + 0.5.
-struct View {
-  View(const TsdfVolume& volume, const PinholeCamera& view_camera, const Rigid3f& world_from_camera,
+struct ViewGeometry {
+  ViewGeometry(const TsdfVolume& volume, const PinholeCamera& view_camera, const Rigid3f& world_from_camera,
        const RaycastOptions& options)
       : camera(view_camera), min_depth(options.min_depth), max_depth(options.max_depth) {
     const float voxel = volume.voxel_size();
@@ -61,14 +61,14 @@ struct Footprint {
 };
 
 // The footprint of the cube [low, low + size]^3 (voxel units).
-Footprint footprint(const View& view, const Eigen::Vector3f& low, float size) {
-  const PinholeCamera& camera = view.camera;
+Footprint footprint(const ViewGeometry& geometry, const Eigen::Vector3f& low, float size) {
+  const PinholeCamera& camera = geometry.camera;
   float z_min = kInfinity, z_max = -kInfinity;
   float u_min = kInfinity, u_max = -kInfinity, v_min = kInfinity, v_max = -kInfinity;
   bool straddles = false;  // a corner at or behind the camera plane
   for (int c = 0; c < 8; ++c) {
     const Eigen::Vector3f p =
-        view.camera_from_voxel * (low + size * detail::corner_offset(c).cast<float>()) + view.camera_offset;
+        geometry.camera_from_voxel * (low + size * detail::corner_offset(c).cast<float>()) + geometry.camera_offset;
     z_min = std::min(z_min, p.z());
     z_max = std::max(z_max, p.z());
     if (p.z() < 1e-3f) {
@@ -82,7 +82,7 @@ Footprint footprint(const View& view, const Eigen::Vector3f& low, float size) {
     v_max = std::max(v_max, pixel.y());
   }
   Footprint f;
-  if (z_max < view.min_depth || z_min > view.max_depth) return f;
+  if (z_max < geometry.min_depth || z_min > geometry.max_depth) return f;
   if (straddles) return {0, camera.width - 1, 0, camera.height - 1};  // covers whatever it may
   f.x0 = std::max(0, -detail::floor_to_int(-u_min));
   f.x1 = std::min(camera.width - 1, detail::floor_to_int(u_max));
@@ -111,7 +111,7 @@ struct SurfaceCells {
 
   std::size_t size() const { return corners.size(); }
   // Sets the footprints and the bands of the cells whose corners were appended.
-  void finish(const View& view);
+  void finish(const ViewGeometry& geometry);
 };
 
 // Rows of pixels per splatting task.
@@ -131,7 +131,7 @@ constexpr int kPadded = kBlockSide + 1;  // a block's voxels and the first layer
 // Appends block b's surface cells, where the block projects into the view. The cells on the
 // block's + faces have corners in the neighbouring blocks.
 template <typename T>
-void add_surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume, const View& geometry,
+void add_surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume, const ViewGeometry& geometry,
                        std::int64_t b, SurfaceCells& out) {
   const Eigen::Vector3i block = volume.block_coordinates(b);
   // The block's cells span its voxel centres and the first layer of its + neighbours'.
@@ -217,16 +217,16 @@ void add_surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume
 
 // What footprint() computes, for N cells at once, and their SurfaceCells::faces.
 template <int N>
-[[gnu::always_inline]] inline void footprints_of(const View& view, SurfaceCells& cells, std::size_t begin,
+[[gnu::always_inline]] inline void footprints_of(const ViewGeometry& geometry, SurfaceCells& cells, std::size_t begin,
                                                          std::size_t end) {
   using Floats = typename Lanes<N>::Floats;
   using Ints = typename Lanes<N>::Ints;
-  const PinholeCamera& camera = view.camera;
+  const PinholeCamera& camera = geometry.camera;
   // Corner c of a cell: its first corner's camera coordinates plus offset[c].
   std::array<Eigen::Vector3f, 8> offset;
-  for (int c = 0; c < 8; ++c) offset[c] = view.camera_from_voxel * detail::corner_offset(c).cast<float>();
-  const Eigen::Matrix3f& m = view.camera_from_voxel;
-  const Eigen::Vector3f& t = view.camera_offset;
+  for (int c = 0; c < 8; ++c) offset[c] = geometry.camera_from_voxel * detail::corner_offset(c).cast<float>();
+  const Eigen::Matrix3f& m = geometry.camera_from_voxel;
+  const Eigen::Vector3f& t = geometry.camera_offset;
   for (std::size_t at = begin; at < end; at += N) {
     // The cells' first corners (voxel centres at first + 0.5).
     Ints first_x{}, first_y{}, first_z{};
@@ -239,7 +239,8 @@ template <int N>
     const Floats lx = __builtin_convertvector(first_x, Floats) + 0.5f;
     const Floats ly = __builtin_convertvector(first_y, Floats) + 0.5f;
     const Floats lz = __builtin_convertvector(first_z, Floats) + 0.5f;
-    const std::array<Floats, 3> relative = {view.origin.x() - lx, view.origin.y() - ly, view.origin.z() - lz};
+    const Eigen::Vector3f& o = geometry.origin;
+    const std::array<Floats, 3> relative = {o.x() - lx, o.y() - ly, o.z() - lz};
     std::array<Floats, 6> faces;
     for (int a = 0; a < 3; ++a) {
       faces[a] = -1.0f / relative[a];
@@ -265,7 +266,7 @@ template <int N>
     intrinsic::detail::floor_lanes(camera.fx * u_max + camera.cx, x1);
     intrinsic::detail::floor_lanes(-(camera.fy * v_min + camera.cy), y0);
     intrinsic::detail::floor_lanes(camera.fy * v_max + camera.cy, y1);
-    const Ints outside = (z_max < view.min_depth) | (z_min > view.max_depth);
+    const Ints outside = (z_max < geometry.min_depth) | (z_min > geometry.max_depth);
     const Ints straddles = z_min < 1e-3f;
     for (int k = 0; k < N && at + static_cast<std::size_t>(k) < end; ++k) {
       for (int a = 0; a < 6; ++a) cells.faces[at + static_cast<std::size_t>(k)][a] = faces[a][k];
@@ -281,20 +282,20 @@ template <int N>
   }
 }
 
-void footprints_of_baseline(const View& view, SurfaceCells& cells, std::size_t begin, std::size_t end) {
-  footprints_of<4>(view, cells, begin, end);
+void footprints_of_baseline(const ViewGeometry& geometry, SurfaceCells& cells, std::size_t begin, std::size_t end) {
+  footprints_of<4>(geometry, cells, begin, end);
 }
-INTRINSIC_TARGET_AVX2 void footprints_of_avx2(const View& view, SurfaceCells& cells, std::size_t begin,
+INTRINSIC_TARGET_AVX2 void footprints_of_avx2(const ViewGeometry& geometry, SurfaceCells& cells, std::size_t begin,
                                                       std::size_t end) {
-  footprints_of<8>(view, cells, begin, end);
+  footprints_of<8>(geometry, cells, begin, end);
 }
 
-void SurfaceCells::finish(const View& view) {
+void SurfaceCells::finish(const ViewGeometry& geometry) {
   const std::size_t n = size();
   footprints.resize(n);
   faces.resize(n);
-  (use_avx2() ? &footprints_of_avx2 : &footprints_of_baseline)(view, *this, 0, n);
-  const int bands = (view.camera.height + kBand - 1) / kBand;
+  (use_avx2() ? &footprints_of_avx2 : &footprints_of_baseline)(geometry, *this, 0, n);
+  const int bands = (geometry.camera.height + kBand - 1) / kBand;
   band_start.assign(static_cast<std::size_t>(bands) + 1, 0);
   for (const Footprint& f : footprints)
     if (!f.empty())
@@ -313,7 +314,7 @@ void SurfaceCells::finish(const View& view) {
 
 // The surface cells in view, by parts.
 template <typename T>
-void surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume, const View& geometry,
+void surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume, const ViewGeometry& geometry,
                    std::vector<SurfaceCells>& parts) {
   parts.resize(static_cast<std::size_t>((volume.block_count() + kBlocksPerPart - 1) / kBlocksPerPart));
   parallel_for(
@@ -389,7 +390,7 @@ struct SplatCell {
 // estimate of the crossing. Each lane computes what the others do for its pixel, so that any N
 // gives the same bits.
 template <int N, int kSpan>
-[[gnu::always_inline]] inline void splat_cell(const View& view, const SplatCell& c, NearestCells& out) {
+[[gnu::always_inline]] inline void splat_cell(const ViewGeometry& geometry, const SplatCell& c, NearestCells& out) {
   using Floats = typename Lanes<N>::Floats;
   using Ints = typename Lanes<N>::Ints;
   constexpr int kRows = N / kSpan;
@@ -413,7 +414,7 @@ template <int N, int kSpan>
       std::array<Floats, 3> d;
       Floats enter = Floats{} + kInfinity, leave = Floats{} - kInfinity;  // inverse depths
       for (int a = 0; a < 3; ++a) {
-        d[a] = (view.ray_0[a] + ys * view.ray_y[a]) + xs * view.ray_x[a];
+        d[a] = (geometry.ray_0[a] + ys * geometry.ray_y[a]) + xs * geometry.ray_x[a];
         const Floats w0 = d[a] * c.faces[a], w1 = d[a] * c.faces[a + 3];
         const Floats near = w0 > w1 ? w0 : w1, far = w0 > w1 ? w1 : w0;
         if (!c.inside[a]) enter = near < enter ? near : enter;
@@ -421,8 +422,8 @@ template <int N, int kSpan>
         leave = exit > leave ? exit : leave;
       }
       Floats t_in = 1.0f / enter, t_out = 1.0f / leave;
-      t_in = t_in > view.min_depth ? t_in : view.min_depth;
-      t_out = leave > 0.0f && t_out < view.max_depth ? t_out : view.max_depth;
+      t_in = t_in > geometry.min_depth ? t_in : geometry.min_depth;
+      t_out = leave > 0.0f && t_out < geometry.max_depth ? t_out : geometry.max_depth;
       const Ints passes = (xs <= static_cast<float>(c.x1)) & (ys <= static_cast<float>(c.y1)) & (enter > 0.0f) &
                           (enter > leave) & (t_in < t_out) & (t_in < old_depth);
       // The field where the ray enters and where it leaves.
@@ -447,9 +448,9 @@ template <int N, int kSpan>
 
 // The cells whose footprints reach into band `band`, splatted into its rows in the cells' order.
 template <int N>
-[[gnu::always_inline]] inline void splat_band(const View& view, const std::vector<SurfaceCells>& parts, int band,
-                                              NearestCells& out) {
-  const int y_begin = band * kBand, y_end = std::min(view.camera.height, y_begin + kBand);
+[[gnu::always_inline]] inline void splat_band(const ViewGeometry& geometry, const std::vector<SurfaceCells>& parts,
+                                              int band, NearestCells& out) {
+  const int y_begin = band * kBand, y_end = std::min(geometry.camera.height, y_begin + kBand);
   for (std::size_t p = 0; p < parts.size(); ++p) {
     const SurfaceCells& cells = parts[p];
     const auto b = static_cast<std::size_t>(band);
@@ -461,7 +462,7 @@ template <int N>
       std::array<float, 3> l;
       std::array<bool, 3> inside;
       for (int a = 0; a < 3; ++a) {
-        l[a] = view.origin[a] - (static_cast<float>(corners.first[a]) + 0.5f);
+        l[a] = geometry.origin[a] - (static_cast<float>(corners.first[a]) + 0.5f);
         inside[a] = l[a] >= 0.0f && l[a] <= 1.0f;
       }
       const std::array<float, 4> differences = {v[1] - v[0], v[3] - v[2], v[5] - v[4], v[7] - v[6]};
@@ -471,26 +472,27 @@ template <int N>
       // A vector covers rows of N / 4, N / 2 or N pixels: footprints are mostly 3 to 6 pixels wide.
       const int width = f.x1 - f.x0 + 1;
       if (width <= N / 4)
-        splat_cell<N, N / 4>(view, cell, out);
+        splat_cell<N, N / 4>(geometry, cell, out);
       else if (width <= N / 2)
-        splat_cell<N, N / 2>(view, cell, out);
+        splat_cell<N, N / 2>(geometry, cell, out);
       else
-        splat_cell<N, N>(view, cell, out);
+        splat_cell<N, N>(geometry, cell, out);
     }
   }
 }
 
-void splat_band_baseline(const View& view, const std::vector<SurfaceCells>& parts, int band, NearestCells& out) {
-  splat_band<4>(view, parts, band, out);
+void splat_band_baseline(const ViewGeometry& geometry, const std::vector<SurfaceCells>& parts, int band,
+                         NearestCells& out) {
+  splat_band<4>(geometry, parts, band, out);
 }
-INTRINSIC_TARGET_AVX2 void splat_band_avx2(const View& view, const std::vector<SurfaceCells>& parts, int band,
-                                           NearestCells& out) {
-  splat_band<8>(view, parts, band, out);
+INTRINSIC_TARGET_AVX2 void splat_band_avx2(const ViewGeometry& geometry, const std::vector<SurfaceCells>& parts,
+                                           int band, NearestCells& out) {
+  splat_band<8>(geometry, parts, band, out);
 }
 
 // Splats every surface cell into the bands of rows its footprint covers, each band by one task.
-void nearest_cells(const View& view, const std::vector<SurfaceCells>& parts, NearestCells& out) {
-  const PinholeCamera& camera = view.camera;
+void nearest_cells(const ViewGeometry& geometry, const std::vector<SurfaceCells>& parts, NearestCells& out) {
+  const PinholeCamera& camera = geometry.camera;
   out.resize(camera.width, camera.height);
   const auto splat = use_avx2() ? &splat_band_avx2 : &splat_band_baseline;
   parallel_for(
@@ -502,7 +504,7 @@ void nearest_cells(const View& view, const std::vector<SurfaceCells>& parts, Nea
           const auto size = static_cast<std::size_t>(y_end - y_begin) * static_cast<std::size_t>(out.stride);
           std::fill_n(out.depth.begin() + rows, size, kInfinity);
           std::fill_n(out.cell.begin() + rows, size, -1);
-          splat(view, parts, band, out);
+          splat(geometry, parts, band, out);
         }
       },
       1);
@@ -560,7 +562,7 @@ const SurfaceCells::Corners& corners_of(const std::vector<SurfaceCells>& parts, 
 template <typename T>
 struct Solve {
   const detail::GridView<T>& view;
-  const View& geometry;
+  const ViewGeometry& geometry;
   const std::vector<SurfaceCells>& parts;
   const NearestCells& nearest;
   float voxel_size;
@@ -655,8 +657,8 @@ template <int N, typename T>
 [[gnu::always_inline]] inline std::int64_t solve_rows(const Solve<T>& s, int first, int last) {
   using Floats = typename Lanes<N>::Floats;
   using Ints = typename Lanes<N>::Ints;
-  const View& view = s.geometry;
-  const int width = view.camera.width;
+  const ViewGeometry& geometry = s.geometry;
+  const int width = geometry.camera.width;
   Floats lane;
   intrinsic::detail::lane_indices(lane);
   detail::BlockCache blocks;
@@ -671,7 +673,7 @@ template <int N, typename T>
       clear_row(s.out.reflectance_weight);
       clear_row(s.out.stroke_id);
     }
-    const Eigen::Vector3f row_ray = view.ray_0 + static_cast<float>(y) * view.ray_y;
+    const Eigen::Vector3f row_ray = geometry.ray_0 + static_cast<float>(y) * geometry.ray_y;
     const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(s.nearest.stride);
     for (int x = 0; x < width; x += N) {
       Ints id;
@@ -697,24 +699,24 @@ template <int N, typename T>
       std::array<Floats, 8> v;
       transpose_corners<N>(values, v);
       const Floats xs = static_cast<float>(x) + lane;
-      const Floats dx = row_ray.x() + xs * view.ray_x.x(), dy = row_ray.y() + xs * view.ray_x.y(),
-                   dz = row_ray.z() + xs * view.ray_x.z();
+      const Floats dx = row_ray.x() + xs * geometry.ray_x.x(), dy = row_ray.y() + xs * geometry.ray_x.y(),
+                   dz = row_ray.z() + xs * geometry.ray_x.z();
       // Two voxels along the ray, squared, in camera z.
       const Floats reach = 4.0f / (dx * dx + dy * dy + dz * dz);
       Floats t = start, fx{}, fy{}, fz{}, gx{}, gy{}, gz{};
       Ints newton = valid, settled{}, unknown{};
       for (int step = 0;; ++step) {
-        fx = (view.origin.x() + t * dx) - first_x;
-        fy = (view.origin.y() + t * dy) - first_y;
-        fz = (view.origin.z() + t * dz) - first_z;
+        fx = (geometry.origin.x() + t * dx) - first_x;
+        fy = (geometry.origin.y() + t * dy) - first_y;
+        fz = (geometry.origin.z() + t * dz) - first_z;
         // Lanes whose point left its cell load the cell around it.
         const Ints inside = (fx >= 0.0f) & (fx <= 1.0f) & (fy >= 0.0f) & (fy <= 1.0f) & (fz >= 0.0f) & (fz <= 1.0f);
         const Ints leaving = newton & ~inside;
         for (int k = 0; k < N && any_lane(leaving); ++k) {
           if (!leaving[k]) continue;
           detail::Cell cell;
-          detail::locate_cell({view.origin.x() + t[k] * dx[k], view.origin.y() + t[k] * dy[k],
-                               view.origin.z() + t[k] * dz[k]},
+          detail::locate_cell({geometry.origin.x() + t[k] * dx[k], geometry.origin.y() + t[k] * dy[k],
+                               geometry.origin.z() + t[k] * dz[k]},
                               cell);
           if (!detail::load_cell(s.view, blocks, cell)) {
             newton[k] = 0;
@@ -758,8 +760,8 @@ template <int N, typename T>
       const Ints surface = settled & (norm > 1e-6f);
       const Floats nx = gx / norm, ny = gy / norm, nz = gz / norm;
       const float voxel = s.voxel_size;
-      const Floats vx = (view.origin.x() + t * dx) * voxel, vy = (view.origin.y() + t * dy) * voxel,
-                   vz = (view.origin.z() + t * dz) * voxel;
+      const Floats vx = (geometry.origin.x() + t * dx) * voxel, vy = (geometry.origin.y() + t * dy) * voxel,
+                   vz = (geometry.origin.z() + t * dz) * voxel;
       for (int k = 0; k < N; ++k) {
         if (!valid[k] || unknown[k]) continue;
         const int px = x + k;
@@ -791,7 +793,7 @@ template <int N, typename T>
         cell.first = {corners.first[0], corners.first[1], corners.first[2]};
         cell.tsdf = corners.value;
         float zero = start[k];
-        if (bisect_zero(s.view, blocks, view.origin, direction, 1.0f / direction.norm(), s.tolerance, zero, cell))
+        if (bisect_zero(s.view, blocks, geometry.origin, direction, 1.0f / direction.norm(), s.tolerance, zero, cell))
           hits += write_hit(s, blocks, px, y, zero, direction, cell, detail::interpolant_gradient(cell));
       }
     }
@@ -812,7 +814,7 @@ template <typename T>
 std::int64_t cast_rays(const detail::GridView<T>& view, const TsdfVolume& volume, const PinholeCamera& camera,
                        const Rigid3f& world_from_camera, const RaycastOptions& options, bool attributes,
                        RaycastResult& out) {
-  const View geometry(volume, camera, world_from_camera, options);
+  const ViewGeometry geometry(volume, camera, world_from_camera, options);
   RaycastWorkspace::Buffers& buffers = out.workspace.buffers();
   surface_cells(view, volume, geometry, buffers.parts);
   nearest_cells(geometry, buffers.parts, buffers.nearest);
