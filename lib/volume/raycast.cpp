@@ -40,16 +40,12 @@ struct ViewGeometry {
     ray_x = rotation * (camera.ray(1.0f, 0.0f) - camera.ray(0.0f, 0.0f));
     ray_y = rotation * (camera.ray(0.0f, 1.0f) - camera.ray(0.0f, 0.0f));
   }
-  // The ray of pixel (x, y) in voxel units per metre of camera z.
-  Eigen::Vector3f ray(int x, int y) const {
-    return ray_0 + static_cast<float>(x) * ray_x + static_cast<float>(y) * ray_y;
-  }
-
   PinholeCamera camera;
   float min_depth, max_depth;
   Eigen::Matrix3f camera_from_voxel;  // camera coordinates of q: camera_from_voxel q + camera_offset
   Eigen::Vector3f camera_offset;
   Eigen::Vector3f origin;  // the camera centre
+  // The ray of pixel (x, y) in voxel units per metre of camera z: ray_0 + x ray_x + y ray_y.
   Eigen::Vector3f ray_0, ray_x, ray_y;
 };
 
@@ -59,37 +55,6 @@ struct Footprint {
   int x0 = 0, x1 = -1, y0 = 0, y1 = -1;
   bool empty() const { return x0 > x1 || y0 > y1; }
 };
-
-// The footprint of the cube [low, low + size]^3 (voxel units).
-Footprint footprint(const ViewGeometry& geometry, const Eigen::Vector3f& low, float size) {
-  const PinholeCamera& camera = geometry.camera;
-  float z_min = kInfinity, z_max = -kInfinity;
-  float u_min = kInfinity, u_max = -kInfinity, v_min = kInfinity, v_max = -kInfinity;
-  bool straddles = false;  // a corner at or behind the camera plane
-  for (int c = 0; c < 8; ++c) {
-    const Eigen::Vector3f p =
-        geometry.camera_from_voxel * (low + size * detail::corner_offset(c).cast<float>()) + geometry.camera_offset;
-    z_min = std::min(z_min, p.z());
-    z_max = std::max(z_max, p.z());
-    if (p.z() < 1e-3f) {
-      straddles = true;
-      continue;
-    }
-    const Eigen::Vector2f pixel = camera.project(p);
-    u_min = std::min(u_min, pixel.x());
-    u_max = std::max(u_max, pixel.x());
-    v_min = std::min(v_min, pixel.y());
-    v_max = std::max(v_max, pixel.y());
-  }
-  Footprint f;
-  if (z_max < geometry.min_depth || z_min > geometry.max_depth) return f;
-  if (straddles) return {0, camera.width - 1, 0, camera.height - 1};  // covers whatever it may
-  f.x0 = std::max(0, -detail::floor_to_int(-u_min));
-  f.x1 = std::min(camera.width - 1, detail::floor_to_int(u_max));
-  f.y0 = std::max(0, -detail::floor_to_int(-v_min));
-  f.y1 = std::min(camera.height - 1, detail::floor_to_int(v_max));
-  return f;
-}
 
 // The surface cells in view: cells of 8 observed voxel centres with both signs among them (the
 // trilinear field has no other zeros), each with its corners' values and its footprint.
@@ -128,15 +93,11 @@ std::int32_t cell_name(std::size_t part, std::size_t index) {
 
 constexpr int kPadded = kBlockSide + 1;  // a block's voxels and the first layer of its + neighbours
 
-// Appends block b's surface cells, where the block projects into the view. The cells on the
-// block's + faces have corners in the neighbouring blocks.
+// Appends block b's surface cells. The cells on the block's + faces have corners in the
+// neighbouring blocks.
 template <typename T>
-void add_surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume, const ViewGeometry& geometry,
-                       std::int64_t b, SurfaceCells& out) {
+void add_surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume, std::int64_t b, SurfaceCells& out) {
   const Eigen::Vector3i block = volume.block_coordinates(b);
-  // The block's cells span its voxel centres and the first layer of its + neighbours'.
-  const Eigen::Vector3f block_cells = (block * kBlockSide).cast<float>().array() + 0.5f;
-  if (footprint(geometry, block_cells, static_cast<float>(kBlockSide)).empty()) return;
   std::array<std::int64_t, 8> blocks{};  // this block and its + neighbours, by corner_offset
   for (int c = 0; c < 8; ++c)
     blocks[static_cast<std::size_t>(c)] = c == 0 ? b : volume.find_block(block + detail::corner_offset(c));
@@ -215,36 +176,42 @@ void add_surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume
     }
 }
 
-// What footprint() computes, for N cells at once, and their SurfaceCells::faces.
-template <int N>
-[[gnu::always_inline]] inline void footprints_of(const ViewGeometry& geometry, SurfaceCells& cells, std::size_t begin,
-                                                         std::size_t end) {
+// The footprints of cubes whose low corners are the voxel centres first(k) + 0.5 and whose sides
+// are `size` voxels, N at a time: the pixels whose centres' rays may pass through the cube within
+// the depth limits (all of them where a corner lies at or behind the camera plane). With `faces`,
+// also the cubes' SurfaceCells::faces (for cells: size 1).
+template <int N, typename First>
+[[gnu::always_inline]] inline void cube_footprints(const ViewGeometry& geometry, std::size_t count, const First& first,
+                                                   float size, Footprint* out, std::array<float, 6>* faces) {
   using Floats = typename Lanes<N>::Floats;
   using Ints = typename Lanes<N>::Ints;
   const PinholeCamera& camera = geometry.camera;
-  // Corner c of a cell: its first corner's camera coordinates plus offset[c].
+  // Corner c of a cube: its low corner's camera coordinates plus offset[c].
   std::array<Eigen::Vector3f, 8> offset;
-  for (int c = 0; c < 8; ++c) offset[c] = geometry.camera_from_voxel * detail::corner_offset(c).cast<float>();
+  for (int c = 0; c < 8; ++c) offset[c] = geometry.camera_from_voxel * (size * detail::corner_offset(c).cast<float>());
   const Eigen::Matrix3f& m = geometry.camera_from_voxel;
   const Eigen::Vector3f& t = geometry.camera_offset;
-  for (std::size_t at = begin; at < end; at += N) {
-    // The cells' first corners (voxel centres at first + 0.5).
+  for (std::size_t at = 0; at < count; at += N) {
     Ints first_x{}, first_y{}, first_z{};
-    for (int k = 0; k < N && at + static_cast<std::size_t>(k) < end; ++k) {
-      const std::array<std::int32_t, 4>& first = cells.corners[at + static_cast<std::size_t>(k)].first;
-      first_x[k] = first[0];
-      first_y[k] = first[1];
-      first_z[k] = first[2];
+    for (int k = 0; k < N && at + static_cast<std::size_t>(k) < count; ++k) {
+      const std::array<std::int32_t, 4>& low = first(at + static_cast<std::size_t>(k));
+      first_x[k] = low[0];
+      first_y[k] = low[1];
+      first_z[k] = low[2];
     }
     const Floats lx = __builtin_convertvector(first_x, Floats) + 0.5f;
     const Floats ly = __builtin_convertvector(first_y, Floats) + 0.5f;
     const Floats lz = __builtin_convertvector(first_z, Floats) + 0.5f;
-    const Eigen::Vector3f& o = geometry.origin;
-    const std::array<Floats, 3> relative = {o.x() - lx, o.y() - ly, o.z() - lz};
-    std::array<Floats, 6> faces;
-    for (int a = 0; a < 3; ++a) {
-      faces[a] = -1.0f / relative[a];
-      faces[a + 3] = 1.0f / (1.0f - relative[a]);
+    if (faces) {
+      const Eigen::Vector3f& o = geometry.origin;
+      const std::array<Floats, 3> relative = {o.x() - lx, o.y() - ly, o.z() - lz};
+      std::array<Floats, 6> face;
+      for (int a = 0; a < 3; ++a) {
+        face[a] = -1.0f / relative[a];
+        face[a + 3] = 1.0f / (1.0f - relative[a]);
+      }
+      for (int k = 0; k < N && at + static_cast<std::size_t>(k) < count; ++k)
+        for (int a = 0; a < 6; ++a) faces[at + static_cast<std::size_t>(k)][a] = face[a][k];
     }
     const Floats px = m(0, 0) * lx + m(0, 1) * ly + m(0, 2) * lz + t.x();
     const Floats py = m(1, 0) * lx + m(1, 1) * ly + m(1, 2) * lz + t.y();
@@ -268,12 +235,11 @@ template <int N>
     intrinsic::detail::floor_lanes(camera.fy * v_max + camera.cy, y1);
     const Ints outside = (z_max < geometry.min_depth) | (z_min > geometry.max_depth);
     const Ints straddles = z_min < 1e-3f;
-    for (int k = 0; k < N && at + static_cast<std::size_t>(k) < end; ++k) {
-      for (int a = 0; a < 6; ++a) cells.faces[at + static_cast<std::size_t>(k)][a] = faces[a][k];
-      Footprint& f = cells.footprints[at + static_cast<std::size_t>(k)];
+    for (int k = 0; k < N && at + static_cast<std::size_t>(k) < count; ++k) {
+      Footprint& f = out[at + static_cast<std::size_t>(k)];
       if (outside[k])
         f = Footprint{};
-      else if (straddles[k])  // covers whatever it may
+      else if (straddles[k])
         f = {0, camera.width - 1, 0, camera.height - 1};
       else
         f = {std::max(0, -x0[k]), std::min(camera.width - 1, x1[k]), std::max(0, -y0[k]),
@@ -282,19 +248,32 @@ template <int N>
   }
 }
 
-void footprints_of_baseline(const ViewGeometry& geometry, SurfaceCells& cells, std::size_t begin, std::size_t end) {
-  footprints_of<4>(geometry, cells, begin, end);
+// cube_footprints for cells (with their faces) and for blocks, on the CPU's path.
+void cell_footprints_baseline(const ViewGeometry& geometry, SurfaceCells& cells) {
+  cube_footprints<4>(geometry, cells.size(), [&](std::size_t k) -> const auto& { return cells.corners[k].first; },
+                     1.0f, cells.footprints.data(), cells.faces.data());
 }
-INTRINSIC_TARGET_AVX2 void footprints_of_avx2(const ViewGeometry& geometry, SurfaceCells& cells, std::size_t begin,
-                                                      std::size_t end) {
-  footprints_of<8>(geometry, cells, begin, end);
+INTRINSIC_TARGET_AVX2 void cell_footprints_avx2(const ViewGeometry& geometry, SurfaceCells& cells) {
+  cube_footprints<8>(geometry, cells.size(), [&](std::size_t k) -> const auto& { return cells.corners[k].first; },
+                     1.0f, cells.footprints.data(), cells.faces.data());
+}
+void block_footprints_baseline(const ViewGeometry& geometry, const std::vector<std::array<std::int32_t, 4>>& low,
+                               std::vector<Footprint>& out) {
+  cube_footprints<4>(geometry, low.size(), [&](std::size_t k) -> const auto& { return low[k]; },
+                     static_cast<float>(kBlockSide), out.data(), nullptr);
+}
+INTRINSIC_TARGET_AVX2 void block_footprints_avx2(const ViewGeometry& geometry,
+                                                 const std::vector<std::array<std::int32_t, 4>>& low,
+                                                 std::vector<Footprint>& out) {
+  cube_footprints<8>(geometry, low.size(), [&](std::size_t k) -> const auto& { return low[k]; },
+                     static_cast<float>(kBlockSide), out.data(), nullptr);
 }
 
 void SurfaceCells::finish(const ViewGeometry& geometry) {
   const std::size_t n = size();
   footprints.resize(n);
   faces.resize(n);
-  (use_avx2() ? &footprints_of_avx2 : &footprints_of_baseline)(geometry, *this, 0, n);
+  (use_avx2() ? &cell_footprints_avx2 : &cell_footprints_baseline)(geometry, *this);
   const int bands = (geometry.camera.height + kBand - 1) / kBand;
   band_start.assign(static_cast<std::size_t>(bands) + 1, 0);
   for (const Footprint& f : footprints)
@@ -320,11 +299,23 @@ void surface_cells(const detail::GridView<T>& view, const TsdfVolume& volume, co
   parallel_for(
       static_cast<std::int64_t>(parts.size()),
       [&](std::int64_t first, std::int64_t last) {
+        std::vector<std::array<std::int32_t, 4>> low;
+        std::vector<Footprint> footprints;
         for (std::int64_t k = first; k < last; ++k) {
+          // The part's blocks whose cells may project into the view: a block's cells span its voxel
+          // centres and the first layer of its + neighbours'.
+          const std::int64_t begin = k * kBlocksPerPart, end = std::min(volume.block_count(), begin + kBlocksPerPart);
+          low.clear();
+          for (std::int64_t b = begin; b < end; ++b) {
+            const Eigen::Vector3i voxel = volume.block_coordinates(b) * kBlockSide;
+            low.push_back({voxel.x(), voxel.y(), voxel.z(), 0});
+          }
+          footprints.resize(low.size());
+          (use_avx2() ? &block_footprints_avx2 : &block_footprints_baseline)(geometry, low, footprints);
           SurfaceCells& part = parts[static_cast<std::size_t>(k)];
           part.corners.clear();
-          for (std::int64_t b = k * kBlocksPerPart; b < std::min(volume.block_count(), (k + 1) * kBlocksPerPart); ++b)
-            add_surface_cells(view, volume, geometry, b, part);
+          for (std::int64_t b = begin; b < end; ++b)
+            if (!footprints[static_cast<std::size_t>(b - begin)].empty()) add_surface_cells(view, volume, b, part);
           part.finish(geometry);
         }
       },
