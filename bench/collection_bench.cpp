@@ -10,6 +10,7 @@
 //                    [--baselines 0|1] [--grey-target single-image|luminance|truth] [--grey-weight 1e-3]
 //                    [--pair-inlier-exponent 4] [--pair-weight 1] [--coherence-weight 10] [--epsilon 1e-6]
 //                    [--dense-truth STRIDE] [--reference-rows 0|1] [--stabilised-rows 0|1]
+//                    [--per-photo 0|1]
 //
 // facade: ../shared/data/synth-facade (path-traced, real-COLMAP sparse model in sparse/0); the
 //   first N of its ground-truth views are decomposed, every photo is used for the ratios.
@@ -41,6 +42,7 @@
 // --dense-truth STRIDE (facade): instead of the COLMAP model, the true cameras (sparse_gt) and
 //   dense points from the rendered depth maps, every STRIDE px (what a perfect dense
 //   reconstruction would give; loaded as fused.ply + .vis through LoadOptions::dense_points).
+// --per-photo 1 also prints each method's two LMSE for each decomposed photo.
 // Also prints, over the reliable pairs, how far the estimated ratios and each method's albedo
 // ratios are from the true albedo ratios.
 #include <sys/resource.h>
@@ -270,7 +272,7 @@ int main(int argc, char** argv) {
                                              {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-3"},
                                              {"--init-cg-tolerance", "1e-2"},
                                              {"--coarse-spacing", "12"}, {"--cell-spacing", "48"}, {"--cell-min-pairs-per-pixel", "0.1"}, {"--baselines", "1"}, {"--dense-truth", "0"},
-                                             {"--reference-rows", "0"}, {"--stabilised-rows", "0"},
+                                             {"--reference-rows", "0"}, {"--stabilised-rows", "0"}, {"--per-photo", "0"},
                                              {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"},
                                              {"--pair-inlier-exponent", "4"}, {"--pair-weight", "1"},
                                              {"--coherence-weight", "10"}, {"--epsilon", "1e-6"}};
@@ -431,7 +433,7 @@ int main(int argc, char** argv) {
   for (const Method& m : methods)
     print_pair_ratio_errors(m.name.c_str(), pair_ratio_errors(photos, result.ratios, truth_albedo, m.albedo));
 
-  // Tracks at the working geometry: where each decomposed (undistorted, resized) photo sees the
+  // Tracks at the working geometry: where each decomposed (resized) photo sees the
   // model's points, the same pixels for every method.
   const std::vector<int> slots = collection::decomposed_slots(photos);
   std::vector<eval::PointTrack> tracks;
@@ -456,6 +458,9 @@ int main(int argc, char** argv) {
       const eval::MitScore score = eval::mit_score(truth_albedo[k], truth_shading[k], m.albedo[k], m.shading[k], masks[k]);
       a += score.albedo_lmse;
       s += score.shading_lmse;
+      if (args["--per-photo"] == "1")
+        std::printf("  %s %s: %.4f %.4f\n", m.name.c_str(), photos.photos[photos.decomposed[k]].name.c_str(),
+                    score.albedo_lmse, score.shading_lmse);
     }
     a /= static_cast<double>(m.albedo.size());
     s /= static_cast<double>(m.albedo.size());

@@ -179,7 +179,7 @@ json report_json(const Settings& settings, const collection::PhotoCollection& ph
        {{"points_in_model", load.points_in_model},
         {"points_unobserved", load.points_without_observations},
         {"missing_images", load.missing_images},
-        {"undistorted", load.undistorted},
+        {"lens_distortion", load.distorted},
         {"points_dropped_on_edges", s.resampling.dropped_on_edges},
         {"points_dropped_over_limit", s.resampling.dropped_over_limit},
         {"grid_cells", s.grid_cells},

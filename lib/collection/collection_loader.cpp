@@ -29,28 +29,14 @@ ImageF to_rgb(const ImageF& image) {
   return rgb;
 }
 
-float sample_bilinear(const ImageF& image, float x, float y, int c) {
-  const int x0 = static_cast<int>(std::floor(x));
-  const int y0 = static_cast<int>(std::floor(y));
-  const float fx = x - static_cast<float>(x0);
-  const float fy = y - static_cast<float>(y0);
-  const auto at = [&](int xi, int yi) {
-    xi = std::clamp(xi, 0, image.width() - 1);
-    yi = std::clamp(yi, 0, image.height() - 1);
-    return image(xi, yi, c);
-  };
-  return (1 - fy) * ((1 - fx) * at(x0, y0) + fx * at(x0 + 1, y0)) + fy * ((1 - fx) * at(x0, y0 + 1) + fx * at(x0 + 1, y0 + 1));
-}
-
-// Undistorted (when the camera has distortion), then area-resized to width x height.
-ImageF resample_to_working(ImageF pixels, const io::ColmapCamera& camera, int width, int height) {
-  if (camera.has_distortion()) pixels = undistort(pixels, camera);
+// Area-resized to width x height; the lens distortion stays, the projection applies it.
+ImageF resample_to_working(ImageF pixels, int width, int height) {
   if (pixels.width() != width || pixels.height() != height) pixels = resize_area(pixels, width, height);
   return pixels;
 }
 
 CollectionPhoto load_photo(const io::ColmapModel& model, const io::ColmapImage& image, const std::filesystem::path& file,
-                           const LoadOptions& options, bool& undistorted) {
+                           const LoadOptions& options, bool& distorted) {
   const io::ColmapCamera& camera = model.cameras.at(image.camera_id);
   const io::ImageInfo info = io::read_image_info(file);
   ImageF pixels = to_rgb(io::read_image(file, info.is_float ? std::optional<ColorEncoding>() : options.encoding));
@@ -58,7 +44,7 @@ CollectionPhoto load_photo(const io::ColmapModel& model, const io::ColmapImage& 
     throw InvalidArgument(file.string() + " is " + std::to_string(pixels.width()) + "x" + std::to_string(pixels.height()) +
                           " but its camera " + std::to_string(camera.id) + " is " + std::to_string(camera.width) + "x" +
                           std::to_string(camera.height));
-  if (camera.has_distortion()) undistorted = true;
+  if (camera.has_distortion()) distorted = true;
   PinholeCamera pinhole = camera.pinhole();
   const double scale = std::min(1.0, static_cast<double>(options.max_size) / std::max(camera.width, camera.height));
   if (scale < 1.0) {
@@ -70,8 +56,9 @@ CollectionPhoto load_photo(const io::ColmapModel& model, const io::ColmapImage& 
   photo.image_id = image.id;
   photo.name = image.name;
   photo.camera = pinhole;
+  if (camera.has_distortion()) photo.lens = camera;
   photo.world_from_camera = image.world_from_camera();
-  photo.radiance = resample_to_working(std::move(pixels), camera, pinhole.width, pinhole.height);
+  photo.radiance = resample_to_working(std::move(pixels), pinhole.width, pinhole.height);
   return photo;
 }
 
@@ -82,24 +69,7 @@ ImageF to_working_geometry(const ImageF& image, const io::ColmapCamera& camera, 
     throw InvalidArgument(photo.name + ": an image of " + std::to_string(image.width()) + "x" +
                           std::to_string(image.height()) + " for camera " + std::to_string(camera.id) + " of " +
                           std::to_string(camera.width) + "x" + std::to_string(camera.height));
-  return resample_to_working(image, camera, photo.camera.width, photo.camera.height);
-}
-
-ImageF undistort(const ImageF& image, const io::ColmapCamera& camera) {
-  const PinholeCamera pinhole = camera.pinhole();
-  ImageF out(image.width(), image.height(), image.channels(), 0.0f);
-  parallel_for(out.height(), [&](std::int64_t first, std::int64_t last) {
-    for (int y = static_cast<int>(first); y < last; ++y)
-      for (int x = 0; x < out.width(); ++x) {
-        const Eigen::Vector3f ray = pinhole.ray(static_cast<float>(x), static_cast<float>(y));
-        const Eigen::Vector2d source = camera.project(ray.cast<double>()).array() - io::kColmapPixelOffset;
-        if (source.x() < -0.5 || source.y() < -0.5 || source.x() > image.width() - 0.5 || source.y() > image.height() - 0.5)
-          continue;
-        for (int c = 0; c < out.channels(); ++c)
-          out(x, y, c) = sample_bilinear(image, static_cast<float>(source.x()), static_cast<float>(source.y()), c);
-      }
-  });
-  return out;
+  return resample_to_working(image, photo.camera.width, photo.camera.height);
 }
 
 PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::filesystem::path& images_dir,
@@ -139,7 +109,7 @@ PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::f
   }
 
   std::vector<CollectionPhoto> photos(present.size());
-  std::vector<char> undistorted(present.size(), 0);
+  std::vector<char> distorted(present.size(), 0);
   parallel_for(
       static_cast<std::int64_t>(present.size()),
       [&](std::int64_t first, std::int64_t last) {
@@ -147,11 +117,11 @@ PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::f
           const io::ColmapImage& image = model.images.at(present[k]);
           bool flag = false;
           photos[k] = load_photo(model, image, images_dir / image.name, options, flag);
-          undistorted[k] = flag;
+          distorted[k] = flag;
         }
       },
       1);
-  info.undistorted = std::any_of(undistorted.begin(), undistorted.end(), [](char c) { return c != 0; });
+  info.distorted = std::any_of(distorted.begin(), distorted.end(), [](char c) { return c != 0; });
 
   std::map<std::uint32_t, int> photo_of_id;
   for (std::size_t k = 0; k < present.size(); ++k) photo_of_id[present[k]] = static_cast<int>(k);

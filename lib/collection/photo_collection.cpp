@@ -11,7 +11,14 @@ namespace intrinsic::collection {
 int CollectionPhoto::pixel_of(const Eigen::Vector3f& world_point) const {
   const Eigen::Vector3f in_camera = (world_from_camera.inverse() * world_point.cast<double>()).cast<float>();
   if (!(in_camera.z() > 0.0f)) return -1;
-  const Eigen::Vector2f pixel = camera.project(in_camera);
+  Eigen::Vector2f pixel = camera.project(in_camera);
+  if (lens) {
+    // COLMAP puts pixel edges at integers, so scaling to the working size is a plain product.
+    const Eigen::Vector2d at_file = lens->project(in_camera.cast<double>());
+    pixel = Eigen::Vector2d(at_file.x() * camera.width / lens->width - io::kColmapPixelOffset,
+                            at_file.y() * camera.height / lens->height - io::kColmapPixelOffset)
+                .cast<float>();
+  }
   if (!camera.contains(pixel)) return -1;
   const int x = static_cast<int>(std::lround(pixel.x()));
   const int y = static_cast<int>(std::lround(pixel.y()));
@@ -24,6 +31,8 @@ namespace {
 void validate_photo(const CollectionPhoto& photo, std::size_t index) {
   const std::string what = "photo " + std::to_string(index) + " (" + photo.name + ")";
   photo.camera.validate();
+  if (photo.lens)
+    require(photo.lens->width > 0 && photo.lens->height > 0, what + ": its lens camera has no size");
   require(photo.radiance.channels() == 3, what + ": radiance must have 3 channels");
   require(photo.radiance.same_size(photo.camera.width, photo.camera.height),
           what + ": radiance size differs from its camera's");

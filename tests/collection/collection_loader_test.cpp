@@ -9,6 +9,7 @@
 #include "collection/scene_fixture.hpp"
 #include "intrinsic/core/color.hpp"
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/core/pyramid.hpp"
 #include "intrinsic/io/image_io.hpp"
 #include "intrinsic/io/ply.hpp"
 #include "support/test_support.hpp"
@@ -34,7 +35,7 @@ TEST(CollectionLoader, ReadsPhotosPointsAndVisibilityFromAModel) {
   const PhotoCollection collection = load_photo_collection(model, dir.path(), options, &summary);
   ASSERT_EQ(collection.photos.size(), 4u);
   EXPECT_EQ(collection.decomposed, (std::vector<int>{1, 3}));
-  EXPECT_FALSE(summary.undistorted);
+  EXPECT_FALSE(summary.distorted);
   EXPECT_EQ(collection.points.size(), rendered.points.size());
   // Same photos (EXR is linear: exact), same cameras and pixels as the in-memory collection.
   const PhotoCollection reference = rendered.collection({1, 3});
@@ -77,7 +78,7 @@ TEST(CollectionLoader, BringsAnotherImageOfAPhotoToItsWorkingGeometry) {
   options.max_size = 24;
   LoadSummary summary;
   const PhotoCollection collection = load_photo_collection(model, dir.path(), options, &summary);
-  EXPECT_TRUE(summary.undistorted);
+  EXPECT_TRUE(summary.distorted);
   for (const CollectionPhoto& photo : collection.photos) {
     const io::ColmapCamera& camera = model.cameras.at(model.images.at(photo.image_id).camera_id);
     const ImageF working = to_working_geometry(io::read_rgb(dir / photo.name), camera, photo);
@@ -226,34 +227,48 @@ TEST(CollectionLoader, ReadsTheBinaryModelOfARealReconstruction) {
   EXPECT_EQ(collection.photos.size(), 18u);
   EXPECT_EQ(summary.missing_images.size(), 5u);
   EXPECT_EQ(summary.points_in_model, 1443u);
-  EXPECT_FALSE(summary.undistorted);
+  EXPECT_FALSE(summary.distorted);
   EXPECT_EQ(collection.photos[0].radiance.width(), 100);
   EXPECT_GT(collection.points.size(), 1000u);
 }
 
-TEST(CollectionLoader, UndistortsThroughTheCameraModel) {
-  // Pixel values that encode their own coordinates: after undistortion, output pixel (u, v)
-  // holds the coordinates COLMAP's model projects the ray of (u, v) to.
-  io::ColmapCamera camera;
-  camera.model = io::ColmapCameraModel::kSimpleRadial;
-  camera.width = 40;
-  camera.height = 30;
-  camera.params = {30.0, 20.0, 15.0, -0.15};
-  ImageF coordinates(40, 30, 3);
-  for (int y = 0; y < 30; ++y)
-    for (int x = 0; x < 40; ++x) {
-      coordinates(x, y, 0) = static_cast<float>(x);
-      coordinates(x, y, 1) = static_cast<float>(y);
+TEST(CollectionLoader, ProjectsPointsThroughTheLensModel) {
+  // A SIMPLE_RADIAL camera with strong distortion and photos resized to half: each point's
+  // pixel is COLMAP's distorted projection, computed here by hand, scaled to the working size;
+  // the photo itself is only resized.
+  const auto rendered = test::render_collection({.photos = 3, .width = 48, .height = 36, .focal = 40.0f});
+  TempDir dir;
+  io::ColmapModel model = write_collection(rendered, dir);
+  const double k = -0.15;
+  for (auto& [id, camera] : model.cameras) {
+    camera.params = {camera.params[0], camera.params[2], camera.params[3], k};
+    camera.model = io::ColmapCameraModel::kSimpleRadial;
+  }
+  LoadOptions options;
+  options.max_size = 24;
+  const PhotoCollection collection = load_photo_collection(model, dir.path(), options);
+  std::size_t distorted_pixels = 0, observations = 0;
+  for (std::size_t i = 0; i < collection.points.size(); ++i)
+    for (const PointObservation& o : collection.observations[i]) {
+      const CollectionPhoto& photo = collection.photos[o.photo];
+      ASSERT_TRUE(photo.lens.has_value());
+      const io::ColmapCamera& camera = model.cameras.at(model.images.at(photo.image_id).camera_id);
+      const Eigen::Vector3d c = photo.world_from_camera.inverse() * collection.points[i].cast<double>();
+      const double u = c.x() / c.z(), v = c.y() / c.z(), d = 1.0 + k * (u * u + v * v);
+      const double f = camera.params[0], cx = camera.params[1], cy = camera.params[2];
+      // COLMAP's pixel edges at integers, halved, then this library's centres at integers.
+      const long x = std::lround((f * u * d + cx) * 0.5 - 0.5), y = std::lround((f * v * d + cy) * 0.5 - 0.5);
+      EXPECT_EQ(o.pixel, x + y * photo.camera.width) << "point " << i << " photo " << o.photo;
+      const long x0 = std::lround((f * u + cx) * 0.5 - 0.5), y0 = std::lround((f * v + cy) * 0.5 - 0.5);
+      distorted_pixels += x0 != x || y0 != y;
+      ++observations;
     }
-  const ImageF undistorted = undistort(coordinates, camera);
-  const PinholeCamera pinhole = camera.pinhole();
-  for (int y = 5; y < 25; y += 4)
-    for (int x = 5; x < 35; x += 5) {
-      const Eigen::Vector2d source =
-          camera.project(pinhole.ray(static_cast<float>(x), static_cast<float>(y)).cast<double>()).array() - 0.5;
-      EXPECT_NEAR(undistorted(x, y, 0), source.x(), 1e-4);
-      EXPECT_NEAR(undistorted(x, y, 1), source.y(), 1e-4);
-    }
+  // The distortion moves a share of the points to other pixels, so the check above is not moot.
+  EXPECT_GT(distorted_pixels, observations / 10);
+  for (const CollectionPhoto& photo : collection.photos)
+    EXPECT_EQ(intrinsic::test::max_abs_difference(
+                  photo.radiance, resize_area(io::read_rgb(dir / photo.name), photo.camera.width, photo.camera.height)),
+              0.0);
 }
 
 }  // namespace

@@ -34,12 +34,12 @@ struct LoadSummary {
   std::vector<std::string> missing_images;  // with skip_missing_images
   std::size_t points_in_model = 0;
   std::size_t points_without_observations = 0;  // dropped: no photo sees them at the working size
-  bool undistorted = false;                      // some camera had distortion that was removed
+  bool distorted = false;  // some camera has lens distortion (applied when projecting points)
 };
 
-// Photos at the working size, undistorted through their camera model (radial and OpenCV
-// distortion removed by resampling onto the same camera without distortion), and the model's
-// points (or the dense points) with their visibility. The photos are in the model's image order
+// Photos at the working size, at their files' geometry (area-resized; a camera's lens
+// distortion, radial or OpenCV, is kept in CollectionPhoto::lens and applied when points
+// project), and the model's points (or the dense points) with their visibility. The photos are in the model's image order
 // (ordered_image_ids()). Errors: InvalidArgument when the model has no registered images, a
 // name in `decompose` is not a registered image, or no point is seen by any photo; IoError
 // listing the registered images missing from `images_dir` (unless skip_missing_images);
@@ -51,14 +51,10 @@ PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::f
 PhotoCollection load_photo_collection(const std::filesystem::path& model_dir, const std::filesystem::path& images_dir,
                                       const LoadOptions& options = {}, LoadSummary* summary = nullptr);
 
-// An image at a photo's original geometry (its camera's size and distortion), such as another
-// method's decomposition of the photo's file or ground truth, brought to the photo's working
-// geometry as load_photo_collection brings the photo: undistorted, then area-resized to
-// photo.camera's size. Throws InvalidArgument when the image is not the camera's size.
+// An image at a photo's original geometry (its camera's size), such as another method's
+// decomposition of the photo's file or ground truth, brought to the photo's working geometry as
+// load_photo_collection brings the photo: area-resized to photo.camera's size. Throws
+// InvalidArgument when the image is not the camera's size.
 ImageF to_working_geometry(const ImageF& image, const io::ColmapCamera& camera, const CollectionPhoto& photo);
-
-// A photo resampled onto the camera without distortion (the same focal lengths and principal
-// point), bilinearly; pixels whose source lies outside the photo are black.
-ImageF undistort(const ImageF& image, const io::ColmapCamera& camera);
 
 }  // namespace intrinsic::collection

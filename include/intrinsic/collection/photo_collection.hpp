@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,15 +10,21 @@
 #include "intrinsic/core/camera.hpp"
 #include "intrinsic/core/image.hpp"
 #include "intrinsic/core/pose.hpp"
+#include "intrinsic/io/colmap.hpp"
 
 namespace intrinsic::collection {
 
-// One photo of a collection at the working resolution: linear RGB radiance and the undistorted
-// pinhole camera of that image.
+// One photo of a collection at the working resolution: linear RGB radiance at its file's
+// geometry (resized, not resampled through the lens model) and its camera.
 struct CollectionPhoto {
   std::uint32_t image_id = 0;  // the COLMAP image id (0 when not from a model)
   std::string name;
+  // The pinhole part of the camera at the working size; without `lens`, the whole camera.
   PinholeCamera camera;
+  // When the photo's camera has lens distortion: that COLMAP camera, at the file's size. Points
+  // project through it and the pixel scales to the working size, so the layers stay aligned
+  // with the photo and no pixel is interpolated.
+  std::optional<io::ColmapCamera> lens;
   Rigid3d world_from_camera = Rigid3d::Identity();
   ImageF radiance;  // 3 channels, linear, camera.width x camera.height
   // Optional: another method's shading of this photo (1 channel, or 3 whose mean is taken), at
