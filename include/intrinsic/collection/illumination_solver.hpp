@@ -33,14 +33,14 @@ namespace intrinsic::collection {
 //                 its defaults), scaled so that the median grey reflectance is 1 as with
 //                 kLuminance. Unconstrained pixels follow that decomposition; the pairs and the
 //                 coherence term still decide where they reach. On the rendered facade (10
-//                 photos at 640 px) it halves the LMSE of kLuminance (0.106 to 0.054, the
-//                 single-image solver alone: 0.053) and keeps the cross-view spread at 0.46x the
+//                 photos at 640 px) it halves the LMSE of kLuminance (0.104 to 0.050, the
+//                 single-image solver alone: 0.051) and keeps the cross-view spread at 0.49x the
 //                 single-image solver's (bench/RESULTS.md).
 //   kShadingPrior the photo's CollectionPhoto::shading_prior, scaled as kSingleImage: the grey
 //                 shading of whatever single-image method the caller trusts more. Pixels where
 //                 it is not positive (sky, masked out) take the luminance. With the true
-//                 shading of the rendered facade as the prior, the LMSE is 0.72x the
-//                 single-image solver's (0.0378 against 0.0525): how far a better prior alone
+//                 shading of the rendered facade as the prior, the LMSE is 0.70x the
+//                 single-image solver's (0.0357 against 0.0509): how far a better prior alone
 //                 could take the method there (bench/RESULTS.md).
 enum class GreyTarget { kLuminance, kSingleImage, kShadingPrior };
 
