@@ -30,13 +30,13 @@ ImageF to_rgb(const ImageF& image) {
 }
 
 // Area-resized to width x height; the lens distortion stays, the projection applies it.
-ImageF resample_to_working(ImageF pixels, int width, int height) {
+ImageF resize_to_working(ImageF pixels, int width, int height) {
   if (pixels.width() != width || pixels.height() != height) pixels = resize_area(pixels, width, height);
   return pixels;
 }
 
 CollectionPhoto load_photo(const io::ColmapModel& model, const io::ColmapImage& image, const std::filesystem::path& file,
-                           const LoadOptions& options, bool& distorted) {
+                           const LoadOptions& options) {
   const io::ColmapCamera& camera = model.cameras.at(image.camera_id);
   const io::ImageInfo info = io::read_image_info(file);
   ImageF pixels = to_rgb(io::read_image(file, info.is_float ? std::optional<ColorEncoding>() : options.encoding));
@@ -44,7 +44,6 @@ CollectionPhoto load_photo(const io::ColmapModel& model, const io::ColmapImage& 
     throw InvalidArgument(file.string() + " is " + std::to_string(pixels.width()) + "x" + std::to_string(pixels.height()) +
                           " but its camera " + std::to_string(camera.id) + " is " + std::to_string(camera.width) + "x" +
                           std::to_string(camera.height));
-  if (camera.has_distortion()) distorted = true;
   PinholeCamera pinhole = camera.pinhole();
   const double scale = std::min(1.0, static_cast<double>(options.max_size) / std::max(camera.width, camera.height));
   if (scale < 1.0) {
@@ -58,7 +57,7 @@ CollectionPhoto load_photo(const io::ColmapModel& model, const io::ColmapImage& 
   photo.camera = pinhole;
   if (camera.has_distortion()) photo.lens = camera;
   photo.world_from_camera = image.world_from_camera();
-  photo.radiance = resample_to_working(std::move(pixels), pinhole.width, pinhole.height);
+  photo.radiance = resize_to_working(std::move(pixels), pinhole.width, pinhole.height);
   return photo;
 }
 
@@ -69,7 +68,7 @@ ImageF to_working_geometry(const ImageF& image, const io::ColmapCamera& camera, 
     throw InvalidArgument(photo.name + ": an image of " + std::to_string(image.width()) + "x" +
                           std::to_string(image.height()) + " for camera " + std::to_string(camera.id) + " of " +
                           std::to_string(camera.width) + "x" + std::to_string(camera.height));
-  return resample_to_working(image, photo.camera.width, photo.camera.height);
+  return resize_to_working(image, photo.camera.width, photo.camera.height);
 }
 
 PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::filesystem::path& images_dir,
@@ -109,19 +108,16 @@ PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::f
   }
 
   std::vector<CollectionPhoto> photos(present.size());
-  std::vector<char> distorted(present.size(), 0);
   parallel_for(
       static_cast<std::int64_t>(present.size()),
       [&](std::int64_t first, std::int64_t last) {
         for (std::int64_t k = first; k < last; ++k) {
           const io::ColmapImage& image = model.images.at(present[k]);
-          bool flag = false;
-          photos[k] = load_photo(model, image, images_dir / image.name, options, flag);
-          distorted[k] = flag;
+          photos[k] = load_photo(model, image, images_dir / image.name, options);
         }
       },
       1);
-  info.distorted = std::any_of(distorted.begin(), distorted.end(), [](char c) { return c != 0; });
+  info.distorted = std::any_of(photos.begin(), photos.end(), [](const CollectionPhoto& p) { return p.lens.has_value(); });
 
   std::map<std::uint32_t, int> photo_of_id;
   for (std::size_t k = 0; k < present.size(); ++k) photo_of_id[present[k]] = static_cast<int>(k);

@@ -39,11 +39,12 @@ struct LoadSummary {
 
 // Photos at the working size, at their files' geometry (area-resized; a camera's lens
 // distortion, radial or OpenCV, is kept in CollectionPhoto::lens and applied when points
-// project), and the model's points (or the dense points) with their visibility. The photos are in the model's image order
-// (ordered_image_ids()). Errors: InvalidArgument when the model has no registered images, a
-// name in `decompose` is not a registered image, or no point is seen by any photo; IoError
-// listing the registered images missing from `images_dir` (unless skip_missing_images);
-// ParseError from the model reader for points that name images the model does not have.
+// project), and the model's points (or the dense points) with their visibility. The photos are
+// in the model's image order (ordered_image_ids()). Errors: InvalidArgument when the model has
+// no registered images, a name in `decompose` is not a registered image, or no point is seen by
+// any photo; IoError listing the registered images missing from `images_dir` (unless
+// skip_missing_images); ParseError from the model reader for points that name images the model
+// does not have.
 PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::filesystem::path& images_dir,
                                       const LoadOptions& options = {}, LoadSummary* summary = nullptr);
 
