@@ -29,11 +29,13 @@ void IlluminationOptions::validate() const {
 }
 
 std::string IlluminationSummary::brief() const {
-  char line[256];
-  std::snprintf(line, sizeof line, "%zu pair terms, %zu coherence points, energy %.6g -> %.6g in %zu sweeps, %s%s",
+  char line[320];
+  std::snprintf(line, sizeof line,
+                "%zu pair terms, %zu coherence points, energy %.6g -> %.6g in %zu sweeps, %s%s, %zu values <= 0 "
+                "set to the grey target",
                 pairwise_terms, coherence_points, energy.empty() ? 0.0 : energy.front(),
                 energy.empty() ? 0.0 : energy.back(), sweep_seconds.size(), direct ? "CHOLMOD" : "PCG",
-                direct ? "" : (" (" + std::to_string(cg_iterations) + " iterations)").c_str());
+                direct ? "" : (" (" + std::to_string(cg_iterations) + " iterations)").c_str(), non_positive_replaced);
   return line;
 }
 
@@ -132,6 +134,11 @@ IlluminationResult solve_illumination(const PhotoCollection& collection, std::sp
     summary.energy.push_back(total_energy(collection, terms, systems, result.illumination, means, options));
   }
   for (const auto& system : systems) summary.cg_iterations += system->cg_iterations();
+  // The energy does not keep S positive: at silhouettes the matting Laplacian's local affine
+  // model of S in the colour can overshoot to S <= 0, where image / S means nothing. The prior
+  // decides there.
+  for (std::size_t k = 0; k < images; ++k)
+    summary.non_positive_replaced += systems[k]->replace_non_positive(result.illumination[k]);
   return result;
 }
 

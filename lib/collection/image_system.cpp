@@ -577,6 +577,17 @@ void ImageSystem::solve_sweep(std::vector<ImageF>& illumination, CoherenceMeans&
   means.refresh(slot_, illumination[slot_]);
 }
 
+std::size_t ImageSystem::replace_non_positive(ImageF& illumination) const {
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < illumination.size(); ++i) {
+    float& value = illumination.data()[i];
+    if (value > 0.0f) continue;
+    value = static_cast<float>(grey_[static_cast<Eigen::Index>(i / 3)]);
+    ++count;
+  }
+  return count;
+}
+
 double ImageSystem::single_image_energy(const ImageF& illumination) const {
   const Eigen::VectorXd s = interleaved(illumination);
   Eigen::VectorXd y(s.size());

@@ -157,6 +157,9 @@ class ImageSystem {
   void solve_sweep(std::vector<ImageF>& illumination, CoherenceMeans& means);
   // The single-image terms' energy of an illumination of this photo.
   double single_image_energy(const ImageF& illumination) const;
+  // Sets every value of the illumination that is not positive to the grey target there;
+  // returns how many there were.
+  std::size_t replace_non_positive(ImageF& illumination) const;
 
   bool direct() const { return direct_; }
   long cg_iterations() const { return cg_iterations_; }

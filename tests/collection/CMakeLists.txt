@@ -13,6 +13,8 @@ intrinsic_add_test(collection linear_solver_test)
 target_include_directories(test_collection_linear_solver_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/collection)
 intrinsic_add_test(collection point_terms_test)
 target_include_directories(test_collection_point_terms_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/collection)
+intrinsic_add_test(collection image_system_test)
+target_include_directories(test_collection_image_system_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/collection)
 # The stencil product has an AVX2 path, taken where the CPU has it, and the baseline (SSE2)
 # path: run the solver tests once more on the baseline.
 foreach(test linear_solver_test illumination_solver_test)
