@@ -188,7 +188,7 @@ json report_json(const Settings& settings, const collection::PhotoCollection& ph
         {"pairs_rejected_spread", s.pairs_rejected_spread},
         {"pairwise_terms", s.illumination.pairwise_terms},
         {"coherence_terms", s.illumination.coherence_terms},
-        {"illumination_values_set_to_grey_target", s.illumination.non_positive_replaced},
+        {"illumination_pixels_set_to_grey_target", s.illumination.non_positive_pixels},
         {"linear_solver", s.illumination.direct ? "cholmod" : "pcg"},
         {"cg_iterations", s.illumination.cg_iterations}}},
       {"energy_per_sweep", s.illumination.energy},

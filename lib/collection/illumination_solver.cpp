@@ -31,11 +31,11 @@ void IlluminationOptions::validate() const {
 std::string IlluminationSummary::brief() const {
   char line[320];
   std::snprintf(line, sizeof line,
-                "%zu pair terms, %zu coherence points, energy %.6g -> %.6g in %zu sweeps, %s%s, %zu values <= 0 "
+                "%zu pair terms, %zu coherence points, energy %.6g -> %.6g in %zu sweeps, %s%s, %zu pixels <= 0 "
                 "set to the grey target",
                 pairwise_terms, coherence_points, energy.empty() ? 0.0 : energy.front(),
                 energy.empty() ? 0.0 : energy.back(), sweep_seconds.size(), direct ? "CHOLMOD" : "PCG",
-                direct ? "" : (" (" + std::to_string(cg_iterations) + " iterations)").c_str(), non_positive_replaced);
+                direct ? "" : (" (" + std::to_string(cg_iterations) + " iterations)").c_str(), non_positive_pixels);
   return line;
 }
 
@@ -138,7 +138,7 @@ IlluminationResult solve_illumination(const PhotoCollection& collection, std::sp
   // model of S in the colour can overshoot to S <= 0, where image / S means nothing. The prior
   // decides there.
   for (std::size_t k = 0; k < images; ++k)
-    summary.non_positive_replaced += systems[k]->replace_non_positive(result.illumination[k]);
+    summary.non_positive_pixels += systems[k]->replace_non_positive(result.illumination[k]);
   return result;
 }
 

@@ -579,10 +579,10 @@ void ImageSystem::solve_sweep(std::vector<ImageF>& illumination, CoherenceMeans&
 
 std::size_t ImageSystem::replace_non_positive(ImageF& illumination) const {
   std::size_t count = 0;
-  for (std::size_t i = 0; i < illumination.size(); ++i) {
-    float& value = illumination.data()[i];
-    if (value > 0.0f) continue;
-    value = static_cast<float>(grey_[static_cast<Eigen::Index>(i / 3)]);
+  for (std::size_t i = 0; i < illumination.pixel_count(); ++i) {
+    float* value = illumination.data() + 3 * i;
+    if (value[0] > 0.0f && value[1] > 0.0f && value[2] > 0.0f) continue;
+    value[0] = value[1] = value[2] = static_cast<float>(grey_[static_cast<Eigen::Index>(i)]);
     ++count;
   }
   return count;

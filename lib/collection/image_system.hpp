@@ -157,8 +157,8 @@ class ImageSystem {
   void solve_sweep(std::vector<ImageF>& illumination, CoherenceMeans& means);
   // The single-image terms' energy of an illumination of this photo.
   double single_image_energy(const ImageF& illumination) const;
-  // Sets every value of the illumination that is not positive to the grey target there;
-  // returns how many there were.
+  // Sets every pixel of the illumination with a channel that is not positive to the grey
+  // target there, in all three channels; returns how many there were.
   std::size_t replace_non_positive(ImageF& illumination) const;
 
   bool direct() const { return direct_; }

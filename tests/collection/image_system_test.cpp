@@ -1,5 +1,5 @@
-// The per-photo system's last step (lib/collection internals): values of a solution that are
-// not positive take the grey target, here the luminance, computed by hand.
+// The per-photo system's last step (lib/collection internals): pixels of a solution with a
+// channel that is not positive take the grey target, here the luminance, computed by hand.
 #include <gtest/gtest.h>
 
 #include "image_system.hpp"
@@ -7,7 +7,7 @@
 namespace intrinsic::collection::detail {
 namespace {
 
-TEST(ImageSystem, SetsValuesThatAreNotPositiveToTheGreyTarget) {
+TEST(ImageSystem, SetsPixelsThatAreNotPositiveToTheGreyTarget) {
   CollectionPhoto photo;
   photo.name = "photo";
   photo.camera.width = 6;
@@ -36,7 +36,8 @@ TEST(ImageSystem, SetsValuesThatAreNotPositiveToTheGreyTarget) {
     for (int x = 0; x < 6; ++x)
       for (int c = 0; c < 3; ++c) {
         const float luminance = (photo.radiance(x, y, 0) + photo.radiance(x, y, 1) + photo.radiance(x, y, 2)) / 3.0f;
-        const float expected = before(x, y, c) > 0.0f ? before(x, y, c) : luminance;
+        const bool positive = before(x, y, 0) > 0.0f && before(x, y, 1) > 0.0f && before(x, y, 2) > 0.0f;
+        const float expected = positive ? before(x, y, c) : luminance;
         EXPECT_FLOAT_EQ(illumination(x, y, c), expected) << x << " " << y << " " << c;
       }
 }

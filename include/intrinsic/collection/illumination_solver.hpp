@@ -85,9 +85,9 @@ struct IlluminationSummary {
   std::vector<double> sweep_seconds;
   bool direct = false;               // CHOLMOD (else preconditioned CG)
   long cg_iterations = 0;            // total, when iterative
-  // Values (pixel and channel) of the solution that were not positive, set to the grey target
-  // G_j(x) after the last sweep: a physical illumination for image / illumination.
-  std::size_t non_positive_replaced = 0;
+  // Pixels of the solution with a channel that was not positive, set to the grey target G_j(x)
+  // after the last sweep: a physical illumination for image / illumination.
+  std::size_t non_positive_pixels = 0;
 
   std::string brief() const;
 };
