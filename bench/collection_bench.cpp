@@ -10,7 +10,7 @@
 //                    [--baselines 0|1] [--grey-target single-image|luminance|truth] [--grey-weight 1e-3]
 //                    [--pair-inlier-exponent 4] [--pair-weight 1] [--coherence-weight 10] [--epsilon 1e-6]
 //                    [--dense-truth STRIDE] [--reference-rows 0|1] [--stabilised-rows 0|1]
-//                    [--per-photo 0|1]
+//                    [--per-photo 0|1] [--ao 0|1]
 //
 // facade: ../shared/data/synth-facade (path-traced, real-COLMAP sparse model in sparse/0); the
 //   first N of its ground-truth views are decomposed, every photo is used for the ratios.
@@ -43,6 +43,7 @@
 //   dense points from the rendered depth maps, every STRIDE px (what a perfect dense
 //   reconstruction would give; loaded as fused.ply + .vis through LoadOptions::dense_points).
 // --per-photo 1 also prints each method's two LMSE for each decomposed photo.
+// --ao 1: the ratios corrected for ambient occlusion (eq. 4, CoherentOptions::ambient_occlusion).
 // Also prints, over the reliable pairs, how far the estimated ratios and each method's albedo
 // ratios are from the true albedo ratios.
 #include <sys/resource.h>
@@ -272,7 +273,7 @@ int main(int argc, char** argv) {
                                              {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-3"},
                                              {"--init-cg-tolerance", "1e-2"},
                                              {"--coarse-spacing", "12"}, {"--cell-spacing", "48"}, {"--cell-min-pairs-per-pixel", "0.1"}, {"--baselines", "1"}, {"--dense-truth", "0"},
-                                             {"--reference-rows", "0"}, {"--stabilised-rows", "0"}, {"--per-photo", "0"},
+                                             {"--reference-rows", "0"}, {"--stabilised-rows", "0"}, {"--per-photo", "0"}, {"--ao", "0"},
                                              {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"},
                                              {"--pair-inlier-exponent", "4"}, {"--pair-weight", "1"},
                                              {"--coherence-weight", "10"}, {"--epsilon", "1e-6"}};
@@ -328,6 +329,7 @@ int main(int argc, char** argv) {
   options.illumination.pair_inlier_exponent = std::stod(args["--pair-inlier-exponent"]);
   options.illumination.pairwise_weight = std::stod(args["--pair-weight"]);
   options.illumination.coherence_weight = std::stod(args["--coherence-weight"]);
+  options.ambient_occlusion = args["--ao"] == "1";
   options.illumination.epsilon = std::stod(args["--epsilon"]);
   const std::map<std::string, collection::GreyTarget> grey_targets = {
       {"single-image", collection::GreyTarget::kSingleImage},

@@ -272,7 +272,9 @@ void add_common_options(CLI::App& app, Settings& s) {
   app.add_option("--images", s.images, "Folder of the photos the model names")->check(CLI::ExistingDirectory);
   app.add_option("--max-size", s.load.max_size, "Decompose at this long side (pixels)")->capture_default_str()->check(CLI::Range(8, 100000));
   app.add_flag("--srgb", s.srgb, "Decode 8-bit photos with the sRGB curve instead of gamma 2.2");
-  app.add_flag("--ao", s.options.ambient_occlusion, "Correct the reflectance ratios for ambient occlusion (eq. 4)");
+  app.add_flag("--ao", s.options.ambient_occlusion,
+               "Correct the reflectance ratios for ambient occlusion (eq. 4); off by default: on sun-lit scenes and "
+               "sparse models it made them worse (docs/collection.md)");
   app.add_option("--dense", s.dense, "COLMAP fused.ply (with .vis) to use instead of the sparse points; --model must then be the dense workspace's sparse model")
       ->check(CLI::ExistingFile);
   app.add_flag("--skip-missing-images", s.skip_missing, "Leave out registered images whose file is missing instead of failing");
@@ -318,7 +320,7 @@ int main(int argc, char** argv) {
   app.footer(
       "Examples:\n"
       "  intrinsic-collection --model scene/sparse/0 --images scene/images -o out\n"
-      "  intrinsic-collection --model scene/sparse/0 --images scene/images -o out --decompose a.jpg,b.jpg --ao\n"
+      "  intrinsic-collection --model scene/sparse/0 --images scene/images -o out --decompose a.jpg,b.jpg\n"
       "  intrinsic-collection transfer --model scene/sparse/0 --images scene/images --from a.jpg --to b.jpg -o b_relit.exr");
 
   CLI::App* transfer = app.add_subcommand(
