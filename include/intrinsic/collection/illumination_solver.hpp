@@ -101,7 +101,7 @@ struct IlluminationResult {
 using ProgressCallback = std::function<void(const std::string& stage, std::size_t done, std::size_t total)>;
 
 // `points`: the points that carry coherence terms (the resampled ones); `ratios`: the reliable
-// pairs. The minimiser of E after the sweeps, except that pixels with a channel <= 0 take the
+// pairs. The illumination after the sweeps, except that pixels with a channel <= 0 take the
 // grey target (IlluminationSummary::non_positive_pixels). Throws InvalidArgument for invalid
 // options or indices out of range.
 IlluminationResult solve_illumination(const PhotoCollection& collection, std::span<const int> points,
