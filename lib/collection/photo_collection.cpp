@@ -11,14 +11,15 @@ namespace intrinsic::collection {
 int CollectionPhoto::pixel_of(const Eigen::Vector3f& world_point) const {
   const Eigen::Vector3f in_camera = (world_from_camera.inverse() * world_point.cast<double>()).cast<float>();
   if (!(in_camera.z() > 0.0f)) return -1;
-  Eigen::Vector2f pixel = camera.project(in_camera);
-  if (lens) {
-    // COLMAP puts pixel edges at integers, so scaling to the working size is a plain product.
+  // Through the lens at the file's size, then scaled: COLMAP puts pixel edges at integers, so
+  // scaling to the working size is a plain product.
+  const auto through_lens = [&]() -> Eigen::Vector2f {
     const Eigen::Vector2d at_file = lens->project(in_camera.cast<double>());
-    pixel = Eigen::Vector2d(at_file.x() * camera.width / lens->width - io::kColmapPixelOffset,
-                            at_file.y() * camera.height / lens->height - io::kColmapPixelOffset)
-                .cast<float>();
-  }
+    return Eigen::Vector2d(at_file.x() * camera.width / lens->width - io::kColmapPixelOffset,
+                           at_file.y() * camera.height / lens->height - io::kColmapPixelOffset)
+        .cast<float>();
+  };
+  const Eigen::Vector2f pixel = lens ? through_lens() : camera.project(in_camera);
   if (!camera.contains(pixel)) return -1;
   const int x = static_cast<int>(std::lround(pixel.x()));
   const int y = static_cast<int>(std::lround(pixel.y()));

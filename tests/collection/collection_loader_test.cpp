@@ -19,6 +19,14 @@ namespace {
 
 using intrinsic::test::TempDir;
 
+// Every camera of the model made SIMPLE_RADIAL with radial coefficient k.
+void make_radial(io::ColmapModel& model, double k) {
+  for (auto& [id, camera] : model.cameras) {
+    camera.params = {camera.params[0], camera.params[2], camera.params[3], k};
+    camera.model = io::ColmapCameraModel::kSimpleRadial;
+  }
+}
+
 // The rendered photos as linear EXRs (float) and the exact model, in `dir`.
 io::ColmapModel write_collection(const test::RenderedCollection& rendered, const TempDir& dir) {
   for (const CollectionPhoto& photo : rendered.photos) io::write_exr(dir / photo.name, photo.radiance, {}, false);
@@ -70,10 +78,7 @@ TEST(CollectionLoader, BringsAnotherImageOfAPhotoToItsWorkingGeometry) {
   const auto rendered = test::render_collection({.photos = 3, .width = 48, .height = 36, .focal = 40.0f});
   TempDir dir;
   io::ColmapModel model = write_collection(rendered, dir);
-  for (auto& [id, camera] : model.cameras) {
-    camera.params = {camera.params[0], camera.params[2], camera.params[3], -0.1};
-    camera.model = io::ColmapCameraModel::kSimpleRadial;
-  }
+  make_radial(model, -0.1);
   LoadOptions options;
   options.max_size = 24;
   LoadSummary summary;
@@ -240,10 +245,7 @@ TEST(CollectionLoader, ProjectsPointsThroughTheLensModel) {
   TempDir dir;
   io::ColmapModel model = write_collection(rendered, dir);
   const double k = -0.15;
-  for (auto& [id, camera] : model.cameras) {
-    camera.params = {camera.params[0], camera.params[2], camera.params[3], k};
-    camera.model = io::ColmapCameraModel::kSimpleRadial;
-  }
+  make_radial(model, k);
   LoadOptions options;
   options.max_size = 24;
   const PhotoCollection collection = load_photo_collection(model, dir.path(), options);
