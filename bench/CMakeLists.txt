@@ -35,3 +35,9 @@ add_executable(reconstruction_bench reconstruction_bench.cpp)
 target_link_libraries(reconstruction_bench PRIVATE intrinsic_tracking intrinsic_io CLI11::CLI11
                                                    nlohmann_json::nlohmann_json)
 intrinsic_set_warnings(reconstruction_bench)
+
+# The intrinsic video on the rendered room: stability, albedo errors, strokes, stage timings.
+add_executable(video_bench video_bench.cpp)
+target_link_libraries(video_bench PRIVATE intrinsic_video intrinsic_eval intrinsic_io CLI11::CLI11
+                                          nlohmann_json::nlohmann_json)
+intrinsic_set_warnings(video_bench)

@@ -17,4 +17,4 @@ intrinsic_add_tool(intrinsic-eval LIBS intrinsic_eval nlohmann_json::nlohmann_js
 intrinsic_add_tool(intrinsic-image LIBS intrinsic_solver intrinsic_io)
 intrinsic_add_tool(intrinsic-synth LIBS intrinsic_synth)
 intrinsic_add_tool(intrinsic-collection LIBS intrinsic_collection intrinsic_io nlohmann_json::nlohmann_json)
-intrinsic_add_tool(intrinsic-rgbd LIBS intrinsic_tracking intrinsic_io nlohmann_json::nlohmann_json)
+intrinsic_add_tool(intrinsic-rgbd LIBS intrinsic_video intrinsic_io nlohmann_json::nlohmann_json)

@@ -1,20 +1,28 @@
-// intrinsic-eval: scores a decomposition (a layers EXR) against ground truth and prints one JSON
-// object with every metric to stdout.
+// intrinsic-eval: scores a decomposition (a layers EXR) against ground truth, or the temporal
+// stability of a decomposed RGB-D sequence, and prints one JSON object with every metric to stdout.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <optional>
+#include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "common/tool_main.hpp"
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/core/pose.hpp"
 #include "intrinsic/eval/decomposition_errors.hpp"
+#include "intrinsic/eval/temporal_stability.hpp"
 #include "intrinsic/eval/whdr.hpp"
 #include "intrinsic/io/image_io.hpp"
 #include "intrinsic/io/layers.hpp"
+#include "intrinsic/io/rgbd_sequence.hpp"
 
 namespace {
 
@@ -118,12 +126,177 @@ int run_whdr(const fs::path& pred, const fs::path& judgements_path, double delta
   return 0;
 }
 
+// ---- temporal ---------------------------------------------------------------------------------
+
+// A frame's time stamp as TUM files print it.
+std::string format_time(double seconds) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.6f", seconds);
+  return text;
+}
+
+// "A:B" (B excluded), "A:" (to the end) or ":B", clamped to the sequence's length.
+std::pair<std::size_t, std::size_t> frame_range(const std::string& text, std::size_t size) {
+  const std::size_t colon = text.find(':');
+  if (colon == std::string::npos || text.find(':', colon + 1) != std::string::npos)
+    throw InvalidArgument("--frames: expected A:B (B excluded), got '" + text + "'");
+  auto index = [&](const std::string& part, std::size_t fallback) {
+    if (part.empty()) return fallback;
+    if (part.find_first_not_of("0123456789") != std::string::npos || part.size() > 18)
+      throw InvalidArgument("--frames: '" + part + "' is not a frame index");
+    return static_cast<std::size_t>(std::stoull(part));
+  };
+  const std::size_t first = index(text.substr(0, colon), 0);
+  const std::size_t last = std::min(size, index(text.substr(colon + 1), size));
+  if (first >= last)
+    throw InvalidArgument("--frames " + text + " selects none of the " + std::to_string(size) +
+                          " frames of the sequence");
+  return {first, last};
+}
+
+// The camera-to-world pose of every frame of `sequence`: from a TUM trajectory file, matched by
+// time stamp (exactly or within kTrajectoryTimeTolerance), or else the sequence's ground truth.
+constexpr double kTrajectoryTimeTolerance = 1e-4;  // seconds
+
+std::vector<Rigid3f> frame_poses(const io::RgbdSequence& sequence, const std::optional<fs::path>& trajectory_path) {
+  std::vector<Rigid3f> poses;
+  poses.reserve(sequence.size());
+  if (!trajectory_path) {
+    for (std::size_t i = 0; i < sequence.size(); ++i) {
+      const io::RgbdFrameInfo& info = sequence.frames()[i];
+      if (!info.world_from_camera)
+        throw InvalidArgument("frame " + info.name + " (timestamp " + format_time(info.timestamp) + ") of --sequence " +
+                              sequence.folder().string() +
+                              " has no ground-truth pose; give the decomposition's poses with --trajectory");
+      poses.push_back(info.world_from_camera->cast<float>());
+    }
+    return poses;
+  }
+  std::vector<TumPose> trajectory = io::read_tum_trajectory(*trajectory_path);
+  if (trajectory.empty()) throw InvalidArgument("--trajectory " + trajectory_path->string() + " holds no pose");
+  std::stable_sort(trajectory.begin(), trajectory.end(),
+                   [](const TumPose& a, const TumPose& b) { return a.timestamp < b.timestamp; });
+  for (const io::RgbdFrameInfo& info : sequence.frames()) {
+    const auto after = std::lower_bound(trajectory.begin(), trajectory.end(), info.timestamp,
+                                        [](const TumPose& pose, double t) { return pose.timestamp < t; });
+    auto nearest = after;
+    if (after == trajectory.end() ||
+        (after != trajectory.begin() && info.timestamp - (after - 1)->timestamp < after->timestamp - info.timestamp))
+      nearest = after - 1;
+    const double gap = std::abs(nearest->timestamp - info.timestamp);
+    if (!(gap <= kTrajectoryTimeTolerance))
+      throw InvalidArgument("--trajectory " + trajectory_path->string() + " has no pose for frame " + info.name +
+                            " (timestamp " + format_time(info.timestamp) + "; the nearest is at " +
+                            format_time(nearest->timestamp) + ", more than 1e-4 s away)");
+    poses.push_back(to_rigid(*nearest).cast<float>());
+  }
+  return poses;
+}
+
+json statistics_json(const eval::ErrorStatistics& e) {
+  return {{"count", e.count},   {"mean", e.mean}, {"median", e.median},
+          {"rms", e.rms},       {"max", e.max},   {"fraction_within", e.fraction_within}};
+}
+
+struct TemporalSettings {
+  fs::path pred;
+  fs::path sequence;
+  std::optional<fs::path> trajectory;
+  std::string frames = ":";
+  eval::TemporalStabilityOptions options;
+  bool brief = false;
+};
+
+int run_temporal(const TemporalSettings& settings) {
+  settings.options.validate();
+  if (!fs::is_directory(settings.sequence))
+    throw InvalidArgument("--sequence " + settings.sequence.string() +
+                          (fs::exists(settings.sequence) ? " is not a folder" : ": no such folder"));
+  if (!fs::is_directory(settings.pred))
+    throw InvalidArgument("--pred " + settings.pred.string() +
+                          (fs::exists(settings.pred) ? " is not a folder" : ": no such folder"));
+  if (settings.trajectory && !fs::is_regular_file(*settings.trajectory))
+    throw InvalidArgument("--trajectory " + settings.trajectory->string() + ": no such file");
+
+  io::RgbdSequence sequence = io::RgbdSequence::open(settings.sequence);
+  const auto [first, last] = frame_range(settings.frames, sequence.size());
+  sequence.restrict_to(first, last);
+  const PinholeCamera& camera = sequence.camera();
+  const std::string camera_size = std::to_string(camera.width) + "x" + std::to_string(camera.height);
+
+  // Every frame's layers file must be there before anything is read.
+  std::vector<fs::path> layer_paths;
+  std::size_t missing = 0;
+  std::string first_missing;
+  for (const io::RgbdFrameInfo& info : sequence.frames()) {
+    layer_paths.push_back(settings.pred / (info.name + ".exr"));
+    if (!fs::is_regular_file(layer_paths.back()) && missing++ == 0)
+      first_missing = layer_paths.back().string() + " (frame " + std::to_string(first + layer_paths.size() - 1) + ")";
+  }
+  if (missing > 0)
+    throw InvalidArgument("missing prediction " + first_missing +
+                          (missing > 1 ? " and " + std::to_string(missing - 1) + " more" : std::string()) +
+                          ": --pred must hold <frame name>.exr for every evaluated frame (see --frames)");
+
+  const std::vector<Rigid3f> poses = frame_poses(sequence, settings.trajectory);
+
+  std::vector<eval::SequenceFrame> frames(sequence.size());
+  for (std::size_t i = 0; i < sequence.size(); ++i) {
+    const io::RgbdFrameInfo& info = sequence.frames()[i];
+    eval::SequenceFrame& frame = frames[i];
+    frame.albedo = io::read_layers(layer_paths[i]).albedo;
+    if (!frame.albedo.same_size(camera.width, camera.height))
+      throw InvalidArgument("size mismatch: --pred " + layer_paths[i].string() + " is " + size_of(frame.albedo) +
+                            " but the sequence's camera is " + camera_size);
+    frame.depth = io::read_depth(info.depth_path, sequence.depth_scale());
+    if (!frame.depth.same_size(camera.width, camera.height))
+      throw InvalidArgument("size mismatch: depth " + info.depth_path.string() + " is " + size_of(frame.depth) +
+                            " but the sequence's camera is " + camera_size);
+    frame.world_from_camera = poses[i];
+  }
+
+  const eval::TemporalStability s = eval::temporal_stability(frames, camera, settings.options);
+  if (settings.brief) {
+    std::cout << s.brief() << "\n";
+    return 0;
+  }
+  json per_frame = json::array();
+  for (std::size_t i = 0; i < sequence.size(); ++i)
+    per_frame.push_back({{"index", first + i},
+                         {"name", sequence.frames()[i].name},
+                         {"log_offset", i < s.frame_log_offsets.size() ? s.frame_log_offsets[i] : 0.0}});
+  const json out = {
+      {"prediction", settings.pred.string()},
+      {"sequence", settings.sequence.string()},
+      {"layout", io::to_string(sequence.layout())},
+      {"poses", settings.trajectory ? settings.trajectory->string() : std::string("ground truth")},
+      {"width", camera.width},
+      {"height", camera.height},
+      {"first_frame", first},
+      {"frames", sequence.size()},
+      {"max_frame_gap", settings.options.max_frame_gap},
+      {"stride", settings.options.pixel_stride},
+      {"tolerance", settings.options.tolerance},
+      {"max_depth_difference", settings.options.max_relative_depth_difference},
+      {"raw", statistics_json(s.raw)},
+      {"scale_aligned", statistics_json(s.scale_aligned)},
+      {"pairs", s.pairs},
+      {"candidates", s.candidates},
+      {"outside", s.outside},
+      {"occluded", s.occluded},
+      {"per_frame", per_frame},
+  };
+  std::cout << out.dump(2) << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{
       "Scores an intrinsic decomposition and prints one JSON object with every metric to stdout.\n"
-      "The prediction is a layers EXR as the intrinsic-* tools write it (albedo.R/G/B, shading.R/G/B).",
+      "The prediction is a layers EXR as the intrinsic-* tools write it (albedo.R/G/B, shading.R/G/B),\n"
+      "for `temporal` a folder of them, one per frame of an RGB-D sequence.",
       "intrinsic-eval"};
   app.require_subcommand(1);
   intrinsic::tools::add_threads_option(app);
@@ -138,7 +311,8 @@ int main(int argc, char** argv) {
   app.footer(
       "Examples:\n"
       "  intrinsic-eval image --pred out.exr --albedo gt_albedo.exr --shading gt_shading.exr --mask mask.png\n"
-      "  intrinsic-eval whdr --pred out.exr --judgements 12345.json");
+      "  intrinsic-eval whdr --pred out.exr --judgements 12345.json\n"
+      "  intrinsic-eval temporal --pred OUT/frames --sequence SEQ --trajectory OUT/trajectory.txt");
 
   CLI::App* image = app.add_subcommand("image", "Score albedo and shading against ground-truth images");
   image->footer(
@@ -173,7 +347,51 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(tools::kNonNegativeNumber);
 
+  TemporalSettings t;
+  CLI::App* temporal = app.add_subcommand(
+      "temporal", "Score the temporal stability of the albedo of a decomposed RGB-D sequence");
+  temporal->footer(
+      "Measures how much the predicted albedo of one surface point changes between the frames that\n"
+      "see it (eval/temporal_stability.hpp): every pixel with valid depth of frame i is reprojected\n"
+      "into frame j (0 < j - i <= --max-frame-gap) with the depth and the camera poses; points\n"
+      "outside frame j, or whose depth disagrees with frame j's (occluded), are left out; for the\n"
+      "others the error is the mean over channels of |log albedo_i - log albedo_j| (bilinear in\n"
+      "the log domain). `raw` summarises these as they are; `scale_aligned` after one least-squares\n"
+      "log offset per frame (albedo is only defined up to scale: this measures flicker of the\n"
+      "pattern alone). Report raw for a method that claims a fixed scale.\n"
+      "Inputs: --sequence gives depth and camera (TUM, 7-Scenes or plain folders); --pred holds one\n"
+      "layers EXR per evaluated frame, named <colour file stem>.exr (as intrinsic-rgbd writes\n"
+      "OUT/frames); poses come from --trajectory (TUM lines, matched to the frames' time stamps\n"
+      "within 1e-4 s), else the sequence's ground truth. The layers' mask.Y is not used.\n"
+      "Prints: raw and scale_aligned {count, mean, median, rms, max, fraction_within (<= --tolerance)},\n"
+      "pairs, candidates (source pixels with valid depth), outside, occluded (raw.count + outside +\n"
+      "occluded = candidates), frames, and per_frame {index, name, log_offset}. All frames are held in\n"
+      "memory at once (albedo and depth: 16 bytes a pixel).");
+  temporal->add_option("--pred", t.pred, "Folder of layers EXRs, <frame name>.exr")->required();
+  temporal->add_option("--sequence", t.sequence, "The RGB-D sequence folder (depth, camera, ground-truth poses)")
+      ->required();
+  temporal->add_option("--trajectory", t.trajectory,
+                       "Camera-to-world poses, a TUM trajectory file (default: the sequence's ground truth)");
+  temporal->add_option("--frames", t.frames, "Evaluate sequence frames A:B (B excluded; either may be left out)")
+      ->capture_default_str();
+  temporal->add_option("--max-frame-gap", t.options.max_frame_gap, "Compare frames up to this many apart (1: consecutive)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  temporal->add_option("--stride", t.options.pixel_stride, "Use every n-th pixel in x and y of each source frame")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1 << 16));
+  temporal->add_option("--tolerance", t.options.tolerance,
+                       "Errors up to this count as stable for fraction_within (log units; 0.1 ~ a 10.5 % ratio)")
+      ->capture_default_str()
+      ->check(tools::kNonNegativeNumber);
+  temporal->add_option("--max-depth-difference", t.options.max_relative_depth_difference,
+                       "Occlusion test: largest |depth_j - z| relative to z")
+      ->capture_default_str()
+      ->check(tools::kPositiveNumber);
+  temporal->add_flag("--brief", t.brief, "Print one line of text instead of JSON");
+
   return intrinsic::tools::run_tool(app, argc, argv, [&] {
+    if (temporal->parsed()) return run_temporal(t);
     if (image->parsed()) {
       const std::map<std::string, std::optional<ColorEncoding>> encodings = {
           {"auto", std::nullopt}, {"linear", ColorEncoding::kLinear}, {"srgb", ColorEncoding::kSrgb}};

@@ -6,6 +6,7 @@
 #include <iostream>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/progress.hpp"
@@ -17,6 +18,8 @@
 #include "intrinsic/io/stroke_file.hpp"
 #include "intrinsic/solver/baselines.hpp"
 #include "intrinsic/solver/intrinsic_solver.hpp"
+#include "intrinsic/solver/stroke_guided.hpp"
+#include "intrinsic/strokes/flood_fill.hpp"
 #include "intrinsic/strokes/rasterize.hpp"
 
 namespace fs = std::filesystem;
@@ -31,6 +34,7 @@ struct Settings {
   bool previews = true;
   solver::IntrinsicOptions options;
   solver::RetinexOptions retinex;
+  strokes::FloodFillOptions fill;
 };
 
 std::optional<ColorEncoding> parse_encoding(const std::string& name) {
@@ -72,15 +76,24 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
     if (!problem.mask.same_size(problem.image))
       throw InvalidArgument(settings.mask.string() + ": mask size differs from " + input.string());
   }
-  if (!settings.strokes.empty() || !settings.scribbles.empty()) {
-    const std::vector<io::Stroke> strokes = settings.strokes.empty() ? io::read_scribbles(settings.scribbles)
-                                                                     : io::read_strokes(settings.strokes);
+  const bool has_strokes = !settings.strokes.empty() || !settings.scribbles.empty();
+  std::vector<io::Stroke> strokes;
+  if (has_strokes) {
+    strokes = settings.strokes.empty() ? io::read_scribbles(settings.scribbles) : io::read_strokes(settings.strokes);
     problem.strokes = strokes::rasterize(strokes, problem.width(), problem.height());
   }
 
   solver::IntrinsicResult result;
-  if (settings.method == "meka") {
+  std::string meka_brief;
+  if (settings.method == "meka" && has_strokes) {
+    // Strokes with `fill` grow over a first decomposition's albedo, then the image is solved again.
+    solver::StrokeGuidedResult guided = solver::decompose_with_strokes(meka_solver, problem, strokes, settings.fill);
+    meka_brief = guided.brief();
+    result = std::move(guided.result);
+    problem.strokes = std::move(guided.strokes);
+  } else if (settings.method == "meka") {
     result = meka_solver.solve(problem);
+    meka_brief = result.summary.brief();
   } else if (settings.method == "retinex") {
     result = solver::color_retinex(problem, settings.retinex);
   } else {
@@ -104,7 +117,7 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
   io::write_layers(output, layers);
   if (settings.previews) io::write_previews(fs::path(output).replace_extension(), layers);
   if (!settings.preview.empty()) write_strip(settings.preview, layers);
-  if (settings.method == "meka") return result.summary.brief();
+  if (settings.method == "meka") return meka_brief;
   char text[64];
   std::snprintf(text, sizeof text, "%s, %.1f ms", settings.method.c_str(), result.summary.total_ms);
   return text;
@@ -185,6 +198,10 @@ int main(int argc, char** argv) {
   app.add_option("--w-shading", o.w_shading, "Weight of shading smoothness")->capture_default_str();
   app.add_option("--w-chroma", o.w_chroma, "Weight of reflectance chroma")->capture_default_str();
   app.add_option("--w-user", o.w_user, "Weight of user strokes (eq. 7)")->capture_default_str();
+  app.add_option("--fill-epsilon", s.fill.epsilon,
+                 "Strokes with \"fill\": true grow over pixels whose albedo (of a first decomposition) lies within "
+                 "this linear-RGB distance of the stroke's mean")
+      ->capture_default_str();
   app.add_option("--retinex-gray", s.retinex.threshold_gray, "Color Retinex grey-gradient threshold")->capture_default_str();
   app.add_option("--retinex-color", s.retinex.threshold_color, "Color Retinex chroma-gradient threshold")
       ->capture_default_str();
@@ -192,6 +209,7 @@ int main(int argc, char** argv) {
   return tools::run_tool(app, argc, argv, [&] {
     s.options.validate();
     s.retinex.validate();
+    s.fill.validate();
     return run(s);
   });
 }

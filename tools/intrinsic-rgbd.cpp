@@ -1,6 +1,8 @@
-// intrinsic-rgbd: scene-level intrinsic video of a static RGB-D sequence. With --reconstruct-only
-// it tracks the camera and fuses the depth maps into a voxel-hashed TSDF, writing the trajectory,
-// the mesh and a timing report.
+// intrinsic-rgbd: scene-level intrinsic video of a static RGB-D sequence (Meka et al. 2017). Two
+// passes over the frames: the first tracks, reconstructs and fuses reflectance; then the user's
+// strokes are placed on the model and the second pass decomposes every frame with strokes and
+// stabilisation, writing the layers, the albedo-coloured mesh, the trajectory and a report.
+// With --reconstruct-only it tracks and fuses geometry alone.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -20,7 +22,10 @@
 #include "intrinsic/io/image_io.hpp"
 #include "intrinsic/io/ply.hpp"
 #include "intrinsic/io/rgbd_sequence.hpp"
+#include "intrinsic/io/layers.hpp"
+#include "intrinsic/io/stroke_file.hpp"
 #include "intrinsic/tracking/reconstruction.hpp"
+#include "intrinsic/video/intrinsic_video.hpp"
 #include "intrinsic/volume/mesh.hpp"
 
 namespace {
@@ -69,7 +74,7 @@ std::pair<std::size_t, std::size_t> parse_frames(const std::string& text, std::s
 }
 
 double median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
+  if (values.empty()) return 0.0;  // no such stage ran
   std::sort(values.begin(), values.end());
   const std::size_t n = values.size();
   return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
@@ -89,6 +94,12 @@ struct Settings {
   std::optional<std::string> frames;
   std::int64_t max_blocks = volume::VolumeOptions{}.max_blocks;
   std::optional<double> max_memory_mb;
+  // The intrinsic video.
+  fs::path strokes;
+  bool no_strokes = false;
+  bool no_fusion = false;
+  bool previews = true;
+  video::VideoOptions video;
 };
 
 tracking::ReconstructionOptions reconstruction_options(const Settings& settings) {
@@ -99,27 +110,51 @@ tracking::ReconstructionOptions reconstruction_options(const Settings& settings)
   if (settings.max_memory_mb) options.volume.max_bytes = static_cast<std::size_t>(*settings.max_memory_mb * 1e6);
   options.volume.depth_min = options.icp.depth_min = options.raycast.min_depth = settings.depth_min;
   options.volume.depth_max = options.icp.depth_max = options.raycast.max_depth = settings.depth_max;
-  options.volume.attributes = false;  // geometry only
-  options.raycast.attributes = false;
+  options.volume.attributes = !settings.reconstruct_only;
+  options.raycast.attributes = false;  // the tracker reads geometry only
   options.validate();
   return options;
 }
 
-int run(const Settings& settings) {
-  if (!settings.reconstruct_only)
-    throw InvalidArgument(
-        "the intrinsic decomposition of RGB-D video is not part of this build yet; pass --reconstruct-only");
+void write_json(const fs::path& path, const json& value) {
+  io::write_atomically(path, [&](const fs::path& temporary) {
+    std::FILE* file = std::fopen(temporary.c_str(), "wb");
+    if (!file) throw IoError(temporary.string() + ": cannot write");
+    const std::string text = value.dump(1) + "\n";
+    const bool ok = std::fwrite(text.data(), 1, text.size(), file) == text.size();
+    if (std::fclose(file) != 0 || !ok) throw IoError(temporary.string() + ": write failed");
+  });
+}
+
+struct OpenedSequence {
+  io::RgbdSequence sequence;
+  std::size_t first = 0;  // index in the whole sequence of the first selected frame
+};
+
+OpenedSequence open_sequence(const Settings& settings) {
   io::RgbdSequenceOptions sequence_options;
   if (settings.intrinsics) sequence_options.camera = parse_intrinsics(*settings.intrinsics);
   sequence_options.depth_scale = settings.depth_scale;
-  io::RgbdSequence sequence = io::RgbdSequence::open(settings.sequence, sequence_options);
+  OpenedSequence opened{io::RgbdSequence::open(settings.sequence, sequence_options), 0};
   if (settings.frames) {
-    const auto [first, last] = parse_frames(*settings.frames, sequence.size());
-    sequence.restrict_to(first, last);
+    const auto [first, last] = parse_frames(*settings.frames, opened.sequence.size());
+    opened.sequence.restrict_to(first, last);
+    opened.first = first;
   }
-  const bool given_poses = settings.poses == "groundtruth";
-  if (given_poses && !sequence.has_ground_truth())
+  if (settings.poses == "groundtruth" && !opened.sequence.has_ground_truth())
     throw InvalidArgument("--poses groundtruth: " + settings.sequence.string() + " has no ground-truth pose for every frame");
+  return opened;
+}
+
+json camera_json(const PinholeCamera& camera) {
+  return {{"width", camera.width}, {"height", camera.height}, {"fx", camera.fx}, {"fy", camera.fy},
+          {"cx", camera.cx}, {"cy", camera.cy}};
+}
+
+int run_reconstruction(const Settings& settings) {
+  OpenedSequence opened = open_sequence(settings);
+  const io::RgbdSequence& sequence = opened.sequence;
+  const bool given_poses = settings.poses == "groundtruth";
 
   const tracking::ReconstructionOptions options = reconstruction_options(settings);
   // The world frame of the ground truth when there is one, so that outputs compare directly.
@@ -184,8 +219,7 @@ int run(const Settings& settings) {
       {"sequence", settings.sequence.string()},
       {"layout", io::to_string(sequence.layout())},
       {"frames", sequence.size()},
-      {"camera", {{"width", camera.width}, {"height", camera.height}, {"fx", camera.fx}, {"fy", camera.fy},
-                  {"cx", camera.cx}, {"cy", camera.cy}}},
+      {"camera", camera_json(camera)},
       {"depth_scale", sequence.depth_scale()},
       {"poses", settings.poses},
       {"threads", thread_count()},
@@ -206,36 +240,238 @@ int run(const Settings& settings) {
       {"mesh", {{"vertices", mesh.positions.size()}, {"triangles", mesh.faces.size()}}},
       {"per_frame", per_frame},
   };
-  io::write_atomically(settings.output / "report.json", [&](const fs::path& temporary) {
-    std::FILE* file = std::fopen(temporary.c_str(), "wb");
-    if (!file) throw IoError(temporary.string() + ": cannot write");
-    const std::string text = report.dump(1) + "\n";
-    const bool ok = std::fwrite(text.data(), 1, text.size(), file) == text.size();
-    if (std::fclose(file) != 0 || !ok) throw IoError(temporary.string() + ": write failed");
-  });
+  write_json(settings.output / "report.json", report);
   std::cerr << sequence.size() << " frames, " << lost.size() << " tracking failures, " << volume.block_count()
             << " blocks, mesh " << mesh.brief() << "; median ms: integrate " << median(integrate_ms) << ", raycast "
             << median(raycast_ms) << ", icp " << median(icp_ms) << "\n";
   return 0;
 }
 
+
+// The strokes of the file, checked against the selected frames; empty with --no-strokes.
+std::vector<io::Stroke> read_video_strokes(const Settings& settings, const OpenedSequence& opened) {
+  if (settings.strokes.empty() || settings.no_strokes) return {};
+  std::vector<io::Stroke> strokes = io::read_strokes(settings.strokes);
+  for (std::size_t k = 0; k < strokes.size(); ++k) {
+    const std::string where = settings.strokes.string() + ": strokes[" + std::to_string(k) + "]";
+    if (!strokes[k].frame)
+      throw InvalidArgument(where + " has no \"frame\": a video stroke says which frame it was drawn on");
+    const auto frame = static_cast<std::size_t>(*strokes[k].frame);
+    if (frame < opened.first || frame >= opened.first + opened.sequence.size())
+      throw InvalidArgument(where + ".frame " + std::to_string(frame) + " is not among the frames processed (" +
+                            std::to_string(opened.first) + " to " +
+                            std::to_string(opened.first + opened.sequence.size() - 1) + ")");
+  }
+  if (strokes.size() > strokes::kMaxStrokes)
+    throw InvalidArgument(settings.strokes.string() + ": " + std::to_string(strokes.size()) + " strokes, more than the " +
+                          std::to_string(strokes::kMaxStrokes) + " a scene model holds (stroke ids are one byte)");
+  return strokes;
+}
+
+// Per-stage times of one pass, milliseconds, for the report's medians (the paper's Table 1).
+struct PassTimes {
+  std::vector<double> track, raycast, stroke_map, decompose, fuse, total;
+  std::vector<double> warm_decompose, cold_decompose;
+  std::size_t lost = 0;
+
+  void add(const video::FrameResult& frame) {
+    if (frame.tracked) track.push_back(1e3 * frame.seconds.track);
+    raycast.push_back(1e3 * frame.seconds.raycast);
+    stroke_map.push_back(1e3 * frame.seconds.stroke_map);
+    decompose.push_back(1e3 * frame.seconds.decompose);
+    (frame.warm ? warm_decompose : cold_decompose).push_back(1e3 * frame.seconds.decompose);
+    fuse.push_back(1e3 * frame.seconds.fuse);
+    total.push_back(1e3 * frame.seconds.total);
+    lost += frame.lost();
+  }
+  json to_json() const {
+    return {{"median_ms",
+             {{"track", median(track)}, {"raycast", median(raycast)}, {"stroke_map", median(stroke_map)},
+              {"decompose", median(decompose)}, {"fuse", median(fuse)}, {"total", median(total)},
+              {"decompose_warm", median(warm_decompose)}, {"decompose_cold", median(cold_decompose)}}},
+            {"warm_frames", warm_decompose.size()},
+            {"tracking_failures", lost}};
+  }
+};
+
+json frame_json(std::size_t index, const video::FrameResult& frame, const io::RgbdFrameInfo& info) {
+  json out = {{"index", index}, {"name", info.name}, {"timestamp", info.timestamp}};
+  if (frame.tracked) out["tracking"] = tracking::to_string(frame.tracking);
+  out["warm"] = frame.warm;
+  out["model_pixels"] = frame.model_pixels;
+  out["fused_pixels"] = frame.fused_pixels;
+  json seen = json::object();
+  const std::vector<std::size_t> counts = frame.strokes.pixel_counts();
+  for (std::size_t k = 0; k < counts.size(); ++k)
+    if (counts[k] > 0) seen[std::to_string(k + 1)] = counts[k];
+  out["stroke_pixels"] = seen;
+  out["energy"] = {{"initial", frame.decomposition.summary.initial_energy.total},
+                   {"final", frame.decomposition.summary.final_energy.total}};
+  out["ms"] = {{"track", 1e3 * frame.seconds.track}, {"raycast", 1e3 * frame.seconds.raycast},
+               {"stroke_map", 1e3 * frame.seconds.stroke_map}, {"decompose", 1e3 * frame.seconds.decompose},
+               {"fuse", 1e3 * frame.seconds.fuse}, {"total", 1e3 * frame.seconds.total}};
+  return out;
+}
+
+void write_frame(const fs::path& output, const Settings& settings, const io::RgbdFrameInfo& info, const ImageF& rgb,
+                 const video::FrameResult& frame) {
+  io::IntrinsicLayers layers;
+  layers.input = rgb;
+  layers.albedo = frame.decomposition.albedo;
+  layers.shading = frame.decomposition.shading;
+  if (!frame.strokes.empty()) layers.stroke_id = frame.strokes.id;
+  layers.metadata["method"] = "meka2017-video";
+  layers.metadata["source"] = info.color_path.filename().string();
+  layers.metadata["options"] = settings.video.solver.to_string() + (settings.no_fusion ? " fusion=off" : " fusion=on");
+  layers.metadata["normalisation"] =
+      "the first frame's albedo scaled so that its 99th percentile of max(R,G,B) is 1; later frames inherit "
+      "the scale through the fused reflectance";
+  io::write_layers(output / "frames" / (info.name + ".exr"), layers);
+  if (settings.previews) io::write_previews(output / "previews" / info.name, layers);
+}
+
+int run_video(const Settings& settings) {
+  OpenedSequence opened = open_sequence(settings);
+  const io::RgbdSequence& sequence = opened.sequence;
+  const std::vector<io::Stroke> strokes = read_video_strokes(settings, opened);
+  const bool given_poses = settings.poses == "groundtruth";
+
+  video::VideoOptions options = settings.video;
+  options.reconstruction = reconstruction_options(settings);
+  options.fusion = !settings.no_fusion;
+  options.strokes = !settings.no_strokes;
+  options.validate();
+  const auto& first_pose = sequence.frames().front().world_from_camera;
+  video::IntrinsicVideo video(sequence.camera(), options, first_pose ? first_pose->cast<float>() : Rigid3f::Identity());
+
+  // Pass 1: track, reconstruct and fuse reflectance.
+  std::vector<Rigid3f> poses;
+  PassTimes first_pass;
+  {
+    tools::Progress progress("pass 1: reconstruct and fuse", sequence.size());
+    for (const io::RgbdFrameInfo& info : sequence.frames()) {
+      const io::RgbdFrame frame = sequence.load(poses.size());
+      std::optional<Rigid3f> pose;
+      if (given_poses) pose = info.world_from_camera->cast<float>();
+      const video::FrameResult result = video.add_frame(frame.color, frame.depth, pose);
+      poses.push_back(result.world_from_camera);
+      first_pass.add(result);
+      progress.advance();
+    }
+  }
+
+  // The strokes, placed on the views they were drawn on, then filled.
+  json stroke_reports = json::array();
+  for (std::size_t k = 0; k < strokes.size(); ++k) {
+    const std::size_t view = static_cast<std::size_t>(*strokes[k].frame) - opened.first;
+    const video::StrokeResult placed = video.add_stroke(strokes[k], poses[view]);
+    json entry = {{"id", placed.id}, {"type", io::to_string(strokes[k].type)}, {"frame", *strokes[k].frame},
+                  {"surface_points", placed.brush.surface_points}, {"missed_points", placed.brush.missed_points},
+                  {"voxels", placed.brush.voxels}};
+    if (placed.fill)
+      entry["fill"] = {{"seeds", placed.fill->seeds}, {"filled", placed.fill->filled}, {"rounds", placed.fill->rounds},
+                       {"size_limit_reached", placed.fill->size_limit_reached}, {"ms", placed.fill->ms}};
+    if (placed.brush.voxels == 0)
+      std::cerr << "warning: stroke " << k << " (frame " << *strokes[k].frame
+                << ") lies on no reconstructed surface and constrains nothing\n";
+    std::cerr << placed.brief() << "\n";
+    stroke_reports.push_back(std::move(entry));
+  }
+
+  // Pass 2: every frame again, at the first pass's poses, with strokes and stabilisation.
+  video.freeze_geometry();
+  fs::create_directories(settings.output / "frames");
+  if (settings.previews) fs::create_directories(settings.output / "previews");
+  PassTimes second_pass;
+  json per_frame = json::array();
+  {
+    tools::Progress progress("pass 2: decompose", sequence.size());
+    for (std::size_t i = 0; i < sequence.size(); ++i) {
+      const io::RgbdFrameInfo& info = sequence.frames()[i];
+      const io::RgbdFrame frame = sequence.load(i);
+      const video::FrameResult result = video.add_frame(frame.color, frame.depth, poses[i]);
+      second_pass.add(result);
+      write_frame(settings.output, settings, info, frame.color, result);
+      per_frame.push_back(frame_json(opened.first + i, result, info));
+      progress.advance();
+    }
+  }
+
+  std::vector<TumPose> trajectory;
+  for (std::size_t i = 0; i < sequence.size(); ++i)
+    trajectory.push_back(to_tum(sequence.frames()[i].timestamp, poses[i].cast<double>()));
+  io::write_tum_trajectory(settings.output / "trajectory.txt", trajectory);
+  const volume::TriangleMesh mesh = video.mesh();
+  io::write_ply(settings.output / "mesh.ply", volume::to_ply(mesh));
+
+  const volume::TsdfVolume& volume = video.volume();
+  const json report = {
+      {"sequence", settings.sequence.string()},
+      {"layout", io::to_string(sequence.layout())},
+      {"frames", sequence.size()},
+      {"camera", camera_json(sequence.camera())},
+      {"poses", settings.poses},
+      {"threads", thread_count()},
+      {"fusion", options.fusion},
+      {"strokes_enabled", options.strokes},
+      {"solver", options.solver.to_string()},
+      {"warm_levels", options.warm_levels},
+      {"voxel_size", options.reconstruction.volume.voxel_size},
+      {"blocks", volume.block_count()},
+      {"bytes_per_voxel", options.reconstruction.volume.bytes_per_voxel()},
+      {"bytes", volume.memory_bytes()},
+      {"capacity_reached", volume.capacity_reached()},
+      {"pass1", first_pass.to_json()},
+      {"pass2", second_pass.to_json()},
+      {"strokes", stroke_reports},
+      {"mesh", {{"vertices", mesh.positions.size()}, {"triangles", mesh.faces.size()}}},
+      {"per_frame", per_frame},
+  };
+  write_json(settings.output / "report.json", report);
+  std::cerr << sequence.size() << " frames, " << first_pass.lost << " tracking failures, " << strokes.size()
+            << " strokes, mesh " << mesh.brief() << "; pass 2 median ms: decompose " << median(second_pass.decompose)
+            << ", total " << median(second_pass.total) << "\n";
+  return 0;
+}
+
+int run(const Settings& settings) { return settings.reconstruct_only ? run_reconstruction(settings) : run_video(settings); }
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app("Scene-level intrinsic video of a static RGB-D sequence (Meka et al. 2017). With "
-               "--reconstruct-only: camera tracking (projective ICP, frame to model) and fusion into a "
-               "voxel-hashed TSDF, written as OUT/trajectory.txt (TUM), OUT/mesh.ply and OUT/report.json.",
-               "intrinsic-rgbd");
+  CLI::App app(
+      "Scene-level intrinsic video of a static RGB-D sequence (Meka et al. 2017): every frame is split into "
+      "albedo (reflectance) and grey shading, with reflectance fused per voxel of a reconstructed model and "
+      "user strokes stored in 3D and re-projected into every frame.\n"
+      "Pass 1 tracks the camera (projective ICP, frame to model), reconstructs a voxel-hashed TSDF and fuses "
+      "each frame's reflectance into it; then the strokes (--strokes, each on the frame it names) are placed on "
+      "the model and flood-filled where they ask; pass 2 decomposes every frame again with the strokes and the "
+      "stabilisation term. Writes OUT/frames/<colour file stem>.exr (R,G,B, albedo.*, shading.*, stroke.id), "
+      "OUT/previews/*.png, OUT/mesh.ply (vertex colour: the fused albedo), OUT/trajectory.txt (TUM) and "
+      "OUT/report.json (per-stage medians, energies, strokes).\n"
+      "With --reconstruct-only: tracking and geometry only (trajectory, mesh, report).",
+      "intrinsic-rgbd");
   app.footer(
       "SEQUENCE is a TUM RGB-D folder (rgb.txt, depth.txt [associations.txt] [groundtruth.txt]), a 7-Scenes\n"
       "folder (frame-NNNNNN.color.png/.depth.png/.pose.txt, camera-intrinsics.txt beside it) or color/ + depth/\n"
       "folders with camera.json. The first frame is placed at its ground-truth pose when the sequence has\n"
-      "one (so the outputs share the ground truth's world frame), else at the identity.\n\n"
-      "Example: intrinsic-rgbd ../shared/data/synth-room -o out/room --reconstruct-only --threads 2");
+      "one (so the outputs share the ground truth's world frame), else at the identity.\n"
+      "Strokes are the JSON stroke files of docs/strokes.md; in a video every stroke names its \"frame\"\n"
+      "(the index in the whole sequence).\n\n"
+      "Examples:\n"
+      "  intrinsic-rgbd room/ -o out/room --strokes room-strokes.json --threads 2\n"
+      "  intrinsic-rgbd room/ -o out/room-alone --no-fusion        (every frame on its own: the baseline)\n"
+      "  intrinsic-rgbd room/ -o out/room-geometry --reconstruct-only");
   Settings settings;
   app.add_option("SEQUENCE", settings.sequence, "The RGB-D sequence folder")->required()->check(CLI::ExistingDirectory);
   app.add_option("-o,--output", settings.output, "Output folder (created if missing)")->required();
-  app.add_flag("--reconstruct-only", settings.reconstruct_only, "Track and fuse geometry only (required for now)");
+  app.add_option("--strokes", settings.strokes, "User strokes, JSON (docs/strokes.md), each with its \"frame\"")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--no-strokes", settings.no_strokes, "Ignore --strokes");
+  app.add_flag("--no-fusion", settings.no_fusion,
+               "Decompose every frame on its own: no stabilisation by or initialisation from the fused reflectance");
+  app.add_flag("!--no-previews", settings.previews, "Do not write the PNG previews");
+  app.add_flag("--reconstruct-only", settings.reconstruct_only, "Track and fuse geometry only; no decomposition");
   app.add_option("--poses", settings.poses, "track: ICP against the model; groundtruth: the sequence's poses")
       ->check(CLI::IsMember({"track", "groundtruth"}))
       ->capture_default_str();
@@ -258,6 +494,15 @@ int main(int argc, char** argv) {
                  "Capacity of the volume in MB (10^6 bytes) of voxels, blocks and hash (default: no bound beyond "
                  "--max-blocks)")
       ->check(tools::kPositiveNumber);
+  video::VideoOptions& v = settings.video;
+  app.add_option("--w-stab", v.solver.w_stab, "Weight of the stabilisation term (eq. 8)")->capture_default_str();
+  app.add_option("--w-user", v.solver.w_user, "Weight of user strokes (eq. 7)")->capture_default_str();
+  app.add_option("--levels", v.solver.levels, "Pyramid levels of a cold frame (no fused model yet)")->capture_default_str();
+  app.add_option("--warm-levels", v.warm_levels, "Pyramid levels of a frame started from the fused model (0: --levels)")
+      ->capture_default_str();
+  app.add_option("--fill-epsilon", v.fill.epsilon, "Flood fill: largest RGB distance to the stroke's mean reflectance")
+      ->check(tools::kPositiveNumber)
+      ->capture_default_str();
   tools::add_threads_option(app);
   return tools::run_tool(app, argc, argv, [&] { return run(settings); });
 }

@@ -1,5 +1,9 @@
 intrinsic_add_module(NAME strokes
   SOURCES
+    brush.cpp
+    flood_fill.cpp
+    projection.cpp
     rasterize.cpp
     stroke_map.cpp
-  DEPENDS core io)
+    stroke_table.cpp
+  DEPENDS core io volume)

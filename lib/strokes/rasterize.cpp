@@ -41,23 +41,26 @@ void rasterize_pixels(const io::Stroke& stroke, ImageF& weight) {
   ImageU8 inside(weight.width(), weight.height(), 1, 0);
   for (const Eigen::Vector2i& p : stroke.pixels)
     if (inside.contains(p.x(), p.y())) inside(p.x(), p.y()) = 1;
-  const int reach = static_cast<int>(std::ceil(kScribbleFadePx));
   for (const Eigen::Vector2i& p : stroke.pixels) {
     if (!inside.contains(p.x(), p.y())) continue;
-    // Distance to the nearest pixel outside the region (the image border counts as outside).
-    float nearest = kScribbleFadePx;
-    for (int dy = -reach; dy <= reach; ++dy)
-      for (int dx = -reach; dx <= reach; ++dx) {
-        const int x = p.x() + dx, y = p.y() + dy;
-        if (inside.contains(x, y) && inside(x, y)) continue;
-        nearest = std::min(nearest, std::hypot(static_cast<float>(dx), static_cast<float>(dy)));
-      }
-    const float w = std::min(1.0f, (nearest / kScribbleFadePx) * (nearest / kScribbleFadePx));
-    weight(p.x(), p.y()) = std::max(weight(p.x(), p.y()), w);
+    weight(p.x(), p.y()) = std::max(weight(p.x(), p.y()), region_weight(inside, p.x(), p.y()));
   }
 }
 
 }  // namespace
+
+float region_weight(const ImageU8& labels, int x, int y) {
+  const std::uint8_t label = labels(x, y);
+  const int reach = static_cast<int>(std::ceil(kScribbleFadePx));
+  float nearest = kScribbleFadePx;
+  for (int dy = -reach; dy <= reach; ++dy)
+    for (int dx = -reach; dx <= reach; ++dx) {
+      const int u = x + dx, v = y + dy;
+      if (labels.contains(u, v) && labels(u, v) == label) continue;
+      nearest = std::min(nearest, std::hypot(static_cast<float>(dx), static_cast<float>(dy)));
+    }
+  return std::min(1.0f, (nearest / kScribbleFadePx) * (nearest / kScribbleFadePx));
+}
 
 StrokeMap rasterize(const std::vector<io::Stroke>& strokes, int width, int height, std::optional<int> frame) {
   StrokeMap map(width, height);

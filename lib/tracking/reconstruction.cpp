@@ -46,6 +46,14 @@ FrameResult Reconstruction::track(const ImageF& depth) {
   return result;
 }
 
+FrameResult Reconstruction::place(const Rigid3f& world_from_camera) {
+  ++frames_;
+  pose_ = world_from_camera;
+  FrameResult result;
+  result.world_from_camera = pose_;
+  return result;
+}
+
 volume::IntegrationSummary Reconstruction::integrate(const ImageF& depth, const Rigid3f& world_from_camera,
                                                      const volume::FrameAttributes& attributes) {
   model_stale_ = true;
@@ -54,14 +62,7 @@ volume::IntegrationSummary Reconstruction::integrate(const ImageF& depth, const 
 
 FrameResult Reconstruction::add_frame(const ImageF& depth, const std::optional<Rigid3f>& world_from_camera,
                                       const volume::FrameAttributes& attributes) {
-  FrameResult result;
-  if (world_from_camera) {
-    ++frames_;
-    pose_ = *world_from_camera;
-    result.world_from_camera = pose_;
-  } else {
-    result = track(depth);
-  }
+  FrameResult result = world_from_camera ? place(*world_from_camera) : track(depth);
   if (!result.lost()) {
     result.integration = integrate(depth, result.world_from_camera, attributes);
     result.integrated = true;

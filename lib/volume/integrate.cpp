@@ -256,6 +256,7 @@ template <int N, typename T>
   const float band = options.attribute_band_voxels * voxel;
   const ImageF* reflectance = arrays.log_reflectance ? frame.attributes.log_reflectance : nullptr;
   const ImageU8* strokes = arrays.stroke_id ? frame.attributes.stroke_id : nullptr;
+  const bool geometry = frame.attributes.fuse_geometry;
   const int width = depth.width(), height = depth.height();
   const float* pixels = depth.data();
   // Depths are blended bilinearly where the four pixels around the projection lie in
@@ -318,7 +319,7 @@ template <int N, typename T>
         const Floats fx = u - __builtin_convertvector(x0, Floats), fy = v - __builtin_convertvector(y0, Floats);
         const Floats upper = d00 + fx * (d10 - d00), lower = d01 + fx * (d11 - d01);
         const Floats sdf = (blend ? upper + fy * (lower - upper) : nearest) - point_z;
-        const Ints write = valid & (sdf >= -truncation);
+        Ints write = valid & (sdf >= -truncation);
         // The running averages (Curless & Levoy), the weight capped at max_weight.
         Bytes stored_weight;
         std::memcpy(&stored_weight, arrays.weight + first, sizeof stored_weight);
@@ -328,11 +329,15 @@ template <int N, typename T>
         const Floats observed = scaled_sdf < 1.0f ? scaled_sdf : Floats{} + 1.0f;
         Floats stored;
         load_tsdf<N>(tsdf_channel + first, stored);
-        store_tsdf<N>(weight == 0 ? observed : (stored * count + observed) * (1.0f / (count + 1.0f)), write,
-                      tsdf_channel + first);
-        const Ints next_weight = weight + 1 < options.max_weight ? weight + 1 : Ints{} + options.max_weight;
-        stored_weight = __builtin_convertvector(write ? next_weight : weight, Bytes);
-        std::memcpy(arrays.weight + first, &stored_weight, sizeof stored_weight);
+        if (geometry) {
+          store_tsdf<N>(weight == 0 ? observed : (stored * count + observed) * (1.0f / (count + 1.0f)), write,
+                        tsdf_channel + first);
+          const Ints next_weight = weight + 1 < options.max_weight ? weight + 1 : Ints{} + options.max_weight;
+          stored_weight = __builtin_convertvector(write ? next_weight : weight, Bytes);
+          std::memcpy(arrays.weight + first, &stored_weight, sizeof stored_weight);
+        } else {
+          write &= weight > 0;  // attributes only where the frozen geometry was observed
+        }
         for (int k = 0; k < N; ++k) updated -= write[k];
         if (!reflectance && !strokes) continue;
         // Attributes of the updated voxels near the surface, from the nearest pixel.
@@ -421,6 +426,7 @@ IntegrationSummary TsdfVolume::integrate(const ImageF& depth, const PinholeCamer
   for (const auto& keys : chunk_keys_)
     for (const std::uint64_t key : keys) {
       std::int64_t block = hash_.find(key);
+      if (block < 0 && !attributes.fuse_geometry) continue;  // frozen geometry: no new blocks
       if (block < 0) {
         if (block_count() >= capacity) {
           capacity_reached_ = true;

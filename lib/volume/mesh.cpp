@@ -237,7 +237,7 @@ io::PlyMesh to_ply(const TriangleMesh& mesh) {
   ply.normals = mesh.normals;
   ply.faces = mesh.faces;
   if (!mesh.log_reflectance.empty()) {
-    std::vector<float> r, g, b, weight, stroke;
+    std::vector<float> r, g, b, albedo_r, albedo_g, albedo_b, weight, stroke;
     for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
       const Eigen::Vector3f& l = mesh.log_reflectance[i];
       io::Color8 colour;
@@ -247,10 +247,15 @@ io::PlyMesh to_ply(const TriangleMesh& mesh) {
       r.push_back(l.x());
       g.push_back(l.y());
       b.push_back(l.z());
+      albedo_r.push_back(std::exp(l.x()));
+      albedo_g.push_back(std::exp(l.y()));
+      albedo_b.push_back(std::exp(l.z()));
       weight.push_back(mesh.reflectance_weight[i]);
       stroke.push_back(static_cast<float>(mesh.stroke_id[i]));
     }
-    ply.vertex_properties = {{"log_reflectance_r", r}, {"log_reflectance_g", g}, {"log_reflectance_b", b},
+    ply.vertex_properties = {{"albedo_r", albedo_r},          {"albedo_g", albedo_g},
+                             {"albedo_b", albedo_b},          {"log_reflectance_r", r},
+                             {"log_reflectance_g", g},        {"log_reflectance_b", b},
                              {"reflectance_weight", weight}, {"stroke_id", stroke}};
   }
   ply.validate();

@@ -6,6 +6,7 @@ intrinsic_add_test(solver ceres_reference_test LIBS Ceres::ceres)
 intrinsic_add_test(solver intrinsic_energy_test)
 intrinsic_add_test(solver intrinsic_solver_test)
 intrinsic_add_test(solver baselines_test)
+intrinsic_add_test(solver stroke_guided_test)
 
 # Runs the built tool on images the test writes.
 if(INTRINSIC_BUILD_TOOLS)

@@ -107,6 +107,34 @@ TEST_F(IntrinsicImageTool, ConstantShadingStrokeFlattensTheShadingUnderIt) {
   EXPECT_NEAR(layers.shading(23, 15, 0) / layers.shading(37, 15, 0), 1.0f, 0.01f);
 }
 
+TEST_F(IntrinsicImageTool, FillStrokeGrowsOverItsPatch) {
+  io::write_exr(dir_ / "in.exr", two_patches_under_a_ramp(40, 30));
+  // A constant-reflectance dot in the left patch, asking to fill.
+  test::write_text(dir_ / "strokes.json",
+                   R"({"version": 1, "strokes": [{"type": "constant_reflectance", "fill": true, "radius_px": 2, "points": [[10, 15]]}]})");
+  auto covered = [&](const std::string& extra, std::size_t& left, std::size_t& right) {
+    const ToolRun r = run(path("in.exr") + " -o " + path("out.exr") + " --strokes " + path("strokes.json") +
+                          " --threads 1" + extra);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.out.find("fill: "), std::string::npos) << r.out;
+    const io::IntrinsicLayers layers = io::read_layers(dir_ / "out.exr");
+    ASSERT_FALSE(layers.stroke_id.empty());
+    left = right = 0;
+    for (int y = 0; y < 30; ++y)
+      for (int x = 0; x < 40; ++x)
+        if (layers.stroke_id(x, y, 0) == 1) ++(x < 20 ? left : right);
+  };
+  std::size_t left = 0, right = 0;
+  covered("", left, right);
+  EXPECT_GE(left, 20u * 30u * 9u / 10u);  // the patch, up to its edge
+  EXPECT_EQ(right, 0u);
+  // A tiny epsilon keeps the stroke near its dot (9 pixels within 2 px of it).
+  covered(" --fill-epsilon 0.0001", left, right);
+  EXPECT_LT(left, 100u);
+  EXPECT_GE(left, 9u);
+  EXPECT_EQ(right, 0u);
+}
+
 TEST_F(IntrinsicImageTool, FolderInputGivesOneExrPerImage) {
   fs::create_directories(dir_ / "in");
   io::write_png(dir_ / "in" / "a.png", two_patches_under_a_ramp(32, 24));
@@ -163,7 +191,8 @@ TEST_F(IntrinsicImageTool, BadInputsFailWithTheirNameAndLeaveNoOutput) {
 TEST_F(IntrinsicImageTool, HelpNamesTheOptions) {
   const ToolRun r = run("--help");
   EXPECT_EQ(r.status, 0);
-  for (const char* option : {"--strokes", "--scribbles", "--mask", "--method", "--preview", "--threads", "--levels"})
+  for (const char* option : {"--strokes", "--scribbles", "--mask", "--method", "--preview", "--threads", "--levels",
+                             "--fill-epsilon"})
     EXPECT_NE(r.out.find(option), std::string::npos) << option;
 }
 

@@ -1,1 +1,5 @@
 intrinsic_add_test(strokes rasterize_test)
+intrinsic_add_test(strokes stroke_table_test)
+intrinsic_add_test(strokes projection_test)
+intrinsic_add_test(strokes brush_test)
+intrinsic_add_test(strokes flood_fill_test)

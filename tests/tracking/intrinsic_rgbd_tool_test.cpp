@@ -1,4 +1,5 @@
-// End-to-end runs of intrinsic-rgbd --reconstruct-only on a TUM-layout sequence the test renders.
+// End-to-end runs of intrinsic-rgbd (the intrinsic video, and --reconstruct-only) on a TUM-layout
+// sequence the test renders.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -6,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "intrinsic/io/image_io.hpp"
+#include "intrinsic/io/layers.hpp"
 #include "intrinsic/io/ply.hpp"
 #include "intrinsic/io/rgbd_sequence.hpp"
 #include "room_scene.hpp"
@@ -126,14 +128,56 @@ TEST_F(IntrinsicRgbdTool, MemoryBoundCapsTheVolume) {
 
 TEST_F(IntrinsicRgbdTool, ErrorsNameTheProblem) {
   // (Each run pays the tool's start-up, about a second, so only two.)
-  test::ToolRun result = run("-o " + (output_ / "a").string());
+  test::write_text(output_ / "no-frame.json", R"({"strokes": [{"type": "constant_shading", "points": [[40, 30]]}]})");
+  test::ToolRun result = run("-o " + (output_ / "a").string() + " --strokes " + (output_ / "no-frame.json").string());
   EXPECT_NE(result.status, 0);
   EXPECT_NE(result.err.find("error: "), std::string::npos);
-  EXPECT_NE(result.err.find("--reconstruct-only"), std::string::npos);
+  EXPECT_NE(result.err.find("strokes[0] has no \"frame\""), std::string::npos) << result.err;
+  EXPECT_FALSE(std::filesystem::exists(output_ / "a" / "report.json"));
   result = run("-o " + (output_ / "b").string() + " --reconstruct-only --frames 7:9");
   EXPECT_NE(result.status, 0);
   EXPECT_NE(result.err.find("error: --frames 7:9 selects no frame"), std::string::npos) << result.err;
   EXPECT_FALSE(std::filesystem::exists(output_ / "b" / "mesh.ply"));
+}
+
+TEST_F(IntrinsicRgbdTool, DecomposesEveryFrameWithFusionAndStrokes) {
+  // A constant-shading stroke drawn on frame 1 reaches the other frames through the model.
+  test::write_text(output_ / "strokes.json",
+                   R"({"strokes": [{"type": "constant_shading", "radius_px": 6, "frame": 1, "points": [[70, 60], [90, 60]]}]})");
+  const test::ToolRun result =
+      run("-o " + (output_ / "video").string() + " --strokes " + (output_ / "strokes.json").string() + " --threads 2");
+  ASSERT_EQ(result.status, 0) << result.err;
+  const io::RgbdSequence sequence = io::RgbdSequence::open(sequence_->path());
+  for (const io::RgbdFrameInfo& frame : sequence.frames()) {
+    const io::IntrinsicLayers layers = io::read_layers(output_ / "video" / "frames" / (frame.name + ".exr"));
+    ASSERT_FALSE(layers.stroke_id.empty()) << frame.name;
+    std::size_t stroke_pixels = 0;
+    for (const std::uint8_t id : layers.stroke_id.values()) stroke_pixels += id == 1;
+    EXPECT_GT(stroke_pixels, 100u) << frame.name;
+    EXPECT_TRUE(std::filesystem::exists(output_ / "video" / "previews" / (frame.name + ".albedo.png")));
+  }
+  EXPECT_EQ(io::read_tum_trajectory(output_ / "video" / "trajectory.txt").size(), static_cast<std::size_t>(kFrames));
+  const io::PlyMesh mesh = io::read_ply(output_ / "video" / "mesh.ply");
+  EXPECT_GT(mesh.positions.size(), 1000u);
+  EXPECT_EQ(mesh.colors.size(), mesh.positions.size());
+  ASSERT_FALSE(mesh.vertex_properties.empty());
+  EXPECT_EQ(mesh.vertex_properties.front().first, "albedo_r");
+  const json report = json::parse(test::read_text(output_ / "video" / "report.json"));
+  EXPECT_EQ(report["fusion"], true);
+  EXPECT_EQ(report["pass2"]["warm_frames"], kFrames);  // the whole model exists in pass 2
+  EXPECT_EQ(report["pass1"]["warm_frames"], kFrames - 1);
+  EXPECT_GT(report["strokes"][0]["voxels"].get<int>(), 0);
+  EXPECT_EQ(report["per_frame"].size(), static_cast<std::size_t>(kFrames));
+  EXPECT_EQ(report["per_frame"][2]["index"], 2);
+
+  // The per-frame baseline: no frame starts from the model.
+  const test::ToolRun alone = run("-o " + (output_ / "alone").string() + " --no-fusion --no-strokes --no-previews");
+  ASSERT_EQ(alone.status, 0) << alone.err;
+  const json alone_report = json::parse(test::read_text(output_ / "alone" / "report.json"));
+  EXPECT_EQ(alone_report["fusion"], false);
+  EXPECT_EQ(alone_report["pass2"]["warm_frames"], 0);
+  EXPECT_TRUE(alone_report["strokes"].empty());
+  EXPECT_FALSE(std::filesystem::exists(output_ / "alone" / "previews"));
 }
 
 TEST_F(IntrinsicRgbdTool, NumberOptionsStateTheirBound) {

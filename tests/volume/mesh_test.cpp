@@ -154,9 +154,13 @@ TEST(Mesh, CarriesAttributesIntoThePly) {
   EXPECT_EQ(ply.faces.size(), mesh.faces.size());
   ASSERT_EQ(ply.colors.size(), mesh.positions.size());
   EXPECT_EQ(ply.colors[0], io::Color8(188, 137, 99));  // sRGB of 0.5, 0.25, 0.125
-  ASSERT_EQ(ply.vertex_properties.size(), 5u);
-  EXPECT_EQ(ply.vertex_properties[4].first, "stroke_id");
-  EXPECT_EQ(ply.vertex_properties[4].second[0], 4.0f);
+  ASSERT_EQ(ply.vertex_properties.size(), 8u);
+  EXPECT_EQ(ply.vertex_properties[0].first, "albedo_r");
+  EXPECT_NEAR(ply.vertex_properties[0].second[0], 0.5f, 1e-5f);
+  EXPECT_EQ(ply.vertex_properties[2].first, "albedo_b");
+  EXPECT_NEAR(ply.vertex_properties[2].second[0], 0.125f, 1e-5f);
+  EXPECT_EQ(ply.vertex_properties[7].first, "stroke_id");
+  EXPECT_EQ(ply.vertex_properties[7].second[0], 4.0f);
 }
 
 TEST(Mesh, EmptyVolumeGivesAnEmptyMesh) {

@@ -51,8 +51,11 @@ class Reconstruction {
 
   // The two halves of add_frame, for pipelines that compute attributes between them.
   // track() estimates the pose of a depth map (the first frame gets the initial pose) and makes it
-  // the current pose when tracking succeeds; integrate() fuses a depth map at a pose.
+  // the current pose when tracking succeeds, and place() starts a frame at a given pose;
+  // integrate() fuses a depth map at a pose.
   FrameResult track(const ImageF& depth);
+  // Starts a frame at a given pose (ground truth, a first pass), which becomes the current pose.
+  FrameResult place(const Rigid3f& world_from_camera);
   volume::IntegrationSummary integrate(const ImageF& depth, const Rigid3f& world_from_camera,
                                        const volume::FrameAttributes& attributes = {});
 

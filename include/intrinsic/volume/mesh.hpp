@@ -43,9 +43,9 @@ struct MeshOptions {
 // does not depend on the thread count.
 TriangleMesh extract_mesh(const TsdfVolume& volume, const MeshOptions& options = {});
 
-// The mesh as PLY data: positions, normals, faces and, with attributes, sRGB colours of
-// exp(log-reflectance) plus float properties log_reflectance_r/g/b, reflectance_weight and
-// stroke_id.
+// The mesh as PLY data: positions, normals, faces and, with attributes, 8-bit sRGB colours of
+// the albedo exp(log-reflectance) plus float properties albedo_r/g/b (linear),
+// log_reflectance_r/g/b, reflectance_weight and stroke_id.
 io::PlyMesh to_ply(const TriangleMesh& mesh);
 
 }  // namespace intrinsic::volume

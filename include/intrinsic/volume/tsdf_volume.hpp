@@ -69,6 +69,10 @@ struct FrameAttributes {
   const ImageF* log_reflectance = nullptr;
   // Stroke ids; 0 leaves a voxel's id unchanged, any other value overwrites it.
   const ImageU8* stroke_id = nullptr;
+  // false: the geometry stays as it is and only the attributes of allocated, observed voxels
+  // near the surface are fused (the paper stops integrating geometry once the reconstruction is
+  // finished, before strokes are placed, so that the surface the strokes lie on stays put).
+  bool fuse_geometry = true;
 };
 
 struct IntegrationSummary {

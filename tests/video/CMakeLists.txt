@@ -1,0 +1,1 @@
+intrinsic_add_test(video intrinsic_video_test LIBS intrinsic_synth)
