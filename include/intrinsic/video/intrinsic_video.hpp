@@ -31,7 +31,7 @@ struct VideoOptions {
   // Pyramid levels for frames whose reflectance starts from the fused model (section 7): the
   // coarse levels exist to spread a cold start's initialisation, which the model replaces
   // (0: solver.levels).
-  int warm_levels = 2;
+  int warm_levels = 0;
   // Fuse each frame's reflectance into the volume and use the model for stabilisation and
   // initialisation (false: every frame is decomposed on its own, the per-frame baseline).
   bool fusion = true;
