@@ -96,6 +96,9 @@ struct Run {
   std::vector<video::FrameResult> first_pass_timing;  // pass 1, images dropped
   volume::TriangleMesh mesh;
   std::vector<video::StrokeResult> strokes;
+  // The fused model's albedo seen from the frames with truth (exp of the ray-cast
+  // log-reflectance; the frame's own albedo where the model has none).
+  std::vector<ImageF> model_albedo;
 };
 
 video::FrameResult without_images(video::FrameResult frame) {
@@ -124,6 +127,18 @@ Run run_video(const Frames& frames, const video::VideoOptions& options, bool tra
   video.freeze_geometry();
   for (std::size_t i = 0; i < frames.color.size(); ++i) run.frames.push_back(video.add_frame(frames.color[i], frames.depth[i], poses[i]));
   run.mesh = video.mesh();
+  for (std::size_t i = 0; i < frames.color.size(); ++i) {
+    if (frames.albedo[i].empty()) {
+      run.model_albedo.emplace_back();
+      continue;
+    }
+    const volume::RaycastResult model = video.render(poses[i]);
+    ImageF albedo = run.frames[i].decomposition.albedo;
+    for (std::size_t k = 0; k < albedo.pixel_count(); ++k)
+      if (model.reflectance_weight.data()[k] > 0.0f)
+        for (int c = 0; c < 3; ++c) albedo.data()[3 * k + c] = std::exp(model.log_reflectance.data()[3 * k + c]);
+    run.model_albedo.push_back(std::move(albedo));
+  }
   return run;
 }
 
@@ -145,8 +160,15 @@ json albedo_errors(const Frames& frames, const Run& run) {
     lmse.push_back(e.lmse.albedo_lmse);
     si_mse.push_back(e.albedo_si_mse);
   }
+  std::vector<double> model_lmse;
+  for (std::size_t i = 0; i < frames.color.size(); ++i) {
+    if (frames.albedo[i].empty()) continue;
+    model_lmse.push_back(eval::evaluate_decomposition(frames.albedo[i], frames.shading[i], run.model_albedo[i],
+                                                      run.frames[i].decomposition.shading)
+                             .lmse.albedo_lmse);
+  }
   return {{"frames_with_truth", lmse.size()}, {"albedo_lmse_median", median(lmse)},
-          {"albedo_si_mse_median", median(si_mse)}};
+          {"albedo_si_mse_median", median(si_mse)}, {"model_albedo_lmse_median", median(model_lmse)}};
 }
 
 // The fused mesh's vertex albedo against the ground truth seen at the vertex in the first frame
@@ -299,11 +321,16 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "Threads");
   app.add_option("--poses", poses, "groundtruth or track")->check(CLI::IsMember({"groundtruth", "track"}));
   app.add_option("--json", json_path, "Also write the results here");
+  bool with_stroke_run = true;
+  app.add_flag("!--no-stroke", with_stroke_run, "Skip the run with the chart stroke");
   video::VideoOptions fused;
   app.add_option("--warm-levels", fused.warm_levels, "Pyramid levels of frames started from the model");
   app.add_option("--w-stab", fused.solver.w_stab, "Weight of the stabilisation term");
+  app.add_option("--warm-irls", fused.warm_irls_iterations, "IRLS iterations per level of warm frames");
   float voxel_size = fused.reconstruction.volume.voxel_size;
   app.add_option("--voxel-size", voxel_size, "Voxel edge, metres (truncation: 4 voxels)");
+  app.add_option("--attribute-band", fused.reconstruction.volume.attribute_band_voxels,
+                 "Attributes are fused within this many voxels of the surface");
   app.add_option("--full-confidence-weight", fused.full_confidence_weight, "Fused frames for B = 1");
   CLI11_PARSE(app, argc, argv);
   set_thread_count(threads);
@@ -314,11 +341,11 @@ int main(int argc, char** argv) {
   const bool track = poses == "track";
   video::VideoOptions alone = fused;
   alone.fusion = false;
-  const io::Stroke stroke = chart_stroke(data, frames);
+  const io::Stroke stroke = with_stroke_run ? chart_stroke(data, frames) : io::Stroke{};
 
   const Run with_fusion = run_video(frames, fused, track, {});
   const Run without_fusion = run_video(frames, alone, track, {});
-  const Run with_stroke = run_video(frames, fused, track, {stroke});
+  const Run with_stroke = with_stroke_run ? run_video(frames, fused, track, {stroke}) : Run{};
 
   json report = {
       {"data", data.string()},
@@ -332,8 +359,9 @@ int main(int argc, char** argv) {
       {"mesh_albedo", {{"fusion", mesh_albedo(frames, with_fusion)}, {"no_fusion", mesh_albedo(frames, without_fusion)}}},
       {"frame_albedo_mean_abs_log_error",
        {{"fusion", frame_albedo_log_error(frames, with_fusion)}, {"no_fusion", frame_albedo_log_error(frames, without_fusion)}}},
-      {"stroke", {{"brush", with_stroke.strokes.front().brief()},
-                  {"against_fusion", stroke_effect(with_stroke, with_fusion, 20)}}},
+      {"stroke", with_stroke_run ? json{{"brush", with_stroke.strokes.front().brief()},
+                                        {"against_fusion", stroke_effect(with_stroke, with_fusion, 20)}}
+                                  : json()},
       {"ms", {{"pass1", timings(with_fusion.first_pass_timing)}, {"pass2", timings(with_fusion.frames)},
               {"no_fusion", timings(without_fusion.frames)}}},
   };

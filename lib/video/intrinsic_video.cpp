@@ -32,6 +32,65 @@ bool on_discontinuity(const ImageF& depth, int x, int y, float ratio) {
   return differs(x - 1, y) || differs(x + 1, y) || differs(x, y - 1) || differs(x, y + 1);
 }
 
+// Foreground for a frame at a given pose (no ICP outlier mask): its depth and the model's
+// differ by more than `distance`.
+void depth_foreground(const ImageF& depth, const ImageF& model_depth, float distance, ImageU8& out) {
+  out.reshape(depth.width(), depth.height(), 1);
+  for (std::size_t k = 0; k < depth.pixel_count(); ++k) {
+    const float observed = depth.data()[k], predicted = model_depth.data()[k];
+    out.data()[k] = observed > 0.0f && predicted > 0.0f && std::abs(observed - predicted) > distance;
+  }
+}
+
+// 1 where the model may speak for a pixel: it sees a surface there, the pixel is background and
+// not on a discontinuity of the model's depth; else 0.
+ImageF model_trust(const ImageF& model_depth, const ImageU8& foreground, float discontinuity) {
+  ImageF trust(model_depth.width(), model_depth.height(), 1, 0.0f);
+  parallel_for(model_depth.height(), [&](std::int64_t y0, std::int64_t y1) {
+    for (int y = static_cast<int>(y0); y < y1; ++y)
+      for (int x = 0; x < model_depth.width(); ++x) {
+        const std::size_t k = static_cast<std::size_t>(y) * model_depth.width() + x;
+        trust.data()[k] = model_depth.data()[k] > 0.0f && foreground.data()[k] == 0 &&
+                          !on_discontinuity(model_depth, x, y, discontinuity);
+      }
+  });
+  return trust;
+}
+
+// B(x) of eq. 8: the trust, ramped by the fused reflectance weight; returns the pixels with B > 0.
+std::int64_t confidence_of(const ImageF& trust, const ImageF& reflectance_weight, float full_weight, ImageF& out) {
+  out = ImageF(trust.width(), trust.height(), 1, 0.0f);
+  std::int64_t count = 0;
+  for (std::size_t k = 0; k < trust.pixel_count(); ++k) {
+    out.data()[k] = trust.data()[k] * std::min(1.0f, reflectance_weight.data()[k] / full_weight);
+    count += out.data()[k] > 0.0f;
+  }
+  return count;
+}
+
+// The frame's log-reflectance where it describes the static surface (depth, background, no depth
+// discontinuity), NaN elsewhere so that fusion skips it; returns the pixels kept.
+std::int64_t fusable_log_reflectance(const solver::LogLayers& log, const ImageF& depth, const ImageU8* foreground,
+                                     float discontinuity, ImageF& out) {
+  out.reshape(depth.width(), depth.height(), 3);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  return parallel_reduce(
+      depth.height(), std::int64_t{0},
+      [&](std::int64_t y0, std::int64_t y1) {
+        std::int64_t kept = 0;
+        for (int y = static_cast<int>(y0); y < y1; ++y)
+          for (int x = 0; x < depth.width(); ++x) {
+            const std::size_t k = static_cast<std::size_t>(y) * depth.width() + x;
+            const bool usable = depth.data()[k] > 0.0f && (!foreground || foreground->data()[k] == 0) &&
+                                !on_discontinuity(depth, x, y, discontinuity);
+            kept += usable;
+            for (int c = 0; c < 3; ++c) out.data()[3 * k + c] = usable ? log.r[c][k] : nan;
+          }
+        return kept;
+      },
+      [](std::int64_t a, std::int64_t b) { return a + b; });
+}
+
 tracking::ReconstructionOptions with_attributes(tracking::ReconstructionOptions options) {
   options.volume.attributes = true;
   return options;
@@ -40,6 +99,7 @@ tracking::ReconstructionOptions with_attributes(tracking::ReconstructionOptions 
 solver::IntrinsicOptions warm_options(const VideoOptions& options) {
   solver::IntrinsicOptions warm = options.solver;
   if (options.warm_levels > 0) warm.levels = options.warm_levels;
+  if (options.warm_irls_iterations > 0) warm.irls_iterations = options.warm_irls_iterations;
   return warm;
 }
 
@@ -49,6 +109,7 @@ void VideoOptions::validate() const {
   reconstruction.validate();
   solver.validate();
   require(warm_levels >= 0, "VideoOptions.warm_levels must be >= 0");
+  require(warm_irls_iterations >= 0, "VideoOptions.warm_irls_iterations must be >= 0");
   require(std::isfinite(full_confidence_weight) && full_confidence_weight >= 1.0f,
           "VideoOptions.full_confidence_weight must be a finite number >= 1");
   require(std::isfinite(discontinuity) && discontinuity > 0.0f,
@@ -141,54 +202,30 @@ FrameResult IntrinsicVideo::add_frame(const ImageF& rgb, const ImageF& depth,
 
   // 3. Foreground, B(x) and the strokes this view sees.
   stage = Clock::now();
-  const std::size_t pixels = depth.pixel_count();
-  if (has_model) {
-    if (pose.tracked) {
-      ws.foreground = pose.icp.outlier_mask;
-    } else {
-      ws.foreground.reshape(cam.width, cam.height, 1);
-      for (std::size_t k = 0; k < pixels; ++k) {
-        const float observed = depth.data()[k], predicted = ws.model.depth.data()[k];
-        ws.foreground.data()[k] = observed > 0.0f && predicted > 0.0f &&
-                                  std::abs(observed - predicted) > options_.foreground_distance;
-      }
-    }
-    result.foreground = ws.foreground;
-  }
-  const bool warm = has_model && options_.fusion;
-  ImageF keep;  // 1 where the model may speak for the pixel (seen, background, no discontinuity)
-  if (has_model) {
-    keep = ImageF(cam.width, cam.height, 1, 0.0f);
-    const ImageF& model_depth = ws.model.depth;
-    parallel_for(cam.height, [&](std::int64_t y0, std::int64_t y1) {
-      for (int y = static_cast<int>(y0); y < y1; ++y)
-        for (int x = 0; x < cam.width; ++x) {
-          const std::size_t k = static_cast<std::size_t>(y) * cam.width + x;
-          keep.data()[k] = model_depth.data()[k] > 0.0f && ws.foreground.data()[k] == 0 &&
-                           !on_discontinuity(model_depth, x, y, options_.discontinuity);
-        }
-    });
-  }
   ws.problem.reflectance_model = ImageF();
   ws.problem.model_confidence = ImageF();
-  if (warm) {
-    ImageF confidence(cam.width, cam.height, 1, 0.0f);
-    const float ramp = 1.0f / options_.full_confidence_weight;
-    for (std::size_t k = 0; k < pixels; ++k) {
-      const float b = keep.data()[k] * std::min(1.0f, ws.model.reflectance_weight.data()[k] * ramp);
-      confidence.data()[k] = b;
-      result.model_pixels += b > 0.0f;
-    }
-    result.warm = result.model_pixels > 0;
-    if (result.warm) {
-      ws.problem.reflectance_model = ws.model.log_reflectance;
-      ws.problem.model_confidence = confidence;
-      result.confidence = std::move(confidence);
-    }
-  }
   ws.problem.strokes = strokes::StrokeMap();
-  if (has_model && options_.strokes && !table_.empty())
-    ws.problem.strokes = strokes::project_strokes(ws.model.stroke_id, table_, keep);
+  if (has_model) {
+    if (pose.tracked)
+      ws.foreground = pose.icp.outlier_mask;
+    else
+      depth_foreground(depth, ws.model.depth, options_.foreground_distance, ws.foreground);
+    result.foreground = ws.foreground;
+    const ImageF trust = model_trust(ws.model.depth, ws.foreground, options_.discontinuity);
+    if (options_.fusion) {
+      result.model_pixels =
+          confidence_of(trust, ws.model.reflectance_weight, options_.full_confidence_weight, result.confidence);
+      result.warm = result.model_pixels > 0;
+      if (result.warm) {
+        ws.problem.reflectance_model = ws.model.log_reflectance;
+        ws.problem.model_confidence = result.confidence;
+      } else {
+        result.confidence = ImageF();
+      }
+    }
+    if (options_.strokes && !table_.empty())
+      ws.problem.strokes = strokes::project_strokes(ws.model.stroke_id, table_, trust);
+  }
   result.seconds.stroke_map = seconds_since(stage);
 
   // 4. Decompose (eq. 3-8), from the fused reflectance where B > 0 (section 7).
@@ -202,19 +239,8 @@ FrameResult IntrinsicVideo::add_frame(const ImageF& rgb, const ImageF& depth,
   // 5. Fuse the frame's log-reflectance where it describes the static surface, and the geometry.
   stage = Clock::now();
   if (!result.lost()) {
-    ws.fused_log_reflectance.reshape(cam.width, cam.height, 3);
-    const float nan = std::numeric_limits<float>::quiet_NaN();
-    const solver::LogLayers& log = result.decomposition.log;
-    std::int64_t fused = 0;
-    for (int y = 0; y < cam.height; ++y)
-      for (int x = 0; x < cam.width; ++x) {
-        const std::size_t k = static_cast<std::size_t>(y) * cam.width + x;
-        const bool usable = depth.data()[k] > 0.0f && (ws.foreground.empty() || !has_model || ws.foreground.data()[k] == 0) &&
-                            !on_discontinuity(depth, x, y, options_.discontinuity);
-        fused += usable;
-        for (int c = 0; c < 3; ++c) ws.fused_log_reflectance.data()[3 * k + c] = usable ? log.r[c][k] : nan;
-      }
-    result.fused_pixels = fused;
+    result.fused_pixels = fusable_log_reflectance(result.decomposition.log, depth, has_model ? &ws.foreground : nullptr,
+                                                  options_.discontinuity, ws.fused_log_reflectance);
     volume::FrameAttributes attributes;
     attributes.log_reflectance = &ws.fused_log_reflectance;
     attributes.fuse_geometry = !geometry_frozen_;
