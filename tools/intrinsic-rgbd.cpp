@@ -495,10 +495,15 @@ int main(int argc, char** argv) {
                  "--max-blocks)")
       ->check(tools::kPositiveNumber);
   video::VideoOptions& v = settings.video;
-  app.add_option("--w-stab", v.solver.w_stab, "Weight of the stabilisation term (eq. 8)")->capture_default_str();
+  app.add_option("--w-stab", v.solver.w_stab, "Weight of the stabilisation term (eq. 8; the paper: 10)")
+      ->capture_default_str();
   app.add_option("--w-user", v.solver.w_user, "Weight of user strokes (eq. 7)")->capture_default_str();
   app.add_option("--levels", v.solver.levels, "Pyramid levels of a cold frame (no fused model yet)")->capture_default_str();
   app.add_option("--warm-levels", v.warm_levels, "Pyramid levels of a frame started from the fused model (0: --levels)")
+      ->capture_default_str();
+  app.add_option("--warm-irls", v.warm_irls_iterations,
+                 "IRLS iterations per level of a frame started from the fused model (0: as cold frames; 3: about "
+                 "30 % faster)")
       ->capture_default_str();
   app.add_option("--fill-epsilon", v.fill.epsilon, "Flood fill: largest RGB distance to the stroke's mean reflectance")
       ->check(tools::kPositiveNumber)
