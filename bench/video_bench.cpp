@@ -27,6 +27,7 @@
 #include "intrinsic/io/image_io.hpp"
 #include "intrinsic/io/rgbd_sequence.hpp"
 #include "intrinsic/video/intrinsic_video.hpp"
+#include "intrinsic/video/video_summary.hpp"
 
 namespace {
 
@@ -271,19 +272,12 @@ json stroke_effect(const Run& with, const Run& without, std::size_t min_pixels) 
 }
 
 json timings(const std::vector<video::FrameResult>& frames) {
-  std::vector<double> track, raycast, stroke_map, decompose, fuse, total, warm, cold;
-  for (const video::FrameResult& f : frames) {
-    if (f.tracked) track.push_back(1e3 * f.seconds.track);
-    raycast.push_back(1e3 * f.seconds.raycast);
-    stroke_map.push_back(1e3 * f.seconds.stroke_map);
-    decompose.push_back(1e3 * f.seconds.decompose);
-    (f.warm ? warm : cold).push_back(1e3 * f.seconds.decompose);
-    fuse.push_back(1e3 * f.seconds.fuse);
-    total.push_back(1e3 * f.seconds.total);
-  }
-  return {{"track", median(track)}, {"raycast", median(raycast)}, {"stroke_map", median(stroke_map)},
-          {"decompose", median(decompose)}, {"decompose_warm", median(warm)}, {"decompose_cold", median(cold)},
-          {"fuse", median(fuse)}, {"total", median(total)}};
+  video::VideoSummary summary;
+  for (const video::FrameResult& f : frames) summary.add(f);
+  const video::StageSeconds m = summary.median();
+  return {{"track", 1e3 * m.track}, {"raycast", 1e3 * m.raycast}, {"stroke_map", 1e3 * m.stroke_map},
+          {"decompose", 1e3 * m.decompose}, {"decompose_warm", 1e3 * summary.median_warm_decompose()},
+          {"decompose_cold", 1e3 * summary.median_cold_decompose()}, {"fuse", 1e3 * m.fuse}, {"total", 1e3 * m.total}};
 }
 
 // A constant-shading stroke along the second row of the colour chart, drawn on frame 0.

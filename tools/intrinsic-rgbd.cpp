@@ -26,6 +26,7 @@
 #include "intrinsic/io/stroke_file.hpp"
 #include "intrinsic/tracking/reconstruction.hpp"
 #include "intrinsic/video/intrinsic_video.hpp"
+#include "intrinsic/video/video_summary.hpp"
 #include "intrinsic/volume/mesh.hpp"
 
 namespace {
@@ -268,31 +269,17 @@ std::vector<io::Stroke> read_video_strokes(const Settings& settings, const Opene
   return strokes;
 }
 
-// Per-stage times of one pass, milliseconds, for the report's medians (the paper's Table 1).
-struct PassTimes {
-  std::vector<double> track, raycast, stroke_map, decompose, fuse, total;
-  std::vector<double> warm_decompose, cold_decompose;
-  std::size_t lost = 0;
-
-  void add(const video::FrameResult& frame) {
-    if (frame.tracked) track.push_back(1e3 * frame.seconds.track);
-    raycast.push_back(1e3 * frame.seconds.raycast);
-    stroke_map.push_back(1e3 * frame.seconds.stroke_map);
-    decompose.push_back(1e3 * frame.seconds.decompose);
-    (frame.warm ? warm_decompose : cold_decompose).push_back(1e3 * frame.seconds.decompose);
-    fuse.push_back(1e3 * frame.seconds.fuse);
-    total.push_back(1e3 * frame.seconds.total);
-    lost += frame.lost();
-  }
-  json to_json() const {
-    return {{"median_ms",
-             {{"track", median(track)}, {"raycast", median(raycast)}, {"stroke_map", median(stroke_map)},
-              {"decompose", median(decompose)}, {"fuse", median(fuse)}, {"total", median(total)},
-              {"decompose_warm", median(warm_decompose)}, {"decompose_cold", median(cold_decompose)}}},
-            {"warm_frames", warm_decompose.size()},
-            {"tracking_failures", lost}};
-  }
-};
+// One pass's counts and per-stage medians (milliseconds), for the report.
+json pass_json(const video::VideoSummary& summary) {
+  const video::StageSeconds m = summary.median();
+  return {{"median_ms",
+           {{"track", 1e3 * m.track}, {"raycast", 1e3 * m.raycast}, {"stroke_map", 1e3 * m.stroke_map},
+            {"decompose", 1e3 * m.decompose}, {"fuse", 1e3 * m.fuse}, {"total", 1e3 * m.total},
+            {"decompose_warm", 1e3 * summary.median_warm_decompose()},
+            {"decompose_cold", 1e3 * summary.median_cold_decompose()}}},
+          {"warm_frames", summary.warm_frames()},
+          {"tracking_failures", summary.lost_frames()}};
+}
 
 json frame_json(std::size_t index, const video::FrameResult& frame, const io::RgbdFrameInfo& info) {
   json out = {{"index", index}, {"name", info.name}, {"timestamp", info.timestamp}};
@@ -346,7 +333,7 @@ int run_video(const Settings& settings) {
 
   // Pass 1: track, reconstruct and fuse reflectance.
   std::vector<Rigid3f> poses;
-  PassTimes first_pass;
+  video::VideoSummary first_pass;
   {
     tools::Progress progress("pass 1: reconstruct and fuse", sequence.size());
     for (const io::RgbdFrameInfo& info : sequence.frames()) {
@@ -382,7 +369,7 @@ int run_video(const Settings& settings) {
   video.freeze_geometry();
   fs::create_directories(settings.output / "frames");
   if (settings.previews) fs::create_directories(settings.output / "previews");
-  PassTimes second_pass;
+  video::VideoSummary second_pass;
   json per_frame = json::array();
   {
     tools::Progress progress("pass 2: decompose", sequence.size());
@@ -421,16 +408,15 @@ int run_video(const Settings& settings) {
       {"bytes_per_voxel", options.reconstruction.volume.bytes_per_voxel()},
       {"bytes", volume.memory_bytes()},
       {"capacity_reached", volume.capacity_reached()},
-      {"pass1", first_pass.to_json()},
-      {"pass2", second_pass.to_json()},
+      {"pass1", pass_json(first_pass)},
+      {"pass2", pass_json(second_pass)},
       {"strokes", stroke_reports},
       {"mesh", {{"vertices", mesh.positions.size()}, {"triangles", mesh.faces.size()}}},
       {"per_frame", per_frame},
   };
   write_json(settings.output / "report.json", report);
-  std::cerr << sequence.size() << " frames, " << first_pass.lost << " tracking failures, " << strokes.size()
-            << " strokes, mesh " << mesh.brief() << "; pass 2 median ms: decompose " << median(second_pass.decompose)
-            << ", total " << median(second_pass.total) << "\n";
+  std::cerr << "pass 1: " << first_pass.brief() << "\npass 2: " << second_pass.brief() << "\n"
+            << strokes.size() << " strokes, mesh " << mesh.brief() << "\n";
   return 0;
 }
 

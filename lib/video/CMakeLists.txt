@@ -1,4 +1,5 @@
 intrinsic_add_module(NAME video
   SOURCES
     intrinsic_video.cpp
+    video_summary.cpp
   DEPENDS core io volume tracking strokes solver)

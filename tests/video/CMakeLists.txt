@@ -1,1 +1,2 @@
 intrinsic_add_test(video intrinsic_video_test LIBS intrinsic_synth)
+intrinsic_add_test(video video_summary_test)
