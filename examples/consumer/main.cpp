@@ -1,11 +1,10 @@
-// Uses the installed library: writes a small linear image as EXR, reads it back and checks
-// that the pixels survived. Exits non-zero on any mismatch.
+// Uses the installed library through its umbrella header (so every installed header must compile
+// on its own from the install tree): writes a small linear image as EXR, reads it back and
+// checks that the pixels survived. Exits non-zero on any mismatch.
 #include <cstdio>
 #include <filesystem>
 
-#include "intrinsic/core/color.hpp"
-#include "intrinsic/core/version.hpp"
-#include "intrinsic/io/image_io.hpp"
+#include "intrinsic/intrinsic.hpp"
 
 int main() {
   using namespace intrinsic;
