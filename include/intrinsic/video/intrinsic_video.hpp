@@ -32,15 +32,14 @@ struct VideoOptions {
   // stroke ids per voxel).
   tracking::ReconstructionOptions reconstruction;
   // The per-frame decomposition (eq. 3-8), used as it is for frames without a model (the first
-  // one, or every one without fusion). w_stab (eq. 8's w_s) is 30, not the paper's 10: on two
-  // rendered rooms it makes the albedo 16 % steadier for 1-1.5 % more LMSE (docs/video.md).
+  // one, or every one without fusion). w_stab (eq. 8's w_s) is 30, not the paper's 10
+  // (docs/video.md says why).
   solver::IntrinsicOptions solver = default_solver_options();
   // Pyramid levels for frames whose reflectance starts from the fused model (section 7): the
   // coarse levels exist to spread a cold start's initialisation, which the model replaces
   // (0: solver.levels).
   int warm_levels = 0;
-  // IRLS iterations per level for those frames (0: solver.irls_iterations). 3 makes a 640x480
-  // frame 30 % faster and its albedo slightly less steady (docs/video.md).
+  // IRLS iterations per level for those frames (0: solver.irls_iterations).
   int warm_irls_iterations = 0;
   // Fuse each frame's reflectance into the volume and use the model for stabilisation and
   // initialisation (false: every frame is decomposed on its own, the per-frame baseline).
