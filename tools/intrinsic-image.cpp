@@ -113,7 +113,14 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
                                    ? "threshold_gray=" + std::to_string(settings.retinex.threshold_gray) +
                                          " threshold_color=" + std::to_string(settings.retinex.threshold_color)
                                    : "";
-  layers.metadata["normalisation"] = "albedo scaled so that its 99th percentile of max(R,G,B) is 1";
+  const bool recoloured =
+      settings.method == "meka" &&
+      std::any_of(problem.strokes.constraints.begin(), problem.strokes.constraints.end(),
+                  [](const strokes::StrokeConstraint& c) { return c.type == io::StrokeType::kRecolor; });
+  layers.metadata["normalisation"] =
+      settings.method == "constant" ? "albedo scaled so that the largest channel of its brightest pixel is 1"
+      : recoloured                  ? "none: the recolour strokes fix the albedo's scale"
+                                    : "albedo scaled so that its 99th percentile of max(R,G,B) is 1";
   io::write_layers(output, layers);
   if (settings.previews) io::write_previews(fs::path(output).replace_extension(), layers);
   if (!settings.preview.empty()) write_strip(settings.preview, layers);

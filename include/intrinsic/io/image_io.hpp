@@ -66,7 +66,8 @@ void write_png_u16(const std::filesystem::path& path, const ImageU16& image);
 // stay 0 = invalid.
 void write_depth_png(const std::filesystem::path& path, const ImageF& depth_metres, double depth_scale);
 
-// Whether OpenImageIO can read files with this path's extension.
+// Whether the path has an image extension this library reads: .png .jpg .jpeg .exr .tif .tiff
+// (case-insensitive).
 bool is_image_file(const std::filesystem::path& path);
 
 }  // namespace intrinsic::io

@@ -8,9 +8,10 @@ namespace intrinsic::solver {
 // Baselines for comparison (not defaults). Both ignore strokes and the reflectance model, and
 // return the solver's result type: grey shading, albedo = image / shading, and unsolved pixels
 // as albedo = image, shading = 1. Albedo is normalised as IntrinsicOptions::normalize_percentile
-// describes.
+// describes (color_retinex), or by its maximum (constant_shading).
 
-// Everything is reflectance: albedo = image, shading = 1.
+// Everything is reflectance: the shading is one constant, so the albedo is the image scaled to
+// put the largest channel of its brightest solved pixel at 1.
 IntrinsicResult constant_shading(const IntrinsicProblem& problem);
 
 // Color Retinex as evaluated by Grosse et al. 2009 (ICCV, "Ground truth dataset and baseline
