@@ -12,8 +12,9 @@
 //                    [--dense-truth STRIDE] [--reference-rows 0|1] [--stabilised-rows 0|1]
 //                    [--per-photo 0|1] [--ao 0|1]
 //
-// facade: ../shared/data/synth-facade (path-traced, real-COLMAP sparse model in sparse/0); the
-//   first N of its ground-truth views are decomposed, every photo is used for the ratios.
+// facade: DIR/synth-facade of --data DIR, required for this set (path-traced, real-COLMAP sparse
+//   model in sparse/0); the first N of its ground-truth views are decomposed, every photo is used
+//   for the ratios.
 // synth:  a facade collection rendered by the synth module (12 views, exact COLMAP model) into
 //   a temporary folder; the first N views are decomposed.
 // Prints markdown tables: mean over the decomposed photos of the grey LMSE (Grosse et al. 2009)
@@ -62,11 +63,13 @@
 #include <string>
 #include <vector>
 
+#include "bench_data.hpp"
 #include "intrinsic/collection/coherent_decomposition.hpp"
 #include "intrinsic/collection/collection_loader.hpp"
 #include "intrinsic/core/color.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/core/pyramid.hpp"
+#include "intrinsic/core/timer.hpp"
 #include "intrinsic/eval/cross_view_coherence.hpp"
 #include "intrinsic/eval/lmse.hpp"
 #include "intrinsic/io/colmap.hpp"
@@ -83,8 +86,6 @@ using namespace intrinsic;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 struct Method {
   std::string name;
@@ -266,7 +267,7 @@ void print_pair_ratio_errors(const char* what, const std::vector<double>& errors
 
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // lines appear as each result is known
-  std::map<std::string, std::string> args = {{"--data", "../shared/data"}, {"--set", "facade"}, {"--decompose", "10"},
+  std::map<std::string, std::string> args = {{"--data", ""}, {"--set", "facade"}, {"--decompose", "10"},
                                              {"--max-size", "640"}, {"--threads", "2"}, {"--footprint", "1"},
                                              {"--encoding", "srgb"}, {"--out", ""},
                                              {"--solver", "auto"}, {"--compare-solvers", "0"},
@@ -282,6 +283,9 @@ int main(int argc, char** argv) {
     if (option == "--help" || option == "-h") {
       std::printf("Usage: bench_collection [--OPTION VALUE]...\nOptions and their defaults:\n");
       for (const auto& [name, value] : args) std::printf("  %s %s\n", name.c_str(), value.empty() ? "''" : value.c_str());
+      std::printf("--data DIR (required for --set facade): a data folder holding synth-facade/ (images/, a COLMAP\n"
+                  "  model in sparse/0, the exact cameras in sparse_gt/, ground-truth albedo/ and shading/ EXRs\n"
+                  "  and depth/). --set synth renders its collection and reads no data.\n");
       return 0;
     }
     if (!args.contains(option) || i + 1 == argc) {
@@ -301,10 +305,9 @@ int main(int argc, char** argv) {
   if (set == "facade") {
     folder = fs::path(args["--data"]) / "synth-facade";
     model_dir = folder / "sparse" / "0";
-    if (!fs::exists(model_dir)) {
-      std::fprintf(stderr, "bench_collection: %s not found\n", model_dir.c_str());
-      return 0;
-    }
+    if (!check_data_folder("bench_collection", args["--data"],
+                           {"synth-facade/images", "synth-facade/sparse/0", "synth-facade/albedo", "synth-facade/shading"}))
+      return 2;
     for (const auto& entry : fs::directory_iterator(folder / "albedo")) truth_views.push_back(entry.path().stem().string());
   } else {
     temporary = fs::temp_directory_path() / "intrinsic-bench-collection";
@@ -336,11 +339,7 @@ int main(int argc, char** argv) {
       {"luminance", collection::GreyTarget::kLuminance},
       {"truth", collection::GreyTarget::kShadingPrior}};
   options.illumination.grey_target = grey_targets.at(args["--grey-target"]);
-  const std::map<std::string, collection::LinearSolverKind> kinds = {
-      {"auto", collection::LinearSolverKind::kAuto},
-      {"cholmod", collection::LinearSolverKind::kCholmod},
-      {"cg", collection::LinearSolverKind::kConjugateGradient}};
-  options.illumination.linear_solver.kind = kinds.at(args["--solver"]);
+  options.illumination.linear_solver.kind = collection::parse_linear_solver_kind(args["--solver"]);
   options.illumination.linear_solver.cg_tolerance = std::stod(args["--cg-tolerance"]);
   options.illumination.linear_solver.sweep_cg_tolerance = std::stod(args["--sweep-cg-tolerance"]);
   options.illumination.linear_solver.init_cg_tolerance = std::stod(args["--init-cg-tolerance"]);

@@ -1,7 +1,7 @@
 // Quality of single-image decomposition on the ground-truth sets: the solver of issue 3 and the
 // two baselines side by side, with every option of the solver settable for tuning.
 //
-//   bench_intrinsic_image [--data DIR] [--sets mit,room] [--methods meka,retinex,constant]
+//   bench_intrinsic_image --data DIR [--sets mit,room] [--methods meka,retinex,constant]
 //                         [--split all|train|test] [--threads N] [--verbose] [key=value ...]
 //
 // Splits, for tuning on one part and reporting on the other: MIT objects by Barron & Malik's
@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "bench_args.hpp"
+#include "bench_data.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/eval/decomposition_errors.hpp"
 #include "intrinsic/io/image_io.hpp"
@@ -119,7 +120,15 @@ bool set_option(const std::string& key, const std::string& value, solver::Intrin
 }  // namespace
 
 int main(int argc, char** argv) {
-  fs::path data = "../shared/data";
+  fs::path data;
+  constexpr const char* kUsage =
+      "usage: bench_intrinsic_image --data DIR [--sets mit,room] [--methods meka,retinex,constant]\n"
+      "                             [--split all|train|test] [--threads N] [--verbose] [key=value ...]\n"
+      "--data DIR: a data folder holding the sets named by --sets:\n"
+      "  mit-intrinsic/<object>/{diffuse,reflectance,shading,mask}.png  (MIT Intrinsic Images, 16-bit linear)\n"
+      "  synth-room/rgb/<t>.png with albedo/<t>.exr, shading/<t>.exr      (rendered room, ground-truth frames)\n"
+      "key=value: a solver option (w_p w_g w_m w_c p delta floor bin sharpness levels irls pcg tile\n"
+      "  min_side aux=flipflop|corrected) or a Retinex threshold (rg rc).\n";
   std::vector<std::string> sets = {"mit", "room"}, methods = {"meka", "retinex", "constant"};
   bool verbose = false;
   std::string subset = "all";
@@ -128,6 +137,7 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--data" && i + 1 < argc) data = argv[++i];
+    else if (arg == "--help" || arg == "-h") return print_usage(kUsage);
     else if (arg == "--sets" && i + 1 < argc) sets = split_commas(argv[++i]);
     else if (arg == "--methods" && i + 1 < argc) methods = split_commas(argv[++i]);
     else if (arg == "--threads" && i + 1 < argc) set_thread_count(std::atoi(argv[++i]));
@@ -139,6 +149,9 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  std::vector<std::string> needed;
+  for (const std::string& set : sets) needed.push_back(set == "mit" ? "mit-intrinsic" : "synth-room");
+  if (!check_data_folder("bench_intrinsic_image", data, needed)) return 2;
   options.validate();
   std::printf("solver options: %s\n", options.to_string().c_str());
   for (const std::string& set : sets) {

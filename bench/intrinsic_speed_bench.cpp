@@ -2,7 +2,7 @@
 // 320x240 and 640x480 with 1 and 2 threads, and the final energy reached by the default
 // schedule and by cheaper ones (energy against time).
 //
-//   bench_intrinsic_speed [--data DIR] [--frames N] [--sizes 320x240,640x480] [--threads 1,2]
+//   bench_intrinsic_speed --data DIR [--frames N] [--sizes 320x240,640x480] [--threads 1,2]
 //                         [--schedules] [key=value solver options as bench_intrinsic_image]
 #include <algorithm>
 #include <cstdio>
@@ -12,8 +12,10 @@
 #include <vector>
 
 #include "bench_args.hpp"
+#include "bench_data.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/core/pyramid.hpp"
+#include "intrinsic/core/statistics.hpp"
 #include "intrinsic/io/image_io.hpp"
 #include "intrinsic/solver/intrinsic_solver.hpp"
 
@@ -21,13 +23,6 @@ namespace fs = std::filesystem;
 using namespace intrinsic;
 
 namespace {
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const std::size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
 
 struct Run {
   double median_ms = 0.0;
@@ -53,7 +48,11 @@ Run run(const std::vector<ImageF>& frames, const solver::IntrinsicOptions& optio
 }  // namespace
 
 int main(int argc, char** argv) {
-  fs::path data = "../shared/data";
+  fs::path data;
+  constexpr const char* kUsage =
+      "usage: bench_intrinsic_speed --data DIR [--frames N] [--sizes 320x240,640x480] [--threads 1,2]\n"
+      "                             [--schedules]\n"
+      "--data DIR: a data folder holding synth-room/rgb/<t>.png (the rendered room's 640x480 frames).\n";
   int frame_count = 20;
   std::vector<std::string> sizes = {"320x240", "640x480"}, threads = {"1", "2"};
   bool schedules = false;
@@ -61,6 +60,7 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--data" && i + 1 < argc) data = argv[++i];
+    else if (arg == "--help" || arg == "-h") return print_usage(kUsage);
     else if (arg == "--frames" && i + 1 < argc) frame_count = std::atoi(argv[++i]);
     else if (arg == "--sizes" && i + 1 < argc) sizes = split_commas(argv[++i]);
     else if (arg == "--threads" && i + 1 < argc) threads = split_commas(argv[++i]);
@@ -70,6 +70,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (!check_data_folder("bench_intrinsic_speed", data, {"synth-room/rgb"})) return 2;
   std::vector<fs::path> paths;
   for (const auto& entry : fs::directory_iterator(data / "synth-room" / "rgb")) paths.push_back(entry.path());
   std::sort(paths.begin(), paths.end());

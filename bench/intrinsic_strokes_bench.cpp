@@ -3,13 +3,14 @@
 // flatten the shading there (standard deviation of log-shading inside the stroke) without
 // worsening the albedo elsewhere (si-MSE and LMSE of albedo outside the stroke).
 //
-//   bench_intrinsic_strokes [--data DIR] [--inset F] [key=value solver options]
+//   bench_intrinsic_strokes --data DIR [--inset F] [key=value solver options]
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
 
+#include "bench_data.hpp"
 #include "intrinsic/core/camera.hpp"
 #include "intrinsic/eval/decomposition_errors.hpp"
 #include "intrinsic/io/image_io.hpp"
@@ -40,17 +41,23 @@ double log_std(const ImageF& shading, const ImageF& where, int channel = 0) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  fs::path data = "../shared/data";
+  fs::path data;
+  constexpr const char* kUsage =
+      "usage: bench_intrinsic_strokes --data DIR [--inset F]\n"
+      "--data DIR: a data folder holding synth-room/ (the rendered room in TUM layout: rgb/, depth/,\n"
+      "  groundtruth.txt, camera.json; albedo/<t>.exr and shading/<t>.exr for frame 0).\n";
   double inset = 0.1;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--data" && i + 1 < argc) data = argv[++i];
+    else if (arg == "--help" || arg == "-h") return print_usage(kUsage);
     else if (arg == "--inset" && i + 1 < argc) inset = std::atof(argv[++i]);
     else {
       std::fprintf(stderr, "bench_intrinsic_strokes: unknown argument %s\n", arg.c_str());
       return 2;
     }
   }
+  if (!check_data_folder("bench_intrinsic_strokes", data, {"synth-room"})) return 2;
   const fs::path room = data / "synth-room";
   const io::RgbdSequence sequence = io::RgbdSequence::open(room);
   const io::RgbdFrameInfo& frame = sequence.frames().front();

@@ -61,10 +61,14 @@ def load_7scenes(folder):
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("folder")
+    parser.add_argument("folder", help="an RGB-D sequence: a TUM-layout folder with associations.txt (DATA/synth-room) "
+                        "or 7-Scenes frames with camera-intrinsics.txt beside them (DATA/7scenes-tsdf-fusion/rgbd-frames), "
+                        "DATA being a data folder as bench/run_reconstruction_bench.sh describes")
     parser.add_argument("--depth-folder", default="")
     parser.add_argument("--depth-max", type=float, default=4.0)
     args = parser.parse_args()
+    if not os.path.isdir(args.folder):
+        parser.error(f"{args.folder} is not a folder: pass an RGB-D sequence folder (see --help)")
     if os.path.exists(os.path.join(args.folder, "associations.txt")):
         frames, intrinsic, depth_scale = load_tum(args.folder, args.depth_folder)
     else:

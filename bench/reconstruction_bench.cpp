@@ -3,7 +3,7 @@
 // noisy depth) and on 7-Scenes, surface error of the room's mesh against the ground-truth
 // surface, and what the compact TSDF storage costs against float storage.
 //
-//   reconstruction_bench --data ../shared/data [--threads 2] [--repeat 3] [--speed-only] [--json out.json]
+//   reconstruction_bench --data DIR [--threads 2] [--repeat 3] [--speed-only] [--json out.json]
 //
 // bench/run_reconstruction_bench.sh runs it beside the peers (Open3D, OpenCV) and tabulates.
 #include <algorithm>
@@ -18,7 +18,9 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "bench_data.hpp"
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/statistics.hpp"
 #include "intrinsic/io/image_io.hpp"
 #include "intrinsic/io/rgbd_sequence.hpp"
 #include "intrinsic/tracking/reconstruction.hpp"
@@ -50,12 +52,6 @@ Sequence load(const std::string& name, const fs::path& folder, const std::string
     out.truth.push_back(frame.world_from_camera.value().cast<float>());
   }
   return out;
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
 tracking::ReconstructionOptions options_for(float depth_max, bool attributes = false,
@@ -201,15 +197,22 @@ int write(const json& results, const std::string& json_path) {
 
 int main(int argc, char** argv) {
   CLI::App app("Reconstruction benchmark (integration, ray casting, ICP; ATE; surface error)");
-  std::string data = "../shared/data", json_path;
+  std::string data, json_path;
   int threads = 2, repeat = 3;
   bool speed_only = false;
-  app.add_option("--data", data, "The shared data folder")->capture_default_str();
+  app.add_option("--data", data,
+                 "A data folder holding 7scenes-tsdf-fusion/rgbd-frames/ (7-Scenes layout: frame-N.color.png, "
+                 "frame-N.depth.png, frame-N.pose.txt; camera-intrinsics.txt beside it) and, unless --speed-only, "
+                 "synth-room/ (TUM layout with depth/, depth_noisy/, groundtruth.txt, camera.json)")
+      ->required();
   app.add_option("--threads", threads, "Threads")->capture_default_str();
   app.add_option("--repeat", repeat, "Passes over the 7-Scenes frames for the timings")->capture_default_str();
   app.add_option("--json", json_path, "Also write the results here");
   app.add_flag("--speed-only", speed_only, "Only the 7-Scenes timings (to bracket peers in a repeat run)");
   CLI11_PARSE(app, argc, argv);
+  std::vector<std::string> needed = {"7scenes-tsdf-fusion/rgbd-frames"};
+  if (!speed_only) needed.push_back("synth-room");
+  if (!check_data_folder("reconstruction_bench", data, needed)) return 2;
   set_thread_count(threads);
   const fs::path root(data);
 

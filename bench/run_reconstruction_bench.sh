@@ -2,19 +2,34 @@
 # Runs the reconstruction benchmark beside its peers in one go, then tabulates medians, ratios
 # and bytes per voxel (bench/RESULTS.md, issue 4):
 #   ours    BUILD_DIR/bench/reconstruction_bench (7-Scenes timings, ATE, surface error)
-#   Open3D  ../shared/tools/peers/open3d_tsdf.py (ScalableTSDFVolume, VoxelBlockGrid) and
+#   Open3D  PEERS/open3d_tsdf.py (ScalableTSDFVolume, VoxelBlockGrid) and
 #           bench/open3d_odometry.py (RGB-D odometry ATE), Debian python3-open3d
-#   OpenCV  ../shared/tools/peers/cvvolume_bench.cpp (rgbd kinfu::Volume dense and hash, ICPOdometry)
+#   OpenCV  PEERS/cvvolume_bench.cpp (rgbd kinfu::Volume dense and hash, ICPOdometry)
 #
 #   bench/run_reconstruction_bench.sh [BUILD_DIR] [OUT_DIR]     (from the repository root)
 # BUILD_DIR defaults to build/release (cmake --preset release -DINTRINSIC_BUILD_BENCH=ON).
-# Environment: DATA (default ../shared/data), PEERS (../shared/tools/peers), THREADS (2).
+# Environment (neither folder is part of the repository):
+#   DATA     required: a data folder holding 7scenes-tsdf-fusion/rgbd-frames/ and synth-room/
+#            (the layout reconstruction_bench --help describes)
+#   PEERS    required: a folder holding the peer programs open3d_tsdf.py and cvvolume_bench.cpp
+#   THREADS  default 2
 set -eu
+case ${1:-} in -h|--help) awk 'NR > 1 && /^#/ { print; next } NR > 1 { exit }' "$0"; exit 0 ;; esac
 BUILD=${1:-build/release}
 OUT=${2:-$BUILD/bench/reconstruction}
-DATA=${DATA:-../shared/data}
-PEERS=${PEERS:-../shared/tools/peers}
+DATA=${DATA:-}
+PEERS=${PEERS:-}
 THREADS=${THREADS:-2}
+for need in "$DATA/7scenes-tsdf-fusion/rgbd-frames" "$DATA/synth-room"; do
+  if [ -z "$DATA" ] || [ ! -d "$need" ]; then
+    echo "$0: set DATA=DIR, a data folder holding 7scenes-tsdf-fusion/rgbd-frames/ and synth-room/${DATA:+ ($need is not a folder)}" >&2
+    exit 2
+  fi
+done
+if [ -z "$PEERS" ] || [ ! -f "$PEERS/open3d_tsdf.py" ] || [ ! -f "$PEERS/cvvolume_bench.cpp" ]; then
+  echo "$0: set PEERS=DIR, a folder holding open3d_tsdf.py and cvvolume_bench.cpp${PEERS:+ (not both in $PEERS)}" >&2
+  exit 2
+fi
 SCENES=$DATA/7scenes-tsdf-fusion/rgbd-frames
 mkdir -p "$OUT"
 export OMP_NUM_THREADS=$THREADS

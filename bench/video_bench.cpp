@@ -4,7 +4,7 @@
 // truth, the fused mesh's vertex albedo, a constant-shading stroke drawn on one frame over the
 // colour chart (a textured surface) and the time of every stage.
 //
-//   video_bench --data ../shared/data/synth-room [--frames 40] [--width 640] [--threads 2]
+//   video_bench --data DIR/synth-room [--frames 40] [--width 640] [--threads 2]
 //               [--poses groundtruth|track] [--json out.json]
 #include <algorithm>
 #include <cmath>
@@ -19,8 +19,10 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "bench_data.hpp"
 #include "intrinsic/core/color.hpp"
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/statistics.hpp"
 #include "intrinsic/core/pyramid.hpp"
 #include "intrinsic/eval/decomposition_errors.hpp"
 #include "intrinsic/eval/temporal_stability.hpp"
@@ -84,12 +86,6 @@ Frames load(const fs::path& folder, int count, int width) {
     out.truth.push_back(info.world_from_camera.value().cast<float>());
   }
   return out;
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
 struct Run {
@@ -309,7 +305,10 @@ int main(int argc, char** argv) {
   int count = 40, width = 640, threads = 2;
   std::string poses = "groundtruth";
   fs::path json_path;
-  app.add_option("--data", data, "The synth-room folder")->required()->check(CLI::ExistingDirectory);
+  app.add_option("--data", data,
+                 "The synth-room folder of a data folder: the rendered room in TUM layout (rgb/, depth/, groundtruth.txt, "
+                 "camera.json) with ground-truth albedo/ and shading/ EXRs and scene_info.json")
+      ->required()->check(CLI::ExistingDirectory);
   app.add_option("--frames", count, "Frames from the start");
   app.add_option("--width", width, "640, 320 or 160 (the frames are halved to it)");
   app.add_option("--threads", threads, "Threads");
@@ -327,6 +326,7 @@ int main(int argc, char** argv) {
                  "Attributes are fused within this many voxels of the surface");
   app.add_option("--full-confidence-weight", fused.full_confidence_weight, "Fused frames for B = 1");
   CLI11_PARSE(app, argc, argv);
+  if (!check_data_folder("video_bench", data, {"rgb", "depth", "albedo", "shading"})) return 2;
   set_thread_count(threads);
   fused.reconstruction.volume.voxel_size = voxel_size;
   fused.reconstruction.volume.truncation = 4.0f * voxel_size;

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -19,8 +18,10 @@
 #include "intrinsic/collection/coherent_decomposition.hpp"
 #include "intrinsic/collection/collection_loader.hpp"
 #include "intrinsic/collection/lighting_transfer.hpp"
+#include "intrinsic/core/color.hpp"
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/timer.hpp"
 #include "intrinsic/io/atomic_file.hpp"
 #include "intrinsic/io/colmap.hpp"
 #include "intrinsic/io/image_io.hpp"
@@ -46,8 +47,12 @@ struct Settings {
   std::string from, to;
 };
 
+// How the photos' 8-bit values map to linear (--srgb).
+ColorEncoding photo_encoding(const Settings& settings) {
+  return settings.srgb ? ColorEncoding::kSrgb : ColorEncoding::kGamma22;
+}
+
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 std::vector<std::string> split_list(const std::string& text) {
   std::vector<std::string> names;
@@ -97,21 +102,13 @@ void attach_shading_prior(const fs::path& folder, const io::ColmapModel& model, 
 
 collection::PhotoCollection load(Settings& settings, const std::vector<std::string>& decompose,
                                  collection::LoadSummary& summary) {
-  settings.load.encoding = settings.srgb ? ColorEncoding::kSrgb : ColorEncoding::kGamma22;
+  settings.load.encoding = photo_encoding(settings);
   settings.load.skip_missing_images = settings.skip_missing;
   settings.load.decompose = decompose;
   if (!settings.dense.empty()) settings.load.dense_points = settings.dense;
-  const std::map<std::string, collection::LinearSolverKind> kinds = {
-      {"auto", collection::LinearSolverKind::kAuto},
-      {"cholmod", collection::LinearSolverKind::kCholmod},
-      {"cg", collection::LinearSolverKind::kConjugateGradient}};
-  settings.options.illumination.linear_solver.kind = kinds.at(settings.solver);
+  settings.options.illumination.linear_solver.kind = collection::parse_linear_solver_kind(settings.solver);
   if (!settings.shading_prior.empty()) settings.grey_target = "shading-prior";
-  const std::map<std::string, collection::GreyTarget> grey_targets = {
-      {"single-image", collection::GreyTarget::kSingleImage},
-      {"luminance", collection::GreyTarget::kLuminance},
-      {"shading-prior", collection::GreyTarget::kShadingPrior}};
-  settings.options.illumination.grey_target = grey_targets.at(settings.grey_target);
+  settings.options.illumination.grey_target = collection::parse_grey_target(settings.grey_target);
   std::cerr << "loading " << settings.model.string() << " and " << settings.images.string() << "\n";
   const io::ColmapModel model = io::read_colmap_model(settings.model);
   collection::PhotoCollection photos = collection::load_photo_collection(model, settings.images, settings.load, &summary);
@@ -126,7 +123,7 @@ std::map<std::string, std::string> metadata(const Settings& settings, const std:
       {"photo", photo},
       {"model", settings.model.string()},
       {"max_size", std::to_string(settings.load.max_size)},
-      {"encoding", settings.srgb ? "srgb" : "gamma2.2"},
+      {"encoding", std::string(to_string(photo_encoding(settings)))},
       {"ambient_occlusion", settings.options.ambient_occlusion ? "on" : "off"},
       {"sweeps", std::to_string(settings.options.illumination.sweeps)},
       {"grey_target", settings.grey_target},
@@ -165,7 +162,7 @@ json report_json(const Settings& settings, const collection::PhotoCollection& ph
       {"images", settings.images.string()},
       {"threads", thread_count()},
       {"max_size", settings.load.max_size},
-      {"encoding", settings.srgb ? "srgb" : "gamma2.2"},
+      {"encoding", std::string(to_string(photo_encoding(settings)))},
       {"ambient_occlusion", settings.options.ambient_occlusion},
       {"table1",
        {{"Nd", s.counts.decomposed},
@@ -197,14 +194,6 @@ json report_json(const Settings& settings, const collection::PhotoCollection& ph
   };
 }
 
-void write_json(const fs::path& path, const json& value) {
-  io::write_atomically(path, [&](const fs::path& temporary) {
-    std::ofstream out(temporary);
-    out << value.dump(2) << "\n";
-    if (!out) throw IoError("cannot write " + temporary.string());
-  });
-}
-
 int run_decompose(Settings& settings) {
   const Clock::time_point begin = Clock::now();
   const std::vector<std::string> names = settings.decompose == "all" ? std::vector<std::string>{} : split_list(settings.decompose);
@@ -228,8 +217,8 @@ int run_decompose(Settings& settings) {
                  metadata(settings, photo.name), settings.previews);
   }
   const double write_seconds = seconds_since(write_start);
-  write_json(settings.output / "report.json",
-             report_json(settings, photos, load_summary, result, load_seconds, write_seconds, seconds_since(begin)));
+  const json report = report_json(settings, photos, load_summary, result, load_seconds, write_seconds, seconds_since(begin));
+  io::write_text_atomically(settings.output / "report.json", report.dump(2) + "\n");
   std::cerr << result.summary.brief() << "\n";
   return 0;
 }

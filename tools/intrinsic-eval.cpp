@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <map>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -15,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/tool_main.hpp"
+#include "intrinsic/core/color.hpp"
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/pose.hpp"
 #include "intrinsic/eval/decomposition_errors.hpp"
@@ -393,9 +393,9 @@ int main(int argc, char** argv) {
   return intrinsic::tools::run_tool(app, argc, argv, [&] {
     if (temporal->parsed()) return run_temporal(t);
     if (image->parsed()) {
-      const std::map<std::string, std::optional<ColorEncoding>> encodings = {
-          {"auto", std::nullopt}, {"linear", ColorEncoding::kLinear}, {"srgb", ColorEncoding::kSrgb}};
-      return run_image(pred, albedo, shading, mask, encodings.at(gt_encoding), brief);
+      const std::optional<ColorEncoding> encoding =
+          gt_encoding == "auto" ? std::nullopt : std::optional(parse_color_encoding(gt_encoding));
+      return run_image(pred, albedo, shading, mask, encoding, brief);
     }
     return run_whdr(pred, judgements, delta);
   });

@@ -13,6 +13,7 @@
 #include "common/tool_main.hpp"
 #include "intrinsic/core/color.hpp"
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/core/statistics.hpp"
 #include "intrinsic/io/image_io.hpp"
 #include "intrinsic/io/layers.hpp"
 #include "intrinsic/io/stroke_file.hpp"
@@ -37,23 +38,19 @@ struct Settings {
   strokes::FloodFillOptions fill;
 };
 
+// "auto" leaves the choice to io::read_rgb (sRGB for integer files).
 std::optional<ColorEncoding> parse_encoding(const std::string& name) {
   if (name == "auto") return std::nullopt;
-  if (name == "srgb") return ColorEncoding::kSrgb;
-  if (name == "linear") return ColorEncoding::kLinear;
-  return ColorEncoding::kGamma22;  // "gamma2.2"; CLI11 checks the set
+  return parse_color_encoding(name);
 }
 
-// Input | albedo | shading side by side, shading scaled as the previews scale it.
+// Input | albedo | shading side by side, shading divided by its 99th percentile. Unlike
+// io::write_previews, the percentile is taken over every shading value (all channels, mask
+// ignored), not over the masked pixels' channel maxima.
 void write_strip(const fs::path& path, const io::IntrinsicLayers& layers) {
   const int w = layers.input.width(), h = layers.input.height();
-  float top = 0.0f;
   std::vector<float> values(layers.shading.values().begin(), layers.shading.values().end());
-  if (!values.empty()) {
-    const auto nth = values.begin() + static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(values.size() - 1));
-    std::nth_element(values.begin(), nth, values.end());
-    top = *nth;
-  }
+  const float top = percentile_in_place(values, 0.99);
   ImageF strip(3 * w, h, 3);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x)

@@ -18,6 +18,7 @@
 #include "common/tool_main.hpp"
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/statistics.hpp"
 #include "intrinsic/io/atomic_file.hpp"
 #include "intrinsic/io/image_io.hpp"
 #include "intrinsic/io/ply.hpp"
@@ -74,13 +75,6 @@ std::pair<std::size_t, std::size_t> parse_frames(const std::string& text, std::s
   return {first, last};
 }
 
-double median(std::vector<double> values) {
-  if (values.empty()) return 0.0;  // no such stage ran
-  std::sort(values.begin(), values.end());
-  const std::size_t n = values.size();
-  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
 struct Settings {
   fs::path sequence;
   fs::path output;
@@ -117,15 +111,7 @@ tracking::ReconstructionOptions reconstruction_options(const Settings& settings)
   return options;
 }
 
-void write_json(const fs::path& path, const json& value) {
-  io::write_atomically(path, [&](const fs::path& temporary) {
-    std::FILE* file = std::fopen(temporary.c_str(), "wb");
-    if (!file) throw IoError(temporary.string() + ": cannot write");
-    const std::string text = value.dump(1) + "\n";
-    const bool ok = std::fwrite(text.data(), 1, text.size(), file) == text.size();
-    if (std::fclose(file) != 0 || !ok) throw IoError(temporary.string() + ": write failed");
-  });
-}
+void write_json(const fs::path& path, const json& value) { io::write_text_atomically(path, value.dump(1) + "\n"); }
 
 struct OpenedSequence {
   io::RgbdSequence sequence;

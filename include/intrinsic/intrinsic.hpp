@@ -10,6 +10,9 @@
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/core/pose.hpp"
 #include "intrinsic/core/pyramid.hpp"
+#include "intrinsic/core/random.hpp"
+#include "intrinsic/core/statistics.hpp"
+#include "intrinsic/core/timer.hpp"
 #include "intrinsic/core/version.hpp"
 
 #include "intrinsic/io/atomic_file.hpp"

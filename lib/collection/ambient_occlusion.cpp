@@ -114,7 +114,7 @@ std::vector<float> ambient_occlusion(std::span<const Eigen::Vector3f> positions,
   std::vector<float> alpha(n, 1.0f);
   parallel_for(static_cast<std::int64_t>(n), [&](std::int64_t first, std::int64_t last) {
     for (std::int64_t i = first; i < last; ++i) {
-      detail::SplitMix64 rng(detail::stream_seed(options.seed, static_cast<std::uint64_t>(i)));
+      SplitMix64 rng(detail::stream_seed(options.seed, static_cast<std::uint64_t>(i)));
       const Eigen::Vector3d normal = normals[i].cast<double>().normalized();
       Eigen::Vector3d t1, t2;
       tangent_frame(normal, t1, t2);

@@ -5,6 +5,7 @@
 
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/timer.hpp"
 
 namespace intrinsic::collection {
 
@@ -102,7 +103,7 @@ CoherentResult decompose_collection(const PhotoCollection& collection, const Coh
   summary.counts.candidate_pairs = candidates.pairs.size();
   summary.counts.reliable_pairs = result.ratios.size();
   summary.counts.coherence = illumination.summary.coherence_points;
-  summary.total_seconds = std::chrono::duration<double>(Clock::now() - begin).count();
+  summary.total_seconds = seconds_since(begin);
   return result;
 }
 

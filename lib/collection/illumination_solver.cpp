@@ -11,8 +11,17 @@
 #include "image_system.hpp"
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/timer.hpp"
 
 namespace intrinsic::collection {
+
+GreyTarget parse_grey_target(std::string_view name) {
+  if (name == "luminance") return GreyTarget::kLuminance;
+  if (name == "single-image") return GreyTarget::kSingleImage;
+  if (name == "shading-prior") return GreyTarget::kShadingPrior;
+  throw InvalidArgument("unknown grey target '" + std::string(name) +
+                        "': expected luminance, single-image or shading-prior");
+}
 
 void IlluminationOptions::validate() const {
   require(pairwise_weight >= 0.0, "IlluminationOptions.pairwise_weight must be >= 0");
@@ -43,7 +52,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr std::size_t kParallelPixels = 16384;
-double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 double total_energy(const PhotoCollection& collection, const detail::CollectionTerms& terms,
                     const std::vector<std::unique_ptr<detail::ImageSystem>>& systems, std::span<const ImageF> illumination,

@@ -18,6 +18,13 @@
 
 namespace intrinsic::collection {
 
+LinearSolverKind parse_linear_solver_kind(std::string_view name) {
+  if (name == "auto") return LinearSolverKind::kAuto;
+  if (name == "cholmod") return LinearSolverKind::kCholmod;
+  if (name == "cg") return LinearSolverKind::kConjugateGradient;
+  throw InvalidArgument("unknown linear solver '" + std::string(name) + "': expected auto, cholmod or cg");
+}
+
 void LinearSolverOptions::validate() const {
   require(cg_tolerance > 0.0 && cg_tolerance < 1.0, "LinearSolverOptions.cg_tolerance must be in (0, 1)");
   require(sweep_cg_tolerance > 0.0 && sweep_cg_tolerance < 1.0, "LinearSolverOptions.sweep_cg_tolerance must be in (0, 1)");

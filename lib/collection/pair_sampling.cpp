@@ -203,7 +203,7 @@ PairSamplingResult sample_candidate_pairs(std::span<const Eigen::Vector3f> posit
     std::vector<int> drawn(static_cast<std::size_t>(draws)), candidates;
     for (std::int64_t s = first; s < last; ++s) {
       const int p = selected[s];
-      detail::SplitMix64 rng(detail::stream_seed(options.seed, static_cast<std::uint64_t>(s)));
+      SplitMix64 rng(detail::stream_seed(options.seed, static_cast<std::uint64_t>(s)));
       for (int& cell : drawn) cell = static_cast<int>(draw(cell_cumulative[grid.cell_of[s]], rng.uniform()));
       std::sort(drawn.begin(), drawn.end());
       per_point[s].reserve(drawn.size());
@@ -233,7 +233,7 @@ PairSamplingResult sample_candidate_pairs(std::span<const Eigen::Vector3f> posit
   std::sort(result.pairs.begin(), result.pairs.end(), less);
   result.pairs.erase(std::unique(result.pairs.begin(), result.pairs.end()), result.pairs.end());
   if (result.pairs.size() > options.max_pairs) {
-    detail::SplitMix64 rng(detail::stream_seed(options.seed, ~0ull));
+    SplitMix64 rng(detail::stream_seed(options.seed, ~0ull));
     for (std::size_t i = 0; i < options.max_pairs; ++i) {
       const std::size_t j = i + static_cast<std::size_t>(rng.uniform() * static_cast<double>(result.pairs.size() - i));
       std::swap(result.pairs[i], result.pairs[j]);

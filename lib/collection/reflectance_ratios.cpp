@@ -5,6 +5,7 @@
 
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/statistics.hpp"
 
 namespace intrinsic::collection {
 
@@ -16,15 +17,6 @@ void RatioOptions::validate() const {
 }
 
 namespace {
-
-// The median as Matlab computes it: the mean of the two middle values of an even count.
-float median(std::vector<float>& values) {
-  const std::size_t n = values.size();
-  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(n / 2);
-  std::nth_element(values.begin(), middle, values.end());
-  if (n % 2 == 1) return *middle;
-  return 0.5f * (*middle + *std::max_element(values.begin(), middle));
-}
 
 enum class Verdict { kReliable, kTooFew, kSpread };
 
@@ -74,7 +66,7 @@ RatioResult estimate_reflectance_ratios(const PhotoCollection& collection, std::
       for (int c = 0; c < 3; ++c) {
         channel.clear();
         for (const Eigen::Vector3f& l : logs) channel.push_back(l[c]);
-        middle[c] = median(channel);
+        middle[c] = median_in_place(channel);  // in float, as Matlab's median
       }
       // Eq. 6: an observation is near when every channel is within the threshold.
       std::size_t near = 0;

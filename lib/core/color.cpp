@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+
+#include "intrinsic/core/error.hpp"
 
 namespace intrinsic {
 
@@ -35,6 +38,21 @@ void apply_to_color_channels(ImageF& image, F&& f) {
 }
 
 }  // namespace
+
+std::string_view to_string(ColorEncoding encoding) {
+  switch (encoding) {
+    case ColorEncoding::kLinear: return "linear";
+    case ColorEncoding::kSrgb: return "srgb";
+    case ColorEncoding::kGamma22: return "gamma2.2";
+  }
+  throw InvalidArgument("to_string: unknown ColorEncoding");
+}
+
+ColorEncoding parse_color_encoding(std::string_view name) {
+  for (const ColorEncoding encoding : {ColorEncoding::kLinear, ColorEncoding::kSrgb, ColorEncoding::kGamma22})
+    if (name == to_string(encoding)) return encoding;
+  throw InvalidArgument("unknown colour encoding '" + std::string(name) + "': expected linear, srgb or gamma2.2");
+}
 
 void decode_to_linear(ImageF& image, ColorEncoding encoding) {
   switch (encoding) {

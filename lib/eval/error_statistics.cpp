@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "intrinsic/core/statistics.hpp"
+
 namespace intrinsic::eval {
 
 ErrorStatistics summarize(std::vector<float>& values, double tolerance) {
@@ -22,14 +24,7 @@ ErrorStatistics summarize(std::vector<float>& values, double tolerance) {
   s.rms = std::sqrt(sum_sq / n);
   s.max = max;
   s.fraction_within = static_cast<double>(within) / n;
-  const std::size_t half = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(half), values.end());
-  s.median = values[half];
-  if (values.size() % 2 == 0) {
-    // The largest value of the lower half.
-    const float lower = *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(half));
-    s.median = 0.5 * (s.median + lower);
-  }
+  s.median = median_in_place_as_double(values);
   return s;
 }
 

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <fstream>
 #include <string>
 #include <system_error>
 
@@ -38,6 +39,15 @@ void write_atomically(const std::filesystem::path& target,
     fs::remove(temporary, ignored);
     throw IoError(target.string() + ": cannot replace file: " + error.message());
   }
+}
+
+void write_text_atomically(const std::filesystem::path& path, std::string_view text) {
+  write_atomically(path, [&](const std::filesystem::path& temporary) {
+    std::ofstream out(temporary, std::ios::binary);
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    out.close();
+    if (!out) throw IoError(path.string() + ": cannot write file");
+  });
 }
 
 }  // namespace intrinsic::io

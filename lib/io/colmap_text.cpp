@@ -4,6 +4,7 @@
 
 #include "colmap_records.hpp"
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/io/atomic_file.hpp"
 #include "text_lines.hpp"
 
 namespace intrinsic::io {
@@ -169,9 +170,9 @@ void write_colmap_text(const std::filesystem::path& folder, const ColmapModel& m
     points += "\n";
   }
 
-  detail::write_text_file(folder / "cameras.txt", cameras);
-  detail::write_text_file(folder / "images.txt", images);
-  detail::write_text_file(folder / "points3D.txt", points);
+  write_text_atomically(folder / "cameras.txt", cameras);
+  write_text_atomically(folder / "images.txt", images);
+  write_text_atomically(folder / "points3D.txt", points);
 }
 
 }  // namespace intrinsic::io

@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/core/statistics.hpp"
 #include "intrinsic/core/version.hpp"
 #include "intrinsic/io/atomic_file.hpp"
 #include "intrinsic/io/image_io.hpp"
@@ -214,13 +215,9 @@ std::vector<fs::path> write_previews(const fs::path& stem, const IntrinsicLayers
       maxima.push_back(*std::max_element(p, p + layers.shading.channels()));
     }
   ImageF shading = layers.shading;
-  if (!maxima.empty()) {
-    const auto rank = static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(maxima.size() - 1));
-    std::nth_element(maxima.begin(), maxima.begin() + rank, maxima.end());
-    const float p99 = maxima[static_cast<std::size_t>(rank)];
-    if (p99 > 0.0f)
-      for (float& v : shading.values()) v /= p99;
-  }
+  const float p99 = percentile_in_place(maxima, 0.99);  // 0 when no pixel counts
+  if (p99 > 0.0f)
+    for (float& v : shading.values()) v /= p99;
   const auto named = [&](const char* suffix) { return fs::path(stem.string() + suffix); };
   const std::vector<fs::path> paths = {named(".input.png"), named(".albedo.png"),
                                        named(".shading.png")};

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/io/atomic_file.hpp"
 #include "intrinsic/io/image_io.hpp"
 #include "text_lines.hpp"
 
@@ -506,7 +507,7 @@ void write_tum_trajectory(const fs::path& path, const std::vector<TumPose>& pose
     text += detail::format_real(q.w());
     text += '\n';
   }
-  detail::write_text_file(path, text);
+  write_text_atomically(path, text);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -573,7 +574,7 @@ void write_camera_json(const fs::path& path, const PinholeCamera& camera, std::o
   json["cx"] = decimal(camera.cx);
   json["cy"] = decimal(camera.cy);
   if (depth_scale) json["depth_scale"] = *depth_scale;
-  detail::write_text_file(path, json.dump(2) + "\n");
+  write_text_atomically(path, json.dump(2) + "\n");
 }
 
 }  // namespace intrinsic::io

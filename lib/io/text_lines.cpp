@@ -4,7 +4,6 @@
 #include <cmath>
 
 #include "intrinsic/core/error.hpp"
-#include "intrinsic/io/atomic_file.hpp"
 
 namespace intrinsic::io::detail {
 namespace {
@@ -100,14 +99,5 @@ std::string shortest(Real value) {
 
 std::string format_real(double value) { return shortest(value); }
 std::string format_real(float value) { return shortest(value); }
-
-void write_text_file(const std::filesystem::path& path, const std::string& text) {
-  write_atomically(path, [&](const std::filesystem::path& temporary) {
-    std::ofstream out(temporary, std::ios::binary);
-    out << text;
-    out.close();
-    if (!out) throw IoError(path.string() + ": cannot write file");
-  });
-}
 
 }  // namespace intrinsic::io::detail

@@ -94,7 +94,4 @@ class LineFields {
 std::string format_real(double value);
 std::string format_real(float value);
 
-// Writes `text` to `path` atomically (io::write_atomically); IoError naming the file.
-void write_text_file(const std::filesystem::path& path, const std::string& text);
-
 }  // namespace intrinsic::io::detail

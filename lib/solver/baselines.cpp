@@ -9,6 +9,8 @@
 
 #include "intrinsic/core/color.hpp"
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/core/timer.hpp"
+#include "albedo_normalisation.hpp"
 
 namespace intrinsic::solver {
 namespace {
@@ -37,9 +39,7 @@ IntrinsicResult from_log_shading(const IntrinsicProblem& problem, const std::vec
     if (solved[k]) max_log.push_back(std::max({result.log.r[0][k], result.log.r[1][k], result.log.r[2][k]}));
   }
   if (!max_log.empty()) {
-    const auto nth = static_cast<std::size_t>(percentile * static_cast<float>(max_log.size() - 1));
-    std::nth_element(max_log.begin(), max_log.begin() + static_cast<std::ptrdiff_t>(nth), max_log.end());
-    const float shift = -max_log[nth];
+    const float shift = -detail::albedo_percentile_log(max_log, percentile);
     for (std::size_t k = 0; k < solved.size(); ++k) {
       if (!solved[k]) continue;
       for (int c = 0; c < 3; ++c) result.log.r[c][k] += shift;
@@ -72,7 +72,7 @@ IntrinsicResult constant_shading(const IntrinsicProblem& problem) {
   problem.validate();
   IntrinsicResult result = from_log_shading(problem, solved_pixels(problem),
                                             std::vector<float>(problem.image.pixel_count(), 0.0f), 1.0f);
-  result.summary.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  result.summary.total_ms = ms_since(start);
   return result;
 }
 
@@ -146,7 +146,7 @@ IntrinsicResult color_retinex(const IntrinsicProblem& problem, const RetinexOpti
     if (index[k] >= 0) log_shading[k] = static_cast<float>(log_grey[k] - log_reflectance[index[k]]);
 
   IntrinsicResult result = from_log_shading(problem, solved, std::move(log_shading), options.normalize_percentile);
-  result.summary.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  result.summary.total_ms = ms_since(start);
   return result;
 }
 

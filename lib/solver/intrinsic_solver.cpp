@@ -7,16 +7,14 @@
 
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/core/pyramid.hpp"
+#include "intrinsic/core/timer.hpp"
+#include "albedo_normalisation.hpp"
 #include "quadratic_system.hpp"
 
 namespace intrinsic::solver {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 // r = i (or the model where it is trusted), s = mean over channels of i - r.
 void initialise(const IntrinsicEnergy& energy, LogLayers& layers) {
@@ -41,9 +39,7 @@ double normalising_shift(const IntrinsicEnergy& energy, const LogLayers& layers,
     if (energy.fit_weight()[k] > 0.0f)
       max_log.push_back(std::max({layers.r[0][k], layers.r[1][k], layers.r[2][k]}));
   if (max_log.empty()) return 0.0;
-  const auto nth = static_cast<std::size_t>(percentile * static_cast<float>(max_log.size() - 1));
-  std::nth_element(max_log.begin(), max_log.begin() + static_cast<std::ptrdiff_t>(nth), max_log.end());
-  return -static_cast<double>(max_log[nth]);
+  return -static_cast<double>(detail::albedo_percentile_log(max_log, percentile));
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 
 #include "chunked.hpp"
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/core/timer.hpp"
 
 namespace intrinsic::strokes {
 namespace {
@@ -110,7 +111,7 @@ BrushSummary paint_stroke(volume::TsdfVolume& volume, const io::Stroke& stroke, 
   std::uint8_t* ids = volume.arrays().stroke_id;
   for (const std::int64_t i : marked) ids[i] = id;
   summary.voxels = static_cast<std::int64_t>(marked.size());
-  summary.ms = detail::elapsed_ms(start);
+  summary.ms = ms_since(start);
   return summary;
 }
 

@@ -31,8 +31,4 @@ std::vector<T> gather(std::int64_t n, std::int64_t grain, Body&& body) {
 
 using Clock = std::chrono::steady_clock;
 
-inline double elapsed_ms(Clock::time_point since) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
-}
-
 }  // namespace intrinsic::strokes::detail

@@ -10,6 +10,7 @@
 #include "chunked.hpp"
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/timer.hpp"
 
 namespace intrinsic::strokes {
 namespace {
@@ -75,7 +76,7 @@ FloodFillSummary flood_fill(volume::TsdfVolume& volume, std::uint8_t id, const F
       },
       [](const Eigen::Vector4d& a, const Eigen::Vector4d& b) -> Eigen::Vector4d { return a + b; });
   if (sum[3] == 0.0) {
-    summary.ms = detail::elapsed_ms(start);
+    summary.ms = ms_since(start);
     return summary;
   }
   const Eigen::Vector3f mean = (sum.head<3>() / sum[3]).cast<float>();
@@ -122,7 +123,7 @@ FloodFillSummary flood_fill(volume::TsdfVolume& volume, std::uint8_t id, const F
     if (summary.size_limit_reached) break;
     frontier = std::move(next);
   }
-  summary.ms = detail::elapsed_ms(start);
+  summary.ms = ms_since(start);
   return summary;
 }
 
@@ -155,7 +156,7 @@ FloodFillSummary flood_fill(ImageU8& ids, std::uint8_t id, const ImageF& reflect
   }
   summary.seeds = static_cast<std::int64_t>(frontier.size());
   if (counted == 0) {
-    summary.ms = detail::elapsed_ms(start);
+    summary.ms = ms_since(start);
     return summary;
   }
   const Eigen::Vector3f mean = (sum / static_cast<double>(counted)).cast<float>();
@@ -188,7 +189,7 @@ FloodFillSummary flood_fill(ImageU8& ids, std::uint8_t id, const ImageF& reflect
     if (summary.size_limit_reached) break;
     frontier = std::move(next);
   }
-  summary.ms = detail::elapsed_ms(start);
+  summary.ms = ms_since(start);
   return summary;
 }
 

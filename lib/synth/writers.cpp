@@ -2,13 +2,13 @@
 
 #include <chrono>
 #include <cstdio>
-#include <fstream>
 #include <numbers>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "intrinsic/core/error.hpp"
+#include "intrinsic/core/timer.hpp"
 #include "intrinsic/io/atomic_file.hpp"
 #include "intrinsic/io/image_io.hpp"
 #include "intrinsic/io/rgbd_sequence.hpp"
@@ -22,16 +22,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-void write_text(const fs::path& path, const std::string& text) {
-  io::write_atomically(path, [&](const fs::path& temporary) {
-    std::ofstream out(temporary, std::ios::binary);
-    out << text;
-    out.close();
-    if (!out) throw IoError(path.string() + ": cannot write");
-  });
-}
-
-void write_json(const fs::path& path, const json& value) { write_text(path, value.dump(1) + "\n"); }
+void write_json(const fs::path& path, const json& value) { io::write_text_atomically(path, value.dump(1) + "\n"); }
 
 json matrix_json(const Eigen::MatrixXd& m) {
   json rows = json::array();
@@ -51,8 +42,6 @@ std::size_t write_frame_layers(const fs::path& folder, const std::string& stem, 
   io::write_exr(folder / "shading" / (stem + ".exr"), frame.shading, {}, half_float);
   return 3;
 }
-
-double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 }  // namespace
 
@@ -121,9 +110,9 @@ WriteSummary write_rgbd_sequence(const fs::path& folder, const Scene& scene, con
     ++summary.frames;
     if (progress) progress(k + 1, frames);
   }
-  write_text(folder / "rgb.txt", rgb_list.str());
-  write_text(folder / "depth.txt", depth_list.str());
-  write_text(folder / "associations.txt", associations.str());
+  io::write_text_atomically(folder / "rgb.txt", rgb_list.str());
+  io::write_text_atomically(folder / "depth.txt", depth_list.str());
+  io::write_text_atomically(folder / "associations.txt", associations.str());
   io::write_tum_trajectory(folder / "groundtruth.txt", trajectory);
   io::write_camera_json(folder / "camera.json", camera, options.depth_scale);
   json info = detail::describe(scene);

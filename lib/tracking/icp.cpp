@@ -12,6 +12,7 @@
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/lanes.hpp"
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/timer.hpp"
 #include "source_pyramid.hpp"
 
 namespace intrinsic::tracking {
@@ -356,7 +357,7 @@ IcpSummary IcpTracker::track(const ImageF& depth, const PinholeCamera& camera, c
     accumulate(source, 0, model, limits, initial_world_from_camera.linear(), initial_world_from_camera.translation(),
                false, &summary.outlier_mask);
   }
-  summary.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  summary.milliseconds = ms_since(start);
   return summary;
 }
 

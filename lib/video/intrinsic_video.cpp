@@ -8,16 +8,13 @@
 
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/timer.hpp"
 #include "intrinsic/strokes/projection.hpp"
 
 namespace intrinsic::video {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
 
 // True where a 4-neighbour's depth differs from the pixel's by more than `ratio` of it, or is
 // missing: the pixel lies on a depth discontinuity (or next to a hole).

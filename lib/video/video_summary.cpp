@@ -1,21 +1,10 @@
 #include "intrinsic/video/video_summary.hpp"
 
-#include <algorithm>
 #include <cstdio>
 
+#include "intrinsic/core/statistics.hpp"
+
 namespace intrinsic::video {
-namespace {
-
-double median_of(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), middle, values.end());
-  if (values.size() % 2 == 1) return *middle;
-  return 0.5 * (*middle + *std::max_element(values.begin(), middle));
-}
-
-}  // namespace
-
 void VideoSummary::add(const FrameResult& frame) {
   ++frames_;
   lost_ += frame.lost();
@@ -30,17 +19,17 @@ void VideoSummary::add(const FrameResult& frame) {
 
 StageSeconds VideoSummary::median() const {
   StageSeconds m;
-  m.track = median_of(track_);
-  m.raycast = median_of(raycast_);
-  m.stroke_map = median_of(stroke_map_);
-  m.decompose = median_of(decompose_);
-  m.fuse = median_of(fuse_);
-  m.total = median_of(total_);
+  m.track = intrinsic::median(track_);
+  m.raycast = intrinsic::median(raycast_);
+  m.stroke_map = intrinsic::median(stroke_map_);
+  m.decompose = intrinsic::median(decompose_);
+  m.fuse = intrinsic::median(fuse_);
+  m.total = intrinsic::median(total_);
   return m;
 }
 
-double VideoSummary::median_warm_decompose() const { return median_of(warm_decompose_); }
-double VideoSummary::median_cold_decompose() const { return median_of(cold_decompose_); }
+double VideoSummary::median_warm_decompose() const { return intrinsic::median(warm_decompose_); }
+double VideoSummary::median_cold_decompose() const { return intrinsic::median(cold_decompose_); }
 
 std::string VideoSummary::brief() const {
   const StageSeconds m = median();

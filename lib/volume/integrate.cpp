@@ -11,6 +11,7 @@
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/lanes.hpp"
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/timer.hpp"
 #include "intrinsic/volume/tsdf_volume.hpp"
 #include "voxel_kernels.hpp"
 
@@ -24,9 +25,6 @@ using intrinsic::detail::use_avx2;
 
 using Clock = std::chrono::steady_clock;
 
-double elapsed_ms(Clock::time_point since) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
-}
 
 // Visits every cell of the unit grid that the segment a -> b passes through (Amanatides & Woo),
 // given the cells `first` and `last` that hold its ends.
@@ -449,7 +447,7 @@ IntegrationSummary TsdfVolume::integrate(const ImageF& depth, const PinholeCamer
   summary.touched_blocks = static_cast<std::int64_t>(touched.size());
   summary.dropped_blocks = static_cast<std::int64_t>(dropped.size());
   summary.capacity_reached = summary.dropped_blocks > 0;
-  summary.allocate_ms = elapsed_ms(start);
+  summary.allocate_ms = ms_since(start);
 
   // 2. Voxel updates, one block per task (no two tasks share a voxel).
   start = Clock::now();
@@ -470,7 +468,7 @@ IntegrationSummary TsdfVolume::integrate(const ImageF& depth, const PinholeCamer
         [](std::int64_t a, std::int64_t b) { return a + b; }, 16);
   };
   summary.updated_voxels = channels.tsdf_f32 ? update(channels.tsdf_f32) : update(channels.tsdf_i16);
-  summary.update_ms = elapsed_ms(start);
+  summary.update_ms = ms_since(start);
   return summary;
 }
 

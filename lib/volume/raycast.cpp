@@ -14,6 +14,7 @@
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/lanes.hpp"
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/core/timer.hpp"
 #include "voxel_kernels.hpp"
 
 namespace intrinsic::volume {
@@ -874,7 +875,7 @@ void raycast(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3
   out.hits = detail::with_view(volume, options.min_weight, [&](const auto& view) {
     return cast_rays(view, volume, camera, world_from_camera, options, attributes, out);
   });
-  out.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  out.milliseconds = ms_since(start);
 }
 
 RaycastResult raycast(const TsdfVolume& volume, const PinholeCamera& camera, const Rigid3f& world_from_camera,

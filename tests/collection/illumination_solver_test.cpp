@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "collection/scene_fixture.hpp"
+#include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/collection/pair_sampling.hpp"
 #include "intrinsic/collection/point_normals.hpp"
@@ -350,6 +351,13 @@ TEST(IlluminationSolver, ReflectanceIsRadianceOverIllumination) {
   const ImageF reflectance = reflectance_from_illumination(radiance, illumination);
   EXPECT_FLOAT_EQ(reflectance(0, 0, 0), 2.0f);
   EXPECT_FLOAT_EQ(reflectance(1, 0, 1), 0.5f / 1e-4f);
+}
+
+TEST(GreyTarget, ParsesTheToolsNames) {
+  EXPECT_EQ(parse_grey_target("luminance"), GreyTarget::kLuminance);
+  EXPECT_EQ(parse_grey_target("single-image"), GreyTarget::kSingleImage);
+  EXPECT_EQ(parse_grey_target("shading-prior"), GreyTarget::kShadingPrior);
+  EXPECT_THROW(parse_grey_target("truth"), InvalidArgument);
 }
 
 }  // namespace

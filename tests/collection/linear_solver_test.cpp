@@ -14,6 +14,8 @@
 #include <Eigen/Dense>
 
 #include "grid_stencil.hpp"
+#include "intrinsic/collection/linear_solver.hpp"
+#include "intrinsic/core/error.hpp"
 #include "intrinsic/core/lanes.hpp"
 #include "spd_solve.hpp"
 
@@ -412,6 +414,13 @@ TEST(CholeskyFactor, NestedDissectionGivesTheSameBitsOnTwoThreadsAtOnce) {
   for (std::thread& thread : threads) thread.join();
   EXPECT_EQ(differing[0], 0);
   EXPECT_EQ(differing[1], 0);
+}
+
+TEST(LinearSolverKind, ParsesTheToolsNames) {
+  EXPECT_EQ(parse_linear_solver_kind("auto"), LinearSolverKind::kAuto);
+  EXPECT_EQ(parse_linear_solver_kind("cholmod"), LinearSolverKind::kCholmod);
+  EXPECT_EQ(parse_linear_solver_kind("cg"), LinearSolverKind::kConjugateGradient);
+  EXPECT_THROW(parse_linear_solver_kind("pcg"), InvalidArgument);
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "intrinsic/core/error.hpp"
+
 namespace intrinsic {
 namespace {
 
@@ -78,6 +80,15 @@ TEST(ChannelMean, AveragesChannels) {
   image(0, 0, 1) = 2.0f;
   image(0, 0, 2) = 6.0f;
   EXPECT_FLOAT_EQ(channel_mean(image)(0, 0), 3.0f);
+}
+
+TEST(ColorEncoding, NamesRoundTrip) {
+  EXPECT_EQ(to_string(ColorEncoding::kLinear), "linear");
+  EXPECT_EQ(to_string(ColorEncoding::kSrgb), "srgb");
+  EXPECT_EQ(to_string(ColorEncoding::kGamma22), "gamma2.2");
+  for (const ColorEncoding e : {ColorEncoding::kLinear, ColorEncoding::kSrgb, ColorEncoding::kGamma22})
+    EXPECT_EQ(parse_color_encoding(to_string(e)), e);
+  EXPECT_THROW(parse_color_encoding("auto"), InvalidArgument);
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 intrinsic_add_test(solver quadratic_system_test)
 target_include_directories(test_solver_quadratic_system_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/solver)
+intrinsic_add_test(solver albedo_normalisation_test)
+target_include_directories(test_solver_albedo_normalisation_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/solver)
 
 find_package(Ceres 2.0 REQUIRED)
 intrinsic_add_test(solver ceres_reference_test LIBS Ceres::ceres)

@@ -4,6 +4,8 @@
 
 #include <cstdio>
 
+#include "intrinsic/core/timer.hpp"
+
 namespace intrinsic::tools {
 
 Progress::Progress(std::string label, std::size_t total)
@@ -35,7 +37,7 @@ void Progress::draw(bool final_line) {
   constexpr int kWidth = 30;
   const double fraction = total_ > 0 ? static_cast<double>(done_) / static_cast<double>(total_) : 1.0;
   const int filled = static_cast<int>(fraction * kWidth + 0.5);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  const double seconds = seconds_since(start_);
   std::string bar(static_cast<std::size_t>(filled), '#');
   bar.append(static_cast<std::size_t>(kWidth - filled), '.');
   std::fprintf(stderr, "%s%s [%s] %zu/%zu %.1f s%s", terminal_ ? "\r" : "", label_.c_str(), bar.c_str(),

@@ -4,6 +4,7 @@
 #include <functional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "intrinsic/collection/linear_solver.hpp"
@@ -43,6 +44,10 @@ namespace intrinsic::collection {
 //                 single-image solver's (0.0357 against 0.0509): how far a better prior alone
 //                 could take the method there (bench/RESULTS.md).
 enum class GreyTarget { kLuminance, kSingleImage, kShadingPrior };
+
+// The target named "luminance", "single-image" or "shading-prior" (as intrinsic-collection's
+// --grey-target); InvalidArgument for any other name.
+GreyTarget parse_grey_target(std::string_view name);
 
 struct IlluminationOptions {
   double pairwise_weight = 1.0;

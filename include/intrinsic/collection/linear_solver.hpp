@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstddef>
+#include <string_view>
 
 namespace intrinsic::collection {
 
@@ -20,6 +21,10 @@ namespace intrinsic::collection {
 //                       memory of this solver for the same 10 photos);
 //   kAuto               kCholmod up to direct_max_pixels pixels, else kConjugateGradient.
 enum class LinearSolverKind { kAuto, kCholmod, kConjugateGradient };
+
+// The kind named "auto", "cholmod" or "cg" (as intrinsic-collection's --solver); InvalidArgument
+// for any other name.
+LinearSolverKind parse_linear_solver_kind(std::string_view name);
 
 struct LinearSolverOptions {
   LinearSolverKind kind = LinearSolverKind::kAuto;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string_view>
 
 #include <Eigen/Core>
 
@@ -29,6 +30,11 @@ enum class ColorEncoding {
   kSrgb,     // sRGB transfer function
   kGamma22,  // power law, gamma 2.2
 };
+
+// The names the tools, options and file metadata use: "linear", "srgb", "gamma2.2".
+std::string_view to_string(ColorEncoding encoding);
+// The encoding of that name; InvalidArgument for any other name.
+ColorEncoding parse_color_encoding(std::string_view name);
 
 // Applied to every channel except a 4th (alpha) channel.
 void decode_to_linear(ImageF& image, ColorEncoding encoding);

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <string_view>
 
 namespace intrinsic::io {
 
@@ -11,5 +12,9 @@ namespace intrinsic::io {
 // folders.
 void write_atomically(const std::filesystem::path& target,
                       const std::function<void(const std::filesystem::path& temporary)>& write);
+
+// Writes `text` byte for byte (no newline translation) to `path` through write_atomically, for
+// JSON reports and other text files. Throws IoError naming `path` when it cannot be written.
+void write_text_atomically(const std::filesystem::path& path, std::string_view text);
 
 }  // namespace intrinsic::io

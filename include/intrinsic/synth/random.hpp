@@ -4,26 +4,17 @@
 #include <cstdint>
 #include <numbers>
 
+#include "intrinsic/core/random.hpp"
+
 namespace intrinsic::synth {
 
-// Counter-based hashing (SplitMix64's finaliser): every random value the renderer and the
-// scene presets use is a pure function of a seed and counters, so results never depend on the
-// order in which threads draw them. std::*_distribution is avoided because its output differs
-// between standard libraries.
-constexpr std::uint64_t mix64(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
-
+// Counter-based hashing (SplitMix64 steps, core/random.hpp): every random value the renderer
+// and the scene presets use is a pure function of a seed and counters, so results never depend
+// on the order in which threads draw them. Uniform doubles come from to_unit (core/random.hpp).
 constexpr std::uint64_t hash64(std::uint64_t a, std::uint64_t b = 0, std::uint64_t c = 0,
                                std::uint64_t d = 0) {
-  return mix64(mix64(mix64(mix64(a) ^ b) ^ c) ^ d);
+  return splitmix64(splitmix64(splitmix64(splitmix64(a) ^ b) ^ c) ^ d);
 }
-
-// A uniform double in [0, 1) from the top 53 bits of a hash.
-constexpr double to_unit(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
 
 // A sequential generator for building scenes: draw i of a generator with seed s is
 // to_unit(hash64(s, i)).

@@ -6,6 +6,8 @@
 
 #include <Eigen/Core>
 
+#include "intrinsic/core/random.hpp"
+
 namespace intrinsic::volume {
 
 // A spatial hash from block coordinates to block indices: open addressing with linear probing
@@ -63,14 +65,8 @@ class BlockHash {
     std::int32_t value = -1;
   };
 
-  // The splitmix64 finaliser: packed neighbours differ in few bits, so they need mixing.
-  static std::uint64_t mix(std::uint64_t x) {
-    x ^= x >> 30;
-    x *= 0xbf58476d1ce4e5b9ull;
-    x ^= x >> 27;
-    x *= 0x94d049bb133111ebull;
-    return x ^ (x >> 31);
-  }
+  // The SplitMix64 finaliser: packed neighbours differ in few bits, so they need mixing.
+  static std::uint64_t mix(std::uint64_t x) { return splitmix64_finalise(x); }
   void rehash(std::size_t capacity);
   static_assert(sizeof(Slot) == kSlotBytes);
 
