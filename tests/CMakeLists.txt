@@ -17,10 +17,16 @@ endfunction()
 add_library(intrinsic_test_support STATIC support/test_support.cpp support/analytic_scene.cpp)
 target_include_directories(intrinsic_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(intrinsic_test_support PUBLIC intrinsic_core GTest::gtest)
-set(INTRINSIC_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
-    "The shared test data folder; tests that need it skip when it is absent")
-target_compile_definitions(intrinsic_test_support PUBLIC
-  INTRINSIC_SHARED_DATA_DIR="${INTRINSIC_SHARED_DATA_DIR}")
+# The external data sets a few tests also run on (README.md, "Test and benchmark data"): the
+# environment variable INTRINSIC_TEST_DATA at test time, else this folder; without either those
+# tests skip and say what to provide. INTRINSIC_SHARED_DATA_DIR is the former name, still read.
+set(INTRINSIC_TEST_DATA "" CACHE PATH
+    "External test data folder (synth-room/, synth-facade/, ...); empty: only INTRINSIC_TEST_DATA in the environment")
+set(intrinsic_test_data_dir "${INTRINSIC_TEST_DATA}")
+if(intrinsic_test_data_dir STREQUAL "" AND DEFINED INTRINSIC_SHARED_DATA_DIR)
+  set(intrinsic_test_data_dir "${INTRINSIC_SHARED_DATA_DIR}")
+endif()
+target_compile_definitions(intrinsic_test_support PRIVATE INTRINSIC_TEST_DATA_DIR="${intrinsic_test_data_dir}")
 
 add_subdirectory(core)
 add_subdirectory(io)

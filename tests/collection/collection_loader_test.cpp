@@ -211,11 +211,11 @@ TEST(CollectionLoader, LinearisesEightBitPhotosWithGamma22OrSrgb) {
   EXPECT_NEAR(by_srgb.photos[0].radiance(5, 5, 1), srgb_to_linear(code), 1e-5);
 }
 
-// The real binary model of ../shared/data/colmap-statuette (undistorted PINHOLE cameras; five
-// registered photos are held out of the folder).
+// The real binary model of the external data set colmap-statuette (undistorted PINHOLE cameras;
+// five registered photos are held out of the folder).
 TEST(CollectionLoader, ReadsTheBinaryModelOfARealReconstruction) {
-  const auto data = intrinsic::test::shared_data("colmap-statuette");
-  if (!data) GTEST_SKIP() << "../shared/data/colmap-statuette not found";
+  const intrinsic::test::TestData data("colmap-statuette");
+  if (!data) GTEST_SKIP() << data.missing();
   const std::filesystem::path model = *data / "dense" / "0" / "sparse";
   const std::filesystem::path images = *data / "dense" / "0" / "images";
   try {

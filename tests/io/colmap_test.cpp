@@ -624,8 +624,8 @@ Reprojection reproject(const ColmapModel& model) {
 }
 
 TEST(ColmapSharedData, SynthFacadeTextModel) {
-  const auto data = test::shared_data("synth-facade");
-  if (!data) GTEST_SKIP() << "shared data synth-facade not available";
+  const test::TestData data("synth-facade");
+  if (!data) GTEST_SKIP() << data.missing();
   const ColmapModel model = read_colmap_model(*data / "sparse" / "0");
   ASSERT_EQ(model.cameras.size(), 1u);
   const ColmapCamera& camera = model.cameras.begin()->second;
@@ -662,8 +662,8 @@ void check_statuette_counts(const ColmapModel& model, ColmapCameraModel camera_m
 }
 
 TEST(ColmapSharedData, StatuetteBinaryModels) {
-  const auto data = test::shared_data("colmap-statuette");
-  if (!data) GTEST_SKIP() << "shared data colmap-statuette not available";
+  const test::TestData data("colmap-statuette");
+  if (!data) GTEST_SKIP() << data.missing();
   const ColmapModel original = read_colmap_model(*data / "sparse" / "0");
   check_statuette_counts(original, ColmapCameraModel::kSimpleRadial);
   for (const auto& [id, camera] : original.cameras) {

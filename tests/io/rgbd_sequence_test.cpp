@@ -486,8 +486,8 @@ TEST(RgbdSequence, GreyColourIsRepeatedAndEmptyFolderIsAnError) {
 // Shared data
 
 TEST(RgbdSequenceSharedData, SynthRoomOpensAsTumWithGroundTruth) {
-  const auto folder = test::shared_data("synth-room");
-  if (!folder) GTEST_SKIP() << "shared data synth-room not available";
+  const test::TestData folder("synth-room");
+  if (!folder) GTEST_SKIP() << folder.missing();
   const RgbdSequence sequence = RgbdSequence::open(*folder);
   EXPECT_EQ(sequence.layout(), RgbdLayout::kTum);
   ASSERT_EQ(sequence.size(), 40u);
@@ -525,8 +525,8 @@ TEST(RgbdSequenceSharedData, SynthRoomOpensAsTumWithGroundTruth) {
 }
 
 TEST(RgbdSequenceSharedData, SevenScenesFramesAndPoses) {
-  const auto data = test::shared_data("7scenes-tsdf-fusion");
-  if (!data) GTEST_SKIP() << "shared data 7scenes-tsdf-fusion not available";
+  const test::TestData data("7scenes-tsdf-fusion");
+  if (!data) GTEST_SKIP() << data.missing();
   const RgbdSequence sequence = RgbdSequence::open(*data / "rgbd-frames");
   EXPECT_EQ(sequence.layout(), RgbdLayout::kSevenScenes);
   ASSERT_EQ(sequence.size(), 30u);

@@ -25,13 +25,50 @@ TempDir::~TempDir() {
   std::filesystem::remove_all(path_, ignored);
 }
 
-std::optional<std::filesystem::path> shared_data(const std::string& name) {
-  // The environment variable INTRINSIC_SHARED_DATA overrides the configured folder.
-  const char* configured = std::getenv("INTRINSIC_SHARED_DATA");
-  const std::filesystem::path root = configured ? configured : INTRINSIC_SHARED_DATA_DIR;
-  const std::filesystem::path dir = root / name;
-  if (std::filesystem::is_directory(dir)) return dir;
+namespace {
+
+// The data sets the tests use (for the messages of the tests that skip without them).
+constexpr const char* kDataSets = "synth-room/, synth-facade/, 7scenes-tsdf-fusion/, colmap-statuette/";
+
+const char* environment(const char* name) {
+  const char* value = std::getenv(name);
+  return value && *value ? value : nullptr;
+}
+
+// Where test_data_dir() came from, for the messages.
+std::string data_dir_origin() {
+  if (const char* value = environment("INTRINSIC_TEST_DATA")) return std::string("INTRINSIC_TEST_DATA=") + value;
+  if (const char* value = environment("INTRINSIC_SHARED_DATA")) return std::string("INTRINSIC_SHARED_DATA=") + value;
+  return std::string("the configured -DINTRINSIC_TEST_DATA=") + INTRINSIC_TEST_DATA_DIR;
+}
+
+}  // namespace
+
+std::optional<std::filesystem::path> test_data_dir() {
+  // INTRINSIC_SHARED_DATA: the variable's former name, still read.
+  for (const char* name : {"INTRINSIC_TEST_DATA", "INTRINSIC_SHARED_DATA"})
+    if (const char* value = environment(name)) return std::filesystem::path(value);
+  const std::string configured = INTRINSIC_TEST_DATA_DIR;
+  if (!configured.empty()) return std::filesystem::path(configured);
   return std::nullopt;
+}
+
+TestData::TestData(const std::string& name) {
+  const std::string how = "set INTRINSIC_TEST_DATA=/path/to/data (a data folder laid out as " + std::string(kDataSets) +
+                          ", each set as its README describes) or configure with -DINTRINSIC_TEST_DATA=/path/to/data";
+  const auto root = test_data_dir();
+  if (!root) {
+    missing_ = "needs the external data set " + name + "/, and no test data folder is given: " + how;
+    return;
+  }
+  const std::filesystem::path dir = *root / name;
+  std::error_code error;
+  if (std::filesystem::is_directory(dir, error)) {
+    path_ = dir;
+    return;
+  }
+  missing_ = "needs the external data set " + name + "/, which is not in the test data folder (" + dir.string() +
+             " is not a folder; from " + data_dir_origin() + "): " + how;
 }
 
 void write_text(const std::filesystem::path& path, const std::string& text) {

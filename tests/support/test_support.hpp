@@ -25,9 +25,30 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-// The folder `../shared/data/<name>` beside the source tree, if it exists. Tests that use it
-// call GTEST_SKIP() when it is absent.
-std::optional<std::filesystem::path> shared_data(const std::string& name);
+// The external test data folder, which the repository does not ship: the environment variable
+// INTRINSIC_TEST_DATA when set and not empty, else the folder configured with
+// -DINTRINSIC_TEST_DATA=DIR (or its former name, -DINTRINSIC_SHARED_DATA_DIR=DIR); nullopt when
+// neither is given. The folder need not exist.
+std::optional<std::filesystem::path> test_data_dir();
+
+// One external data set: the folder `<test_data_dir()>/<name>` when it exists. A test that needs
+// it skips, saying what is missing and how to provide it, when it does not:
+//
+//   const test::TestData data("synth-room");
+//   if (!data) GTEST_SKIP() << data.missing();
+//   const RgbdSequence sequence = RgbdSequence::open(*data);
+class TestData {
+ public:
+  explicit TestData(const std::string& name);
+  explicit operator bool() const { return path_.has_value(); }
+  const std::filesystem::path& operator*() const { return *path_; }
+  // Why the set is absent and how to provide it ("" when present).
+  const std::string& missing() const { return missing_; }
+
+ private:
+  std::optional<std::filesystem::path> path_;
+  std::string missing_;
+};
 
 // Writes `text` to `path` (creating parent folders).
 void write_text(const std::filesystem::path& path, const std::string& text);

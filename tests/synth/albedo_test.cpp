@@ -85,7 +85,7 @@ TEST(ColorChart, PatchesAtTheirPlaces) {
 
 TEST(ColorChart, LinearAlbedoOfKnownPatches) {
   // "dark skin" sRGB (115, 82, 68): ((115/255 + 0.055) / 1.055)^2.4 = 0.171441 etc., the values
-  // listed for the same patch in ../shared/data/synth-room/scene_info.json.
+  // listed for the same patch in the external data set's synth-room/scene_info.json.
   const ColorChartAlbedo chart;
   const Vector3f dark_skin = evaluate(chart, chart.patch_centre(0));
   EXPECT_NEAR(dark_skin.x(), 0.171441f, 1e-5f);
