@@ -33,16 +33,10 @@ namespace intrinsic::collection {
 //   kSingleImage  the single-image solver's grey shading of the photo (solver::decompose with
 //                 its defaults), scaled so that the median grey reflectance is 1 as with
 //                 kLuminance. Unconstrained pixels follow that decomposition; the pairs and the
-//                 coherence term still decide where they reach. On the rendered facade (10
-//                 photos at 640 px) it halves the LMSE of kLuminance (0.104 to 0.050, the
-//                 single-image solver alone: 0.051) and keeps the cross-view spread at 0.49x the
-//                 single-image solver's (bench/RESULTS.md).
+//                 coherence term still decide where they reach (the default: docs/design-notes.md).
 //   kShadingPrior the photo's CollectionPhoto::shading_prior, scaled as kSingleImage: the grey
 //                 shading of whatever single-image method the caller trusts more. Pixels where
-//                 it is not positive (sky, masked out) take the luminance. With the true
-//                 shading of the rendered facade as the prior, the LMSE is 0.70x the
-//                 single-image solver's (0.0357 against 0.0509): how far a better prior alone
-//                 could take the method there (bench/RESULTS.md).
+//                 it is not positive (sky, masked out) take the luminance.
 enum class GreyTarget { kLuminance, kSingleImage, kShadingPrior };
 
 // The target named "luminance", "single-image" or "shading-prior" (as intrinsic-collection's
@@ -54,10 +48,8 @@ struct IlluminationOptions {
   // Each pair's term is further weighted by its inlier fraction (the share of its observations
   // within max_log_deviation of the median ratio, eq. 6) to this power; 0 gives the paper's
   // uniform weights. A pair that passes the reliability test with half of its photos against
-  // it still carries a wrong ratio now and then (shadow edges, inter-reflections), and with
-  // many pairs such ratios print as texture into the illumination. Rendered facade, 10 photos
-  // at 640 px: LMSE 0.0537 -> 0.0522 (exponent 0 -> 4); with dense true points (3 photos):
-  // 0.0790 -> 0.0534 (bench/RESULTS.md).
+  // it still carries a wrong ratio now and then (shadow edges, inter-reflections), which would
+  // print as texture into the illumination (docs/design-notes.md).
   double pair_inlier_exponent = 4.0;
   double smoothness_weight = 1.0;
   double grayscale_weight = 1e-3;

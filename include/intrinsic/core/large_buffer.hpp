@@ -7,10 +7,8 @@ namespace intrinsic {
 
 // Storage for large arrays (2 MiB and more) in memory advised for transparent huge pages, where
 // the kernel gives them on request (Linux with THP in "madvise" mode, as on this project's
-// machines; elsewhere the advice is ignored and ordinary pages are used). A first touch of
-// freshly mapped memory costs a page fault per page: ~12 µs per 4 KiB page on the virtual
-// machines this project is measured on (100 MB: 0.29 s; with huge pages 0.01–0.03 s), which
-// made page faults the largest part of setting up a photo's illumination system.
+// machines; elsewhere the advice is ignored and ordinary pages are used), because a first
+// touch of freshly mapped memory costs a page fault per page (docs/design-notes.md).
 // Smaller arrays come from operator new.
 namespace detail {
 void* allocate_large(std::size_t bytes, std::size_t alignment);

@@ -12,8 +12,7 @@ enum class AuxiliaryUpdate {
   // As kFlipFlop, and after each IRLS step every stroke's pixels move by the exact minimiser of
   // the surrogate over uniform shifts of r0, r1, r2 and s on the stroke, the auxiliary
   // following (a coarse correction per stroke). The flip-flop alone lets a stroke as a whole
-  // move only slowly under w_u = 1000: on a 48x48 test with two strokes it ends 22% above
-  // Ceres' minimum after 5 levels of 7x7 iterations, with the correction 0.9%.
+  // move only slowly under w_u = 1000 (docs/design-notes.md).
   kFlipFlopWithStrokeCorrection,
 };
 

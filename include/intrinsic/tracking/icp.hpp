@@ -28,16 +28,13 @@ struct IcpOptions {
   // Tracking is lost when fewer than min_inliers pairs, or fewer than min_inlier_ratio of the
   // valid source pixels, are inliers at the final pose, or when the result moved more than
   // max_translation (metres) / max_rotation_deg from the initial guess. The ratio is low because
-  // a model fused from few noisy frames has noisy normals: with Kinect-like noise only 8% of the
-  // pairs pass the 14-degree test against a one-frame model, and yet they track to 5 mm.
+  // a model fused from few noisy frames has noisy normals (docs/design-notes.md).
   std::int64_t min_inliers = 1000;
   float min_inlier_ratio = 0.05f;
   float max_translation = 0.2f;
   float max_rotation_deg = 20.0f;
-  // A level ends when an update rotates less than this (radians) and moves less than this (m).
-  // On the 7-Scenes frames the coarse levels' updates settle at 1e-5..4e-4 (their pixels'
-  // quantisation), so with 1e-5 every level ran all its iterations; 1e-4 ends them there and
-  // leaves the trajectories' error unchanged (bench/RESULTS.md).
+  // A level ends when an update rotates less than this (radians) and moves less than this (m);
+  // the coarse levels' updates settle near it (docs/design-notes.md).
   double convergence_rotation = 1e-4;
   double convergence_translation = 1e-4;
 
