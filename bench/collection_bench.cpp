@@ -33,7 +33,7 @@
 //   regularised reflectance layer from the collection's result, not the paper's image /
 //   illumination.
 // --grey-target, --grey-weight, --pair-inlier-exponent, --pair-weight, --coherence-weight,
-//   --epsilon: IlluminationOptions::grey_target, grayscale_weight, pair_inlier_exponent,
+//   --epsilon: IlluminationOptions::grey_target, grey_weight, pair_inlier_exponent,
 //   pairwise_weight, coherence_weight and epsilon. --grey-target truth gives each decomposed photo
 //   its true shading as the shading prior (GreyTarget::kShadingPrior): what a perfect
 //   single-image prior would bring. --reference-rows 1 adds, as a scale for the LMSE, the true
@@ -328,7 +328,7 @@ int main(int argc, char** argv) {
   for (const auto& v : truth_views) load.decompose.push_back(v + ".png");
   collection::CoherentOptions options;
   options.illumination.footprint_radius = std::stoi(args["--footprint"]);
-  options.illumination.grayscale_weight = std::stod(args["--grey-weight"]);
+  options.illumination.grey_weight = std::stod(args["--grey-weight"]);
   options.illumination.pair_inlier_exponent = std::stod(args["--pair-inlier-exponent"]);
   options.illumination.pairwise_weight = std::stod(args["--pair-weight"]);
   options.illumination.coherence_weight = std::stod(args["--coherence-weight"]);

@@ -57,7 +57,7 @@ Sequence load(const std::string& name, const fs::path& folder, const std::string
 tracking::ReconstructionOptions options_for(float depth_max, bool attributes = false,
                                             volume::TsdfPrecision precision = volume::TsdfPrecision::kInt16) {
   tracking::ReconstructionOptions options;
-  options.volume.depth_max = options.icp.depth_max = options.raycast.max_depth = depth_max;
+  options.volume.depth_max = options.icp.depth_max = options.raycast.depth_max = depth_max;
   options.volume.attributes = options.raycast.attributes = attributes;
   options.volume.tsdf_precision = precision;
   return options;

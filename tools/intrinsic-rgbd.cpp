@@ -103,8 +103,8 @@ tracking::ReconstructionOptions reconstruction_options(const Settings& settings)
   options.volume.truncation = settings.truncation.value_or(4.0f * settings.voxel_size);
   options.volume.max_blocks = settings.max_blocks;
   if (settings.max_memory_mb) options.volume.max_bytes = static_cast<std::size_t>(*settings.max_memory_mb * 1e6);
-  options.volume.depth_min = options.icp.depth_min = options.raycast.min_depth = settings.depth_min;
-  options.volume.depth_max = options.icp.depth_max = options.raycast.max_depth = settings.depth_max;
+  options.volume.depth_min = options.icp.depth_min = options.raycast.depth_min = settings.depth_min;
+  options.volume.depth_max = options.icp.depth_max = options.raycast.depth_max = settings.depth_max;
   options.volume.attributes = !settings.reconstruct_only;
   options.raycast.attributes = false;  // the tracker reads geometry only
   options.validate();

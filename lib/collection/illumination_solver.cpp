@@ -28,7 +28,7 @@ void IlluminationOptions::validate() const {
   require(std::isfinite(pair_inlier_exponent) && pair_inlier_exponent >= 0.0,
           "IlluminationOptions.pair_inlier_exponent must be >= 0");
   require(smoothness_weight >= 0.0, "IlluminationOptions.smoothness_weight must be >= 0");
-  require(grayscale_weight > 0.0, "IlluminationOptions.grayscale_weight must be > 0 (it makes each system definite)");
+  require(grey_weight > 0.0, "IlluminationOptions.grey_weight must be > 0 (it makes each system definite)");
   require(coherence_weight >= 0.0, "IlluminationOptions.coherence_weight must be >= 0");
   require(epsilon >= 0.0, "IlluminationOptions.epsilon must be >= 0");
   require(sweeps >= 0, "IlluminationOptions.sweeps must be >= 0");
@@ -166,7 +166,7 @@ double illumination_energy(const PhotoCollection& collection, std::span<const in
       const Eigen::VectorXd s = detail::channel_vector(illumination[k], c);
       Eigen::VectorXd y;
       detail::multiply_lower(base, s, y);
-      energy += s.dot(y) - 2.0 * options.grayscale_weight * grey.dot(s) + options.grayscale_weight * grey.squaredNorm();
+      energy += s.dot(y) - 2.0 * options.grey_weight * grey.dot(s) + options.grey_weight * grey.squaredNorm();
       energy += detail::pair_energy(terms.pairs[k], terms.footprints[k], illumination[k], c, options.pairwise_weight);
     }
   }
@@ -201,7 +201,7 @@ std::vector<ImageF> solve_illumination_jointly(const PhotoCollection& collection
         for (detail::SparseLower::InnerIterator it(bases[k], col); it; ++it)
           triplets.emplace_back(offset[k] + it.row(), offset[k] + it.col(), it.value());
       detail::add_pair_triplets(terms.pairs[k], terms.footprints[k], c, options.pairwise_weight, triplets, offset[k]);
-      rhs.segment(offset[k], greys[k].size()) = options.grayscale_weight * greys[k];
+      rhs.segment(offset[k], greys[k].size()) = options.grey_weight * greys[k];
     }
     // Eq. 14, every pair of photos of every point: w (I_m S_n − I_n S_m)².
     for (const detail::CoherencePoint& point : terms.coherence)

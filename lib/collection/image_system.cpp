@@ -118,14 +118,14 @@ SparseLower base_matrix(const ImageF& radiance, const IlluminationOptions& optio
   SparseLower base = options.smoothness_weight * matting_laplacian(radiance, options.epsilon);
   // The diagonal is always in the pattern (every pixel lies in a window, or the image is too
   // small for windows and the pattern still holds the diagonal).
-  for (Eigen::Index i = 0; i < base.rows(); ++i) base.coeffRef(i, i) += options.grayscale_weight;
+  for (Eigen::Index i = 0; i < base.rows(); ++i) base.coeffRef(i, i) += options.grey_weight;
   return base;
 }
 
 GridStencil<double> base_stencil(const ImageF& radiance, const IlluminationOptions& options) {
   GridStencil<double> base = matting_laplacian_stencil(radiance, options.epsilon);
   base.scale(options.smoothness_weight);
-  base.add_to_diagonal(options.grayscale_weight);
+  base.add_to_diagonal(options.grey_weight);
   return base;
 }
 
@@ -537,7 +537,7 @@ ImageF ImageSystem::solve_initial() {
   Eigen::VectorXd rhs(3 * grey_.size()), guess(3 * grey_.size());
   for (Eigen::Index i = 0; i < grey_.size(); ++i)
     for (int c = 0; c < 3; ++c) {
-      rhs[3 * i + c] = options_.grayscale_weight * grey_[i];
+      rhs[3 * i + c] = options_.grey_weight * grey_[i];
       guess[3 * i + c] = grey_[i];
     }
   set_interleaved(illumination, solve(false, rhs, guess));
@@ -548,7 +548,7 @@ Eigen::VectorXd ImageSystem::coherence_rhs(const CoherenceMeans& means) const {
   // Eq. 16 differentiated: w_coh I_m(p) Σ_{n≠m} I_n(p) S_n(p), spread over the footprint.
   Eigen::VectorXd rhs(3 * grey_.size());
   for (Eigen::Index i = 0; i < grey_.size(); ++i)
-    for (int c = 0; c < 3; ++c) rhs[3 * i + c] = options_.grayscale_weight * grey_[i];
+    for (int c = 0; c < 3; ++c) rhs[3 * i + c] = options_.grey_weight * grey_[i];
   // Each link's value per pixel of its footprint, in parallel; spread in link order.
   std::vector<Eigen::Vector3d> values(links_.size());
   const auto links = [&](std::int64_t first, std::int64_t last) {
@@ -595,8 +595,8 @@ double ImageSystem::single_image_energy(const ImageF& illumination) const {
   // Per channel sᵀ(w_s M + w_g Id + P)s − 2 w_g gᵀs + w_g gᵀg.
   double energy = s.dot(y);
   for (Eigen::Index i = 0; i < grey_.size(); ++i)
-    for (int c = 0; c < 3; ++c) energy -= 2.0 * options_.grayscale_weight * grey_[i] * s[3 * i + c];
-  return energy + 3.0 * options_.grayscale_weight * grey_.squaredNorm();
+    for (int c = 0; c < 3; ++c) energy -= 2.0 * options_.grey_weight * grey_[i] * s[3 * i + c];
+  return energy + 3.0 * options_.grey_weight * grey_.squaredNorm();
 }
 
 }  // namespace intrinsic::collection::detail

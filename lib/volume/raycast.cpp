@@ -30,7 +30,7 @@ constexpr float kInfinity = std::numeric_limits<float>::infinity();
 struct ViewGeometry {
   ViewGeometry(const TsdfVolume& volume, const PinholeCamera& view_camera, const Rigid3f& world_from_camera,
        const RaycastOptions& options)
-      : camera(view_camera), min_depth(options.min_depth), max_depth(options.max_depth) {
+      : camera(view_camera), depth_min(options.depth_min), depth_max(options.depth_max) {
     const float voxel = volume.voxel_size();
     const Rigid3f camera_from_world = world_from_camera.inverse();
     camera_from_voxel = camera_from_world.linear() * voxel;
@@ -42,7 +42,7 @@ struct ViewGeometry {
     ray_y = rotation * (camera.ray(0.0f, 1.0f) - camera.ray(0.0f, 0.0f));
   }
   PinholeCamera camera;
-  float min_depth, max_depth;
+  float depth_min, depth_max;
   Eigen::Matrix3f camera_from_voxel;  // camera coordinates of q: camera_from_voxel q + camera_offset
   Eigen::Vector3f camera_offset;
   Eigen::Vector3f origin;  // the camera centre
@@ -234,7 +234,7 @@ template <int N, typename First>
     intrinsic::detail::floor_lanes(camera.fx * u_max + camera.cx, x1);
     intrinsic::detail::floor_lanes(-(camera.fy * v_min + camera.cy), y0);
     intrinsic::detail::floor_lanes(camera.fy * v_max + camera.cy, y1);
-    const Ints outside = (z_max < geometry.min_depth) | (z_min > geometry.max_depth);
+    const Ints outside = (z_max < geometry.depth_min) | (z_min > geometry.depth_max);
     const Ints straddles = z_min < 1e-3f;
     for (int k = 0; k < N && at + static_cast<std::size_t>(k) < count; ++k) {
       Footprint& f = out[at + static_cast<std::size_t>(k)];
@@ -414,8 +414,8 @@ template <int N, int kSpan>
         leave = exit > leave ? exit : leave;
       }
       Floats t_in = 1.0f / enter, t_out = 1.0f / leave;
-      t_in = t_in > geometry.min_depth ? t_in : geometry.min_depth;
-      t_out = leave > 0.0f && t_out < geometry.max_depth ? t_out : geometry.max_depth;
+      t_in = t_in > geometry.depth_min ? t_in : geometry.depth_min;
+      t_out = leave > 0.0f && t_out < geometry.depth_max ? t_out : geometry.depth_max;
       const Ints passes = (xs <= static_cast<float>(c.x1)) & (ys <= static_cast<float>(c.y1)) & (enter > 0.0f) &
                           (enter > leave) & (t_in < t_out) & (t_in < old_depth);
       // The field where the ray enters and where it leaves.
@@ -839,8 +839,8 @@ void RaycastOptions::validate() const {
   auto check = [](bool ok, const char* field, const char* what) {
     if (!ok) throw InvalidArgument(std::string("RaycastOptions.") + field + " " + what);
   };
-  check(std::isfinite(min_depth) && min_depth > 0.0f, "min_depth", "must be positive");
-  check(std::isfinite(max_depth) && max_depth > min_depth, "max_depth", "must exceed min_depth");
+  check(std::isfinite(depth_min) && depth_min > 0.0f, "depth_min", "must be positive");
+  check(std::isfinite(depth_max) && depth_max > depth_min, "depth_max", "must exceed depth_min");
   check(min_weight >= 1 && min_weight <= 255, "min_weight", "must be in 1..255");
 }
 

@@ -51,7 +51,7 @@ TEST(IlluminationSolver, SweepsConvergeToTheDirectSolutionOfTheJointSystem) {
   // against what anchors each one alone; with the paper's weights (grey 1e-3 against coherence
   // 10) that takes thousands of sweeps, so this tiny problem anchors the photos more firmly.
   IlluminationOptions options;
-  options.grayscale_weight = 0.1;
+  options.grey_weight = 0.1;
   options.coherence_weight = 1.0;
   options.sweeps = 60;
   const IlluminationResult swept = solve_illumination(problem.collection, problem.points, problem.ratios, options);
@@ -105,7 +105,7 @@ TEST(IlluminationSolver, IterativeAndDirectSolversAgree) {
   for (const double grey : {1e-3, 0.1})
     for (const int cell_spacing : {0, 8}) {
       IlluminationOptions direct, iterative;
-      direct.grayscale_weight = iterative.grayscale_weight = grey;
+      direct.grey_weight = iterative.grey_weight = grey;
       direct.linear_solver.kind = LinearSolverKind::kCholmod;
       iterative.linear_solver.kind = LinearSolverKind::kConjugateGradient;
       iterative.linear_solver.cg_tolerance = 1e-10;
@@ -322,7 +322,7 @@ TEST(IlluminationSolver, PairsWhosePhotosDisagreePullLess) {
 
 TEST(IlluminationSolver, RejectsInvalidOptions) {
   IlluminationOptions options;
-  options.grayscale_weight = 0.0;
+  options.grey_weight = 0.0;
   EXPECT_THROW(options.validate(), InvalidArgument);
   options = {};
   options.sweeps = -1;

@@ -118,7 +118,7 @@ TEST(Raycast, FloatStorageGivesTheSameSurface) {
 }
 
 // The first + to - crossing of the trilinear field along the pixel's ray, found by sampling it
-// every tenth of a voxel from min_depth and wherever the ray crosses a face between cells (the
+// every tenth of a voxel from depth_min and wherever the ray crosses a face between cells (the
 // field's pieces meet there, and a dip below zero at a face can be narrower than the step), every
 // sample interpolated from 8 observed voxels, then bisecting; 0 when the ray meets none or first
 // meets the field behind a surface.
@@ -127,13 +127,13 @@ float reference_depth(const TsdfVolume& volume, const PinholeCamera& camera, con
   const Eigen::Vector3f ray = camera.ray(static_cast<float>(x), static_cast<float>(y));
   const float step = 0.1f * volume.voxel_size() / ray.norm();  // camera z per tenth of a voxel
   std::vector<float> samples;
-  for (float z = options.min_depth; z <= options.max_depth; z += step) samples.push_back(z);
+  for (float z = options.depth_min; z <= options.depth_max; z += step) samples.push_back(z);
   // Cell faces lie at voxel centres: world coordinate (n + 1/2) voxel_size along each axis.
   const Eigen::Vector3f origin = pose.translation() / volume.voxel_size();
   const Eigen::Vector3f direction = pose.linear() * ray / volume.voxel_size();
   for (int a = 0; a < 3; ++a) {
     if (direction[a] == 0.0f) continue;
-    const float from = origin[a] + options.min_depth * direction[a], to = origin[a] + options.max_depth * direction[a];
+    const float from = origin[a] + options.depth_min * direction[a], to = origin[a] + options.depth_max * direction[a];
     for (float n = std::ceil(std::min(from, to) - 0.5f); n + 0.5f <= std::max(from, to); n += 1.0f)
       samples.push_back((n + 0.5f - origin[a]) / direction[a]);
   }
@@ -236,11 +236,11 @@ TEST(Raycast, RangeLimitsTheSearch) {
   const RaycastResult full = raycast(volume, camera, pose);
   EXPECT_GT(full.hits, 60000);
   RaycastOptions near_only;
-  near_only.max_depth = 0.5f;  // every surface is farther
+  near_only.depth_max = 0.5f;  // every surface is farther
   EXPECT_EQ(raycast(volume, camera, pose, near_only).hits, 0);
   RaycastOptions band;
-  band.min_depth = 1.6f;
-  band.max_depth = 2.0f;
+  band.depth_min = 1.6f;
+  band.depth_max = 2.0f;
   const RaycastResult limited = raycast(volume, camera, pose, band);
   EXPECT_GT(limited.hits, 0);
   EXPECT_LT(limited.hits, full.hits);

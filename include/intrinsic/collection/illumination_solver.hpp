@@ -52,7 +52,7 @@ struct IlluminationOptions {
   // print as texture into the illumination (docs/design-notes.md).
   double pair_inlier_exponent = 4.0;
   double smoothness_weight = 1.0;
-  double grayscale_weight = 1e-3;
+  double grey_weight = 1e-3;
   GreyTarget grey_target = GreyTarget::kSingleImage;
   double coherence_weight = 10.0;
   double epsilon = 1e-6;  // matting-Laplacian regularisation

@@ -13,8 +13,8 @@ namespace intrinsic::volume {
 
 struct RaycastOptions {
   // Range searched along each ray, as camera z (metres).
-  float min_depth = 0.1f;
-  float max_depth = 4.0f;
+  float depth_min = 0.1f;
+  float depth_max = 4.0f;
   // Voxels observed fewer times count as unknown.
   int min_weight = 1;
   // Also interpolate log-reflectance and stroke ids (when the volume stores them).
@@ -59,7 +59,7 @@ struct RaycastResult {
   std::string brief() const;
 };
 
-// The first surface along every pixel's ray, within [min_depth, max_depth]. The surface cells
+// The first surface along every pixel's ray, within [depth_min, depth_max]. The surface cells
 // (8 observed voxel centres with both signs among them; the trilinear field has no zeros
 // elsewhere) are splatted into the image: where a pixel's ray enters a cell with the field
 // positive and leaves it with the field not positive, it crosses the surface there, and the
