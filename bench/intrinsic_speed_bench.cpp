@@ -3,7 +3,7 @@
 // schedule and by cheaper ones (energy against time).
 //
 //   bench_intrinsic_speed --data DIR [--frames N] [--sizes 320x240,640x480] [--threads 1,2]
-//                         [--schedules] [key=value solver options as bench_intrinsic_image]
+//                         [--schedules]
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>

@@ -3,7 +3,7 @@
 // flatten the shading there (standard deviation of log-shading inside the stroke) without
 // worsening the albedo elsewhere (si-MSE and LMSE of albedo outside the stroke).
 //
-//   bench_intrinsic_strokes --data DIR [--inset F] [key=value solver options]
+//   bench_intrinsic_strokes --data DIR [--inset F]
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
