@@ -29,6 +29,7 @@
 #include "intrinsic/io/image_io.hpp"
 #include "intrinsic/io/rgbd_sequence.hpp"
 #include "intrinsic/video/intrinsic_video.hpp"
+#include "intrinsic/video/offline.hpp"
 #include "intrinsic/video/video_summary.hpp"
 
 namespace {
@@ -106,23 +107,26 @@ video::FrameResult without_images(video::FrameResult frame) {
   return frame;
 }
 
-// intrinsic-rgbd's two passes: pass 1 tracks (or places), reconstructs and fuses; the strokes are
-// placed on their frames' views; pass 2 decomposes every frame again at pass 1's poses.
+// intrinsic-rgbd's two passes (video::decompose_sequence), keeping pass 2's frames and pass 1's
+// timings.
 Run run_video(const Frames& frames, const video::VideoOptions& options, bool track,
               const std::vector<io::Stroke>& strokes) {
   Run run;
   video::IntrinsicVideo video(frames.camera, options, frames.truth.front());
-  std::vector<Rigid3f> poses;
-  for (std::size_t i = 0; i < frames.color.size(); ++i) {
-    const video::FrameResult result =
-        video.add_frame(frames.color[i], frames.depth[i], track ? std::nullopt : std::optional<Rigid3f>(frames.truth[i]));
-    poses.push_back(result.world_from_camera);
-    run.first_pass_timing.push_back(without_images(result));
-  }
-  for (const io::Stroke& stroke : strokes)
-    run.strokes.push_back(video.add_stroke(stroke, poses[static_cast<std::size_t>(*stroke.frame)]));
-  video.freeze_geometry();
-  for (std::size_t i = 0; i < frames.color.size(); ++i) run.frames.push_back(video.add_frame(frames.color[i], frames.depth[i], poses[i]));
+  auto load = [&](std::size_t i) {
+    return video::RgbdInput{frames.color[i], frames.depth[i],
+                            track ? std::nullopt : std::optional<Rigid3f>(frames.truth[i])};
+  };
+  video::SequenceCallbacks callbacks;
+  callbacks.frame_done = [&](int pass, std::size_t, const video::RgbdInput&, const video::FrameResult& result) {
+    if (pass == 1)
+      run.first_pass_timing.push_back(without_images(result));
+    else
+      run.frames.push_back(result);
+  };
+  const video::SequenceResult passes = video::decompose_sequence(video, frames.color.size(), load, strokes, callbacks);
+  run.strokes = passes.strokes;
+  const std::vector<Rigid3f>& poses = passes.poses;
   run.mesh = video.mesh();
   for (std::size_t i = 0; i < frames.color.size(); ++i) {
     if (frames.albedo[i].empty()) {

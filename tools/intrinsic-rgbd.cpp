@@ -27,6 +27,7 @@
 #include "intrinsic/io/stroke_file.hpp"
 #include "intrinsic/tracking/reconstruction.hpp"
 #include "intrinsic/video/intrinsic_video.hpp"
+#include "intrinsic/video/offline.hpp"
 #include "intrinsic/video/video_summary.hpp"
 #include "intrinsic/volume/mesh.hpp"
 
@@ -317,27 +318,42 @@ int run_video(const Settings& settings) {
   const auto& first_pose = sequence.frames().front().world_from_camera;
   video::IntrinsicVideo video(sequence.camera(), options, first_pose ? first_pose->cast<float>() : Rigid3f::Identity());
 
-  // Pass 1: track, reconstruct and fuse reflectance.
-  std::vector<Rigid3f> poses;
-  video::VideoSummary first_pass;
-  {
-    tools::Progress progress("pass 1: reconstruct and fuse", sequence.size());
-    for (const io::RgbdFrameInfo& info : sequence.frames()) {
-      const io::RgbdFrame frame = sequence.load(poses.size());
-      std::optional<Rigid3f> pose;
-      if (given_poses) pose = info.world_from_camera->cast<float>();
-      const video::FrameResult result = video.add_frame(frame.color, frame.depth, pose);
-      poses.push_back(result.world_from_camera);
-      first_pass.add(result);
-      progress.advance();
-    }
-  }
+  // The strokes name frames of the whole sequence; the passes count from the first selected one.
+  std::vector<io::Stroke> placed_strokes = strokes;
+  for (io::Stroke& stroke : placed_strokes) *stroke.frame -= static_cast<int>(opened.first);
+  auto load = [&](std::size_t i) {
+    io::RgbdFrame frame = sequence.load(i);
+    video::RgbdInput input{std::move(frame.color), std::move(frame.depth), std::nullopt};
+    if (given_poses) input.world_from_camera = sequence.frames()[i].world_from_camera->cast<float>();
+    return input;
+  };
 
-  // The strokes, placed on the views they were drawn on, then filled.
+  video::VideoSummary first_pass, second_pass;
   json stroke_reports = json::array();
-  for (std::size_t k = 0; k < strokes.size(); ++k) {
-    const std::size_t view = static_cast<std::size_t>(*strokes[k].frame) - opened.first;
-    const video::StrokeResult placed = video.add_stroke(strokes[k], poses[view]);
+  json per_frame = json::array();
+  std::optional<tools::Progress> progress;
+  video::SequenceCallbacks callbacks;
+  callbacks.frame_done = [&](int pass, std::size_t i, const video::RgbdInput& input, const video::FrameResult& result) {
+    if (i == 0) {
+      progress.reset();
+      progress.emplace(pass == 1 ? "pass 1: reconstruct and fuse" : "pass 2: decompose", sequence.size());
+      if (pass == 2) {  // nothing is written before the first pass and the strokes succeeded
+        fs::create_directories(settings.output / "frames");
+        if (settings.previews) fs::create_directories(settings.output / "previews");
+      }
+    }
+    if (pass == 1) {
+      first_pass.add(result);
+    } else {
+      second_pass.add(result);
+      const io::RgbdFrameInfo& info = sequence.frames()[i];
+      write_frame(settings.output, settings, info, input.rgb, result);
+      per_frame.push_back(frame_json(opened.first + i, result, info));
+    }
+    progress->advance();
+  };
+  callbacks.stroke_placed = [&](std::size_t k, const video::StrokeResult& placed) {
+    progress.reset();
     json entry = {{"id", placed.id}, {"type", io::to_string(strokes[k].type)}, {"frame", *strokes[k].frame},
                   {"surface_points", placed.brush.surface_points}, {"missed_points", placed.brush.missed_points},
                   {"voxels", placed.brush.voxels}};
@@ -349,26 +365,11 @@ int run_video(const Settings& settings) {
                 << ") lies on no reconstructed surface and constrains nothing\n";
     std::cerr << placed.brief() << "\n";
     stroke_reports.push_back(std::move(entry));
-  }
-
-  // Pass 2: every frame again, at the first pass's poses, with strokes and stabilisation.
-  video.freeze_geometry();
-  fs::create_directories(settings.output / "frames");
-  if (settings.previews) fs::create_directories(settings.output / "previews");
-  video::VideoSummary second_pass;
-  json per_frame = json::array();
-  {
-    tools::Progress progress("pass 2: decompose", sequence.size());
-    for (std::size_t i = 0; i < sequence.size(); ++i) {
-      const io::RgbdFrameInfo& info = sequence.frames()[i];
-      const io::RgbdFrame frame = sequence.load(i);
-      const video::FrameResult result = video.add_frame(frame.color, frame.depth, poses[i]);
-      second_pass.add(result);
-      write_frame(settings.output, settings, info, frame.color, result);
-      per_frame.push_back(frame_json(opened.first + i, result, info));
-      progress.advance();
-    }
-  }
+  };
+  const video::SequenceResult passes =
+      video::decompose_sequence(video, sequence.size(), load, placed_strokes, callbacks);
+  progress.reset();
+  const std::vector<Rigid3f>& poses = passes.poses;
 
   std::vector<TumPose> trajectory;
   for (std::size_t i = 0; i < sequence.size(); ++i)

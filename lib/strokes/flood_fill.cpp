@@ -18,13 +18,22 @@ namespace {
 // Frontier voxels a chunk of one round expands (small: each takes 27 hash look-ups).
 constexpr std::int64_t kFrontierGrain = 256;
 
-// How many of `next` may still join under max_size; sets the flag when that cuts it short.
-std::size_t room_left(std::int64_t filled, std::size_t next, const FloodFillOptions& options, FloodFillSummary& summary) {
-  if (options.max_size <= 0) return next;
-  const auto room = static_cast<std::size_t>(options.max_size - filled);
-  if (next < room) return next;
-  summary.size_limit_reached = true;
-  return room;
+// Closes a round: sorts the voxels (pixels) it found into one list whatever the order of
+// their discovery, cuts it to what max_size leaves room for, and counts it. Returns whether the
+// fill goes on.
+template <typename Index>
+bool close_round(std::vector<Index>& next, const FloodFillOptions& options, FloodFillSummary& summary) {
+  std::sort(next.begin(), next.end());
+  if (options.max_size > 0) {
+    const auto room = static_cast<std::size_t>(options.max_size - summary.filled);
+    if (next.size() >= room) {
+      summary.size_limit_reached = true;
+      next.resize(room);
+    }
+  }
+  summary.filled += static_cast<std::int64_t>(next.size());
+  ++summary.rounds;
+  return !summary.size_limit_reached;
 }
 
 }  // namespace
@@ -112,15 +121,12 @@ FloodFillSummary flood_fill(volume::TsdfVolume& volume, std::uint8_t id, const F
           }
         });
     if (next.empty()) break;
-    // Which chunk claimed a voxel depends on timing; the set does not, and sorted it is one list.
-    std::sort(next.begin(), next.end());
-    next.resize(room_left(summary.filled, next.size(), options, summary));
+    // Which chunk claimed a voxel depends on timing; the set does not.
+    const bool more = close_round(next, options, summary);
     parallel_for(static_cast<std::int64_t>(next.size()), [&](std::int64_t begin, std::int64_t end) {
       for (std::int64_t k = begin; k < end; ++k) arrays.stroke_id[next[static_cast<std::size_t>(k)]] = id;
     });
-    summary.filled += static_cast<std::int64_t>(next.size());
-    ++summary.rounds;
-    if (summary.size_limit_reached) break;
+    if (!more) break;
     frontier = std::move(next);
   }
   summary.ms = ms_since(start);
@@ -181,12 +187,9 @@ FloodFillSummary flood_fill(ImageU8& ids, std::uint8_t id, const ImageF& reflect
         }
     }
     if (next.empty()) break;
-    std::sort(next.begin(), next.end());
-    next.resize(room_left(summary.filled, next.size(), options, summary));
+    const bool more = close_round(next, options, summary);
     for (const std::size_t i : next) ids.data()[i] = id;
-    summary.filled += static_cast<std::int64_t>(next.size());
-    ++summary.rounds;
-    if (summary.size_limit_reached) break;
+    if (!more) break;
     frontier = std::move(next);
   }
   summary.ms = ms_since(start);

@@ -12,6 +12,7 @@
 namespace intrinsic::strokes {
 namespace {
 
+using test::voxels_of;
 using test::plane_camera;
 
 volume::TsdfVolume grey_plane() {
@@ -24,14 +25,6 @@ io::Stroke dot(float x, float y, float radius_px) {
   stroke.points = {{x, y}};
   stroke.radius_px = radius_px;
   return stroke;
-}
-
-std::set<std::int64_t> voxels_of(const volume::TsdfVolume& volume, std::uint8_t id) {
-  std::set<std::int64_t> out;
-  const volume::ConstVoxelArrays arrays = volume.arrays();
-  for (std::int64_t i = 0; i < volume.voxel_count(); ++i)
-    if (arrays.stroke_id[i] == id) out.insert(i);
-  return out;
 }
 
 TEST(PaintStroke, MarksTheSurfaceVoxelsInTheBrushSphere) {

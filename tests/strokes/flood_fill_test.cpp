@@ -14,6 +14,7 @@
 namespace intrinsic::strokes {
 namespace {
 
+using test::voxels_of;
 using test::plane_volume;
 
 const Eigen::Vector3f kWarm(0.6f, 0.3f, 0.2f), kCool(0.2f, 0.3f, 0.6f), kNearWarm(0.65f, 0.3f, 0.2f);
@@ -32,14 +33,6 @@ std::set<std::int64_t> reflectance_voxels(const volume::TsdfVolume& volume, Pred
   const volume::ConstVoxelArrays arrays = volume.arrays();
   for (std::int64_t i = 0; i < volume.voxel_count(); ++i)
     if (arrays.weight[i] > 0 && arrays.reflectance_weight[i] > 0 && keep(volume.voxel_coordinates(i))) out.insert(i);
-  return out;
-}
-
-std::set<std::int64_t> voxels_of(const volume::TsdfVolume& volume, std::uint8_t id) {
-  std::set<std::int64_t> out;
-  const volume::ConstVoxelArrays arrays = volume.arrays();
-  for (std::int64_t i = 0; i < volume.voxel_count(); ++i)
-    if (arrays.stroke_id[i] == id) out.insert(i);
   return out;
 }
 

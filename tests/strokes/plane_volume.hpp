@@ -4,7 +4,9 @@
 // from one identity-pose view, with a reflectance per pixel column.
 
 #include <cmath>
+#include <cstdint>
 #include <functional>
+#include <set>
 
 #include <Eigen/Core>
 
@@ -55,6 +57,15 @@ inline bool is_surface_voxel(const volume::TsdfVolume& volume, std::int64_t i) {
   return volume.weight(i) > 0 &&
          std::abs(volume.tsdf(i)) * volume.options().truncation <
              volume.options().attribute_band_voxels * volume.voxel_size();
+}
+
+// The indices of the voxels whose stroke id is `id`.
+inline std::set<std::int64_t> voxels_of(const volume::TsdfVolume& volume, std::uint8_t id) {
+  std::set<std::int64_t> out;
+  const volume::ConstVoxelArrays arrays = volume.arrays();
+  for (std::int64_t i = 0; i < volume.voxel_count(); ++i)
+    if (arrays.stroke_id[i] == id) out.insert(i);
+  return out;
 }
 
 }  // namespace intrinsic::strokes::test
