@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <utility>
 
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/core/parallel.hpp"
@@ -175,11 +176,11 @@ FrameResult IntrinsicVideo::add_frame(const ImageF& rgb, const ImageF& depth,
           "IntrinsicVideo::add_frame: depth must be a 1-channel image of the camera's size");
   Workspace& ws = *workspace_;
   FrameResult result;
-  result.index = frames_++;
+  result.index = reconstruction_.frames();
 
   // 1. Track.
   Clock::time_point stage = Clock::now();
-  const bool first = reconstruction_.frames() == 0;
+  const bool first = result.index == 0;
   const tracking::FrameResult pose =
       world_from_camera ? reconstruction_.place(*world_from_camera) : reconstruction_.track(depth);
   result.world_from_camera = pose.world_from_camera;
@@ -199,8 +200,6 @@ FrameResult IntrinsicVideo::add_frame(const ImageF& rgb, const ImageF& depth,
 
   // 3. Foreground, B(x) and the strokes this view sees.
   stage = Clock::now();
-  ws.problem.reflectance_model = ImageF();
-  ws.problem.model_confidence = ImageF();
   ws.problem.strokes = strokes::StrokeMap();
   if (has_model) {
     if (pose.tracked)
@@ -213,12 +212,7 @@ FrameResult IntrinsicVideo::add_frame(const ImageF& rgb, const ImageF& depth,
       result.model_pixels =
           confidence_of(trust, ws.model.reflectance_weight, options_.full_confidence_weight, result.confidence);
       result.warm = result.model_pixels > 0;
-      if (result.warm) {
-        ws.problem.reflectance_model = ws.model.log_reflectance;
-        ws.problem.model_confidence = result.confidence;
-      } else {
-        result.confidence = ImageF();
-      }
+      if (!result.warm) result.confidence = ImageF();
     }
     if (options_.strokes && !table_.empty())
       ws.problem.strokes = strokes::project_strokes(ws.model.stroke_id, table_, trust);
@@ -228,8 +222,17 @@ FrameResult IntrinsicVideo::add_frame(const ImageF& rgb, const ImageF& depth,
   // 4. Decompose (eq. 3-8), from the fused reflectance where B > 0 (section 7).
   stage = Clock::now();
   ws.problem.image = rgb;
+  // The model's images are lent to the problem for the solve, not copied.
+  if (result.warm) {
+    std::swap(ws.problem.reflectance_model, ws.model.log_reflectance);
+    std::swap(ws.problem.model_confidence, result.confidence);
+  }
   solver::IntrinsicSolver& solver = result.warm ? warm_solver_ : cold_solver_;
   solver.solve(ws.problem, result.decomposition);
+  if (result.warm) {
+    std::swap(ws.problem.reflectance_model, ws.model.log_reflectance);
+    std::swap(ws.problem.model_confidence, result.confidence);
+  }
   result.strokes = std::move(ws.problem.strokes);
   result.seconds.decompose = seconds_since(stage);
 

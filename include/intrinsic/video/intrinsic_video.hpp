@@ -138,7 +138,7 @@ class IntrinsicVideo {
   const strokes::StrokeTable& stroke_table() const { return table_; }
   const PinholeCamera& camera() const { return reconstruction_.camera(); }
   const VideoOptions& options() const { return options_; }
-  std::int64_t frames() const { return frames_; }
+  std::int64_t frames() const { return reconstruction_.frames(); }
   // The shading-free coloured model: the mesh with its fused reflectance and stroke ids.
   volume::TriangleMesh mesh() const;
   // The model seen from a pose: depth, normals, fused log-reflectance, stroke ids.
@@ -152,7 +152,6 @@ class IntrinsicVideo {
   solver::IntrinsicSolver cold_solver_;
   solver::IntrinsicSolver warm_solver_;
   std::unique_ptr<Workspace> workspace_;
-  std::int64_t frames_ = 0;
   bool geometry_frozen_ = false;
 };
 
