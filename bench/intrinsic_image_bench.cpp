@@ -175,11 +175,11 @@ int main(int argc, char** argv) {
         score += e.lmse.lmse;
         sa += e.albedo_si_mse;
         ss += e.shading_si_mse;
-        ms += result.summary.total_ms;
+        ms += 1000.0 * result.summary.total_seconds;
         if (verbose)
           std::printf("|   %s %s | %.4f | %.4f | %.4f | %.5f | %.5f | %.0f |\n", method.c_str(), s.name.c_str(),
                       e.lmse.albedo_lmse, e.lmse.shading_lmse, e.lmse.lmse, e.albedo_si_mse, e.shading_si_mse,
-                      result.summary.total_ms);
+                      1000.0 * result.summary.total_seconds);
       }
       const double n = static_cast<double>(samples.size());
       std::printf("| %s | %.4f | %.4f | %.4f | %.5f | %.5f | %.0f |\n", method.c_str(), la / n, ls / n, score / n,

@@ -39,7 +39,7 @@ Run run(const std::vector<ImageF>& frames, const solver::IntrinsicOptions& optio
   for (const ImageF& frame : frames) {
     problem.image = frame;
     solver.solve(problem, result);
-    ms.push_back(result.summary.total_ms);
+    ms.push_back(1000.0 * result.summary.total_seconds);
     energy.push_back(result.summary.final_energy.total);
   }
   return {median(ms), median(energy)};

@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
     const solver::IntrinsicResult r = solver::decompose(with_stroke ? guided : plain, options);
     const eval::DecompositionErrors e = eval::evaluate_decomposition(truth_albedo, truth_shading, r.albedo, r.shading, outside);
     std::printf("| %s | %.4f | %.5f | %.4f | %.0f |\n", with_stroke ? "with stroke" : "without stroke", log_std(r.shading, inside),
-                e.albedo_si_mse, e.lmse.albedo_lmse, r.summary.total_ms);
+                e.albedo_si_mse, e.lmse.albedo_lmse, 1000.0 * r.summary.total_seconds);
   }
   return 0;
 }

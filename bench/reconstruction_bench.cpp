@@ -76,14 +76,14 @@ json speed(const Sequence& sequence, const tracking::ReconstructionOptions& opti
     volume::RaycastResult model;
     for (std::size_t k = 0; k < sequence.depth.size(); ++k) {
       const volume::IntegrationSummary summary = volume.integrate(sequence.depth[k], sequence.camera, sequence.truth[k]);
-      integrate.push_back(summary.allocate_ms + summary.update_ms);
-      allocate.push_back(summary.allocate_ms);
+      integrate.push_back(1000.0 * (summary.allocate_seconds + summary.update_seconds));
+      allocate.push_back(1000.0 * summary.allocate_seconds);
       volume::raycast(volume, sequence.camera, sequence.truth[k], options.raycast, model);
       raycast.push_back(model.milliseconds);
       if (k + 1 < sequence.depth.size())
-        icp.push_back(tracker.track(sequence.depth[k + 1], sequence.camera, model, sequence.camera, sequence.truth[k],
-                                    sequence.truth[k])
-                          .milliseconds);
+        icp.push_back(1000.0 * tracker.track(sequence.depth[k + 1], sequence.camera, model, sequence.camera,
+                                             sequence.truth[k], sequence.truth[k])
+                                   .seconds);
     }
     for (const Rigid3f& pose : sequence.truth) {
       volume::raycast(volume, sequence.camera, pose, options.raycast, model);
@@ -177,7 +177,7 @@ Run reconstruct(const Sequence& sequence, const tracking::ReconstructionOptions&
     const tracking::FrameResult result =
         reconstruction.add_frame(sequence.depth[k], given_poses ? std::optional(sequence.truth[k]) : std::nullopt);
     run.poses.push_back(result.world_from_camera);
-    if (result.tracked) icp.push_back(result.icp.milliseconds);
+    if (result.tracked) icp.push_back(1000.0 * result.icp.seconds);
     run.lost += result.lost();
   }
   run.icp_ms = median(icp);

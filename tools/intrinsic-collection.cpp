@@ -146,6 +146,12 @@ void write_layers(const fs::path& exr, const ImageF& input, const ImageF& albedo
   if (previews) io::write_previews(exr.parent_path() / exr.stem(), layers);
 }
 
+// A solve stopped by its iteration limit still gives a usable result: written, with a warning.
+void warn_unless_converged(const Termination& termination) {
+  if (termination.type != TerminationType::kConvergence)
+    std::cerr << "warning: " << termination.message << "; the last iterates are kept\n";
+}
+
 json report_json(const Settings& settings, const collection::PhotoCollection& photos, const collection::LoadSummary& load,
                  const collection::CoherentResult& result, double load_seconds, double write_seconds,
                  double total_seconds) {
@@ -188,6 +194,7 @@ json report_json(const Settings& settings, const collection::PhotoCollection& ph
         {"illumination_pixels_set_to_grey_target", s.illumination.non_positive_pixels},
         {"linear_solver", s.illumination.direct ? "cholmod" : "pcg"},
         {"cg_iterations", s.illumination.cg_iterations}}},
+      {"termination", {{"type", to_string(s.termination().type)}, {"message", s.termination().message}}},
       {"energy_per_sweep", s.illumination.energy},
       {"seconds", stages},
       {"decomposed", decomposed},
@@ -205,6 +212,7 @@ int run_decompose(Settings& settings) {
   StageProgress progress;
   const collection::CoherentResult result = collection::decompose_collection(
       photos, settings.options, [&](const std::string& stage, std::size_t done, std::size_t total) { progress(stage, done, total); });
+  warn_unless_converged(result.summary.termination());
 
   const Clock::time_point write_start = Clock::now();
   fs::create_directories(settings.output);
@@ -233,6 +241,7 @@ int run_transfer(Settings& settings) {
   StageProgress progress;
   const collection::CoherentResult result = collection::decompose_collection(
       photos, settings.options, [&](const std::string& stage, std::size_t done, std::size_t total) { progress(stage, done, total); });
+  warn_unless_converged(result.summary.termination());
   const auto slot_of = [&](const std::string& name) {
     for (std::size_t k = 0; k < photos.decomposed.size(); ++k)
       if (photos.photos[photos.decomposed[k]].name == name) return static_cast<int>(k);
@@ -245,6 +254,7 @@ int run_transfer(Settings& settings) {
     const int target = slot_of(target_name);
     const collection::TransferResult transfer = collection::transfer_lighting(
         photos, photos.decomposed[source], result.illumination[source], photos.decomposed[target], result.albedo[target]);
+    warn_unless_converged(transfer.termination);
     std::map<std::string, std::string> meta = metadata(settings, target_name);
     meta["lighting_from"] = settings.from;
     meta["layers"] = "R,G,B = relit photo = albedo * shading (the transferred illumination)";
@@ -270,6 +280,10 @@ void add_common_options(CLI::App& app, Settings& s) {
   app.add_option("--sweeps", s.options.illumination.sweeps, "Block Gauss-Seidel sweeps after the initialisation")
       ->capture_default_str()->check(tools::kNonNegativeNumber);
   app.add_option("--seed", s.options.pairs.seed, "Seed of the pair sampling")->capture_default_str();
+  app.add_option("--cg-max-iterations", s.options.illumination.linear_solver.cg_max_iterations,
+                 "Iteration limit of each conjugate-gradient solve; a solve that reaches it keeps its last iterate "
+                 "and the tool warns")
+      ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--solver", s.solver, "Per-image linear solver: auto (CHOLMOD for small photos, else PCG), cholmod, cg")
       ->capture_default_str()->check(CLI::IsMember({"auto", "cholmod", "cg"}));
   app.add_option("--grey-target", s.grey_target,

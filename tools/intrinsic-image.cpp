@@ -123,7 +123,7 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
   if (!settings.preview.empty()) write_strip(settings.preview, layers);
   if (settings.method == "meka") return meka_brief;
   char text[64];
-  std::snprintf(text, sizeof text, "%s, %.1f ms", settings.method.c_str(), result.summary.total_ms);
+  std::snprintf(text, sizeof text, "%s, %.1f ms", settings.method.c_str(), 1000.0 * result.summary.total_seconds);
   return text;
 }
 

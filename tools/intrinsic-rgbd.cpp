@@ -167,10 +167,10 @@ int run_reconstruction(const Settings& settings) {
       trajectory.push_back(to_tum(info.timestamp, result.world_from_camera.cast<double>()));
       json frame = {{"index", i}, {"timestamp", info.timestamp}, {"name", info.name}};
       if (result.tracked) {
-        icp_ms.push_back(result.icp.milliseconds);
+        icp_ms.push_back(1000.0 * result.icp.seconds);
         frame["tracking"] = to_string(result.icp.status);
         frame["inlier_ratio"] = result.icp.inlier_ratio;
-        frame["icp_ms"] = result.icp.milliseconds;
+        frame["icp_ms"] = 1000.0 * result.icp.seconds;
         if (result.raycast_ms > 0.0) {
           raycast_ms.push_back(result.raycast_ms);
           frame["raycast_ms"] = result.raycast_ms;
@@ -178,7 +178,7 @@ int run_reconstruction(const Settings& settings) {
         if (result.lost()) lost.push_back(i);
       }
       if (result.integrated) {
-        const double ms = result.integration.allocate_ms + result.integration.update_ms;
+        const double ms = 1000.0 * (result.integration.allocate_seconds + result.integration.update_seconds);
         integrate_ms.push_back(ms);
         frame["integrate_ms"] = ms;
         frame["blocks"] = result.integration.touched_blocks;
@@ -359,7 +359,7 @@ int run_video(const Settings& settings) {
                   {"voxels", placed.brush.voxels}};
     if (placed.fill)
       entry["fill"] = {{"seeds", placed.fill->seeds}, {"filled", placed.fill->filled}, {"rounds", placed.fill->rounds},
-                       {"size_limit_reached", placed.fill->size_limit_reached}, {"ms", placed.fill->ms}};
+                       {"size_limit_reached", placed.fill->size_limit_reached}, {"ms", 1000.0 * placed.fill->seconds}};
     if (placed.brush.voxels == 0)
       std::cerr << "warning: stroke " << k << " (frame " << *strokes[k].frame
                 << ") lies on no reconstructed surface and constrains nothing\n";

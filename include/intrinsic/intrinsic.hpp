@@ -12,6 +12,7 @@
 #include "intrinsic/core/pyramid.hpp"
 #include "intrinsic/core/random.hpp"
 #include "intrinsic/core/statistics.hpp"
+#include "intrinsic/core/termination.hpp"
 #include "intrinsic/core/timer.hpp"
 #include "intrinsic/core/version.hpp"
 

@@ -25,7 +25,8 @@ std::string CoherentSummary::brief() const {
                 counts.decomposed, counts.ratio_images, counts.reconstructed, counts.selected, counts.candidate_pairs,
                 counts.reliable_pairs, counts.coherence, illumination.energy.empty() ? 0.0 : illumination.energy.front(),
                 illumination.energy.empty() ? 0.0 : illumination.energy.back(), total_seconds);
-  return line;
+  if (termination().type == TerminationType::kConvergence) return line;
+  return std::string(line) + "; " + to_string(termination().type) + ": " + termination().message;
 }
 
 CoherentResult decompose_collection(const PhotoCollection& collection, const CoherentOptions& options,

@@ -45,7 +45,8 @@ std::string IlluminationSummary::brief() const {
                 pairwise_terms, coherence_points, energy.empty() ? 0.0 : energy.front(),
                 energy.empty() ? 0.0 : energy.back(), sweep_seconds.size(), direct ? "CHOLMOD" : "PCG",
                 direct ? "" : (" (" + std::to_string(cg_iterations) + " iterations)").c_str(), non_positive_pixels);
-  return line;
+  if (termination.type == TerminationType::kConvergence) return line;
+  return std::string(line) + "; " + to_string(termination.type) + ": " + termination.message;
 }
 
 namespace {
@@ -141,7 +142,10 @@ IlluminationResult solve_illumination(const PhotoCollection& collection, std::sp
     summary.sweep_seconds.push_back(seconds_since(start));
     summary.energy.push_back(total_energy(collection, terms, systems, result.illumination, means, options));
   }
-  for (const auto& system : systems) summary.cg_iterations += system->cg_iterations();
+  for (const auto& system : systems) {
+    summary.cg_iterations += system->cg_iterations();
+    summary.termination.merge(system->termination());
+  }
   // The energy does not keep S positive: at silhouettes the matting Laplacian's local affine
   // model of S in the colour can overshoot to S <= 0, where image / S means nothing. The prior
   // decides there.

@@ -421,6 +421,7 @@ ImageSystem::ImageSystem(const CollectionPhoto& photo, int slot, const Collectio
                          const IlluminationOptions& options)
     : terms_(terms),
       options_(options),
+      name_(photo.name),
       slot_(slot),
       width_(photo.radiance.width()),
       height_(photo.radiance.height()),
@@ -521,14 +522,20 @@ Eigen::VectorXd ImageSystem::solve(bool with_coherence, const Eigen::VectorXd& r
   }
   Eigen::VectorXd x = guess;
   const BlockOperator system = [&](const double* in, double* out) { multiply(with_coherence, in, out); };
-  cg_iterations_ += conjugate_gradient<3>(
+  const double tolerance = with_coherence        ? options_.linear_solver.sweep_cg_tolerance
+                           : options_.sweeps > 0 ? options_.linear_solver.init_cg_tolerance
+                                                 : options_.linear_solver.cg_tolerance;
+  const int max_iterations = options_.linear_solver.cg_max_iterations;
+  const CgResult cg = conjugate_gradient<3>(
       system,
       [&](const double* r, double* z) { preconditioner_->apply(system, r, z, with_coherence ? nullptr : cells_.get()); },
-      rhs, x,
-      with_coherence           ? options_.linear_solver.sweep_cg_tolerance
-      : options_.sweeps > 0    ? options_.linear_solver.init_cg_tolerance
-                               : options_.linear_solver.cg_tolerance,
-      options_.linear_solver.cg_max_iterations);
+      rhs, x, tolerance, max_iterations);
+  cg_iterations_ += cg.iterations;
+  if (!cg.converged) {
+    const std::string stage = with_coherence ? "sweep " + std::to_string(sweeps_ + 1) : "initialisation";
+    termination_.merge({TerminationType::kNoConvergence,
+                        name_ + ", " + stage + ": " + describe_no_convergence(cg, max_iterations, tolerance)});
+  }
   return x;
 }
 
@@ -575,6 +582,7 @@ void ImageSystem::solve_sweep(std::vector<ImageF>& illumination, CoherenceMeans&
   const Eigen::VectorXd rhs = coherence_rhs(means);
   set_interleaved(illumination[slot_], solve(true, rhs, interleaved(illumination[slot_])));
   means.refresh(slot_, illumination[slot_]);
+  ++sweeps_;
 }
 
 std::size_t ImageSystem::replace_non_positive(ImageF& illumination) const {

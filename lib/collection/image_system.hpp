@@ -3,6 +3,7 @@
 #include <array>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -163,6 +164,9 @@ class ImageSystem {
 
   bool direct() const { return direct_; }
   long cg_iterations() const { return cg_iterations_; }
+  // Convergence unless a CG solve stopped at its iteration limit (the message names the photo
+  // and the stage); the solves' results are kept either way.
+  const Termination& termination() const { return termination_; }
 
  private:
   // Right-hand sides and products on the three channels, interleaved.
@@ -179,6 +183,7 @@ class ImageSystem {
 
   const CollectionTerms& terms_;
   IlluminationOptions options_;
+  std::string name_;  // the photo's
   int slot_;
   int width_, height_;
   bool direct_;
@@ -192,6 +197,8 @@ class ImageSystem {
   std::unique_ptr<TwoLevelPreconditioner> preconditioner_;  // iterative
   std::unique_ptr<CellCorrection> cells_;  // iterative, with cells: for the initialisation
   long cg_iterations_ = 0;
+  int sweeps_ = 0;  // solved so far
+  Termination termination_;
 };
 
 // Channel c of an image as a vector, and back.

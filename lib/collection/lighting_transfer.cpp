@@ -70,6 +70,7 @@ TransferResult transfer_lighting(const PhotoCollection& collection, int source_p
     solver.solve(rhs, x);
     detail::set_channel(result.illumination, c, x);
   }
+  result.termination = solver.termination();
   result.relit = ImageF(target.radiance.width(), target.radiance.height(), 3);
   for (std::size_t i = 0; i < result.relit.size(); ++i)
     result.relit.data()[i] = target_reflectance.data()[i] * std::max(result.illumination.data()[i], 0.0f);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <mutex>
 #include <numeric>
 #include <string>
@@ -626,9 +627,16 @@ void multiply_lower(const SparseLower& lower, const Eigen::VectorXd& x, Eigen::V
   y.noalias() = lower.selfadjointView<Eigen::Lower>() * x;
 }
 
+std::string describe_no_convergence(const CgResult& result, int max_iterations, double tolerance) {
+  char text[160];
+  std::snprintf(text, sizeof text, "conjugate gradients reached the iteration limit (%d) at relative residual %.2g (tolerance %.2g)",
+                max_iterations, result.relative_residual, tolerance);
+  return text;
+}
+
 template <int K>
-long conjugate_gradient(const BlockOperator& multiply, const BlockOperator& preconditioner, const Eigen::VectorXd& b,
-                        Eigen::VectorXd& x, double tolerance, int max_iterations) {
+CgResult conjugate_gradient(const BlockOperator& multiply, const BlockOperator& preconditioner,
+                            const Eigen::VectorXd& b, Eigen::VectorXd& x, double tolerance, int max_iterations) {
   const Eigen::Index size = b.size();
   using Values = std::array<double, K>;
   // Per-channel dot products of interleaved vectors.
@@ -664,11 +672,12 @@ long conjugate_gradient(const BlockOperator& multiply, const BlockOperator& prec
     }
     return all;
   };
-  if (update_done()) return 0;
+  CgResult result;
+  if (update_done()) return result;
   preconditioner(r.data(), z.data());
   p = z;
   Values rz = dot(r, z);
-  long iterations = 0;
+  long& iterations = result.iterations;
   for (int iteration = 1; iteration <= max_iterations; ++iteration) {
     multiply(p.data(), ap.data());
     const Values pap = dot(p, ap);
@@ -685,7 +694,7 @@ long conjugate_gradient(const BlockOperator& multiply, const BlockOperator& prec
         r[i + k] -= alpha[k] * ap[i + k];
         r_square[k] += r[i + k] * r[i + k];
       }
-    if (update_done()) return iterations;
+    if (update_done()) return result;
     preconditioner(r.data(), z.data());
     const Values rz_next = dot(r, z);
     Values beta{};
@@ -695,14 +704,19 @@ long conjugate_gradient(const BlockOperator& multiply, const BlockOperator& prec
       for (int k = 0; k < K; ++k) p[i + k] = z[i + k] + beta[k] * p[i + k];
     rz = rz_next;
   }
-  throw Error("conjugate gradients did not reach the relative residual " + std::to_string(tolerance) + " in " +
-              std::to_string(max_iterations) + " iterations (" + std::to_string(size / K) + " unknowns)");
+  // The iteration limit: x is the last iterate. The residual r is the recurrence's, zeroed in
+  // the systems that finished.
+  result.converged = false;
+  for (int k = 0; k < K; ++k)
+    if (!done[k] && b_square[k] > 0.0)
+      result.relative_residual = std::max(result.relative_residual, std::sqrt(r_square[k] / b_square[k]));
+  return result;
 }
 
-template long conjugate_gradient<1>(const BlockOperator&, const BlockOperator&, const Eigen::VectorXd&, Eigen::VectorXd&,
-                                    double, int);
-template long conjugate_gradient<3>(const BlockOperator&, const BlockOperator&, const Eigen::VectorXd&, Eigen::VectorXd&,
-                                    double, int);
+template CgResult conjugate_gradient<1>(const BlockOperator&, const BlockOperator&, const Eigen::VectorXd&,
+                                        Eigen::VectorXd&, double, int);
+template CgResult conjugate_gradient<3>(const BlockOperator&, const BlockOperator&, const Eigen::VectorXd&,
+                                        Eigen::VectorXd&, double, int);
 
 SpdSolver::SpdSolver(SparseLower lower, const LinearSolverOptions& options)
     : lower_(std::move(lower)), options_(options), is_direct_(options.direct(static_cast<std::size_t>(lower_.rows()))) {
@@ -715,13 +729,17 @@ void SpdSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
     x = direct_.solve(b);
     return;
   }
-  cg_iterations_ += conjugate_gradient<1>(
+  const CgResult cg = conjugate_gradient<1>(
       [&](const double* in, double* out) {
         const Eigen::Map<const Eigen::VectorXd> v(in, lower_.rows());
         Eigen::Map<Eigen::VectorXd>(out, lower_.rows()).noalias() = lower_.selfadjointView<Eigen::Lower>() * v;
       },
       [&](const double* r, double* z) { preconditioner_.solve<1>(r, z); }, b, x, options_.cg_tolerance,
       options_.cg_max_iterations);
+  cg_iterations_ += cg.iterations;
+  if (!cg.converged)
+    termination_.merge({TerminationType::kNoConvergence,
+                        describe_no_convergence(cg, options_.cg_max_iterations, options_.cg_tolerance)});
 }
 
 }  // namespace detail

@@ -3,6 +3,7 @@
 #include <array>
 #include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -12,6 +13,7 @@
 #include "grid_stencil.hpp"
 #include "intrinsic/collection/linear_solver.hpp"
 #include "intrinsic/core/image.hpp"
+#include "intrinsic/core/termination.hpp"
 
 namespace intrinsic::collection::detail {
 
@@ -186,14 +188,24 @@ class TwoLevelPreconditioner {
   mutable std::vector<double> row_work_;  // the restriction's pixel rows, summed into rows of nodes
 };
 
+struct CgResult {
+  long iterations = 0;             // summed over the systems
+  bool converged = true;           // every system met the tolerance
+  double relative_residual = 0.0;  // unless converged: the largest |b_c − A x_c| / |b_c| at the end
+};
+
 // Preconditioned conjugate gradients on K independent systems A_c x_c = b_c (one per
 // interleaved channel, A and the preconditioner acting on each channel separately), run in
 // lockstep so that each application serves all K; from the initial `x`, system c stops when
-// |b_c − A x_c| <= tolerance·|b_c|. Returns the iterations summed over the systems; throws Error
-// when max_iterations pass without convergence.
+// |b_c − A x_c| <= tolerance·|b_c|. After max_iterations without convergence `x` holds the last
+// iterate, a usable approximation that the caller reports rather than discards.
 template <int K>
-long conjugate_gradient(const BlockOperator& multiply, const BlockOperator& preconditioner, const Eigen::VectorXd& b,
-                        Eigen::VectorXd& x, double tolerance, int max_iterations);
+CgResult conjugate_gradient(const BlockOperator& multiply, const BlockOperator& preconditioner,
+                            const Eigen::VectorXd& b, Eigen::VectorXd& x, double tolerance, int max_iterations);
+
+// "conjugate gradients reached the iteration limit (2000) at relative residual 0.00031 (tolerance
+// 1e-05)", for a Termination of kNoConvergence.
+std::string describe_no_convergence(const CgResult& result, int max_iterations, double tolerance);
 
 // One fixed matrix solved for several right-hand sides, with the solver the options pick for its
 // size: factorised once (CHOLMOD) or preconditioned once (incomplete Cholesky, then CG).
@@ -203,6 +215,8 @@ class SpdSolver {
   // `x`: the initial guess for CG; receives the solution.
   void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x);
   long cg_iterations() const { return cg_iterations_; }
+  // Convergence unless a CG solve stopped at its iteration limit.
+  const Termination& termination() const { return termination_; }
 
  private:
   SparseLower lower_;
@@ -211,6 +225,7 @@ class SpdSolver {
   IncompleteFactor preconditioner_;
   bool is_direct_;
   long cg_iterations_ = 0;
+  Termination termination_;
 };
 
 // y = lower.selfadjointView<Lower>() * x.

@@ -72,7 +72,7 @@ IntrinsicResult constant_shading(const IntrinsicProblem& problem) {
   problem.validate();
   IntrinsicResult result = from_log_shading(problem, solved_pixels(problem),
                                             std::vector<float>(problem.image.pixel_count(), 0.0f), 1.0f);
-  result.summary.total_ms = ms_since(start);
+  result.summary.total_seconds = seconds_since(start);
   return result;
 }
 
@@ -146,7 +146,7 @@ IntrinsicResult color_retinex(const IntrinsicProblem& problem, const RetinexOpti
     if (index[k] >= 0) log_shading[k] = static_cast<float>(log_grey[k] - log_reflectance[index[k]]);
 
   IntrinsicResult result = from_log_shading(problem, solved, std::move(log_shading), options.normalize_percentile);
-  result.summary.total_ms = ms_since(start);
+  result.summary.total_seconds = seconds_since(start);
   return result;
 }
 

@@ -52,14 +52,15 @@ void IntrinsicEnergy::reset(const IntrinsicProblem& problem, const IntrinsicOpti
   chroma.resize(n);
   parallel_for(static_cast<std::int64_t>(n), [&](std::int64_t k0, std::int64_t k1) {
     for (auto k = static_cast<std::size_t>(k0); k < static_cast<std::size_t>(k1); ++k) {
-      const Eigen::Vector3f rgb(image.data()[3 * k], image.data()[3 * k + 1], image.data()[3 * k + 2]);
+      Eigen::Vector3f rgb(image.data()[3 * k], image.data()[3 * k + 1], image.data()[3 * k + 2]);
+      // A pixel with a non-finite channel is read as black, so also its chromaticity and the
+      // edge weights it enters (an infinite one made them huge: the solve ended far above its
+      // initial energy).
+      if (!rgb.allFinite()) rgb.setZero();
       for (int c = 0; c < 3; ++c) log_image_[c][k] = safe_log(rgb[c]);
       chroma[k] = chromaticity(rgb);
-      const bool unreliable = rgb.maxCoeff() >= options.saturation || luminance(rgb) < options.dark ||
-                              !rgb.allFinite();
+      const bool unreliable = rgb.maxCoeff() >= options.saturation || luminance(rgb) < options.dark;
       fit_weight_[k] = solved_[k] ? (unreliable ? options.unreliable_fit_weight : 1.0f) : 0.0f;
-      if (!rgb.allFinite())
-        for (int c = 0; c < 3; ++c) log_image_[c][k] = std::log(kLogEpsilon);
     }
   });
 

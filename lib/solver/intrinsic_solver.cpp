@@ -50,7 +50,7 @@ std::string IntrinsicSummary::brief() const {
   if (!levels.empty() && irls > 0) pcg = levels.back().pcg_iterations / irls;
   char text[160];
   std::snprintf(text, sizeof text, "%zu levels, %dx%d IRLS/PCG, E %.4g -> %.4g, %.1f ms", levels.size(), irls,
-                pcg, initial_energy.total, final_energy.total, total_ms);
+                pcg, initial_energy.total, final_energy.total, 1000.0 * total_seconds);
   return text;
 }
 
@@ -158,7 +158,7 @@ void IntrinsicSolver::solve(const IntrinsicProblem& problem, IntrinsicResult& re
       summary.pcg_iterations += o.pcg_iterations;
     }
     if (o.trace_energy) summary.energy_after = energy.evaluate(layers);
-    summary.ms = ms_since(level_start);
+    summary.seconds = seconds_since(level_start);
     result.summary.levels.push_back(summary);
   }
 
@@ -190,7 +190,7 @@ void IntrinsicSolver::solve(const IntrinsicProblem& problem, IntrinsicResult& re
   // Hand the finest layers over rather than copying them; the workspace gets the caller's old
   // storage back, which the next frame overwrites.
   std::swap(result.log, layers);
-  result.summary.total_ms = ms_since(start);
+  result.summary.total_seconds = seconds_since(start);
 }
 
 IntrinsicResult decompose(const IntrinsicProblem& problem, const IntrinsicOptions& options) {

@@ -39,7 +39,7 @@ std::string BrushSummary::brief() const {
   char text[160];
   std::snprintf(text, sizeof text, "%lld samples on the surface (%lld missed), %lld voxels, %.1f ms",
                 static_cast<long long>(surface_points), static_cast<long long>(missed_points),
-                static_cast<long long>(voxels), ms);
+                static_cast<long long>(voxels), 1000.0 * seconds);
   return text;
 }
 
@@ -111,7 +111,7 @@ BrushSummary paint_stroke(volume::TsdfVolume& volume, const io::Stroke& stroke, 
   std::uint8_t* ids = volume.arrays().stroke_id;
   for (const std::int64_t i : marked) ids[i] = id;
   summary.voxels = static_cast<std::int64_t>(marked.size());
-  summary.ms = ms_since(start);
+  summary.seconds = seconds_since(start);
   return summary;
 }
 

@@ -50,7 +50,7 @@ std::string FloodFillSummary::brief() const {
   std::snprintf(text, sizeof text, "%lld seeds + %lld filled in %d rounds, mean (%.2f, %.2f, %.2f), %.1f ms%s",
                 static_cast<long long>(seeds), static_cast<long long>(filled), rounds,
                 static_cast<double>(mean_reflectance.x()), static_cast<double>(mean_reflectance.y()),
-                static_cast<double>(mean_reflectance.z()), ms, size_limit_reached ? ", size limit reached" : "");
+                static_cast<double>(mean_reflectance.z()), 1000.0 * seconds, size_limit_reached ? ", size limit reached" : "");
   return text;
 }
 
@@ -85,7 +85,7 @@ FloodFillSummary flood_fill(volume::TsdfVolume& volume, std::uint8_t id, const F
       },
       [](const Eigen::Vector4d& a, const Eigen::Vector4d& b) -> Eigen::Vector4d { return a + b; });
   if (sum[3] == 0.0) {
-    summary.ms = ms_since(start);
+    summary.seconds = seconds_since(start);
     return summary;
   }
   const Eigen::Vector3f mean = (sum.head<3>() / sum[3]).cast<float>();
@@ -129,7 +129,7 @@ FloodFillSummary flood_fill(volume::TsdfVolume& volume, std::uint8_t id, const F
     if (!more) break;
     frontier = std::move(next);
   }
-  summary.ms = ms_since(start);
+  summary.seconds = seconds_since(start);
   return summary;
 }
 
@@ -162,7 +162,7 @@ FloodFillSummary flood_fill(ImageU8& ids, std::uint8_t id, const ImageF& reflect
   }
   summary.seeds = static_cast<std::int64_t>(frontier.size());
   if (counted == 0) {
-    summary.ms = ms_since(start);
+    summary.seconds = seconds_since(start);
     return summary;
   }
   const Eigen::Vector3f mean = (sum / static_cast<double>(counted)).cast<float>();
@@ -192,7 +192,7 @@ FloodFillSummary flood_fill(ImageU8& ids, std::uint8_t id, const ImageF& reflect
     if (!more) break;
     frontier = std::move(next);
   }
-  summary.ms = ms_since(start);
+  summary.seconds = seconds_since(start);
   return summary;
 }
 

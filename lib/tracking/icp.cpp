@@ -270,8 +270,8 @@ std::string IcpSummary::brief() const {
   std::snprintf(text, sizeof text, "%s: %d iterations, %lld/%lld inliers (%.1f%%), %lld outliers, rms %.2f mm, %.1f ms",
                 to_string(status).c_str(), iterations, static_cast<long long>(inliers),
                 static_cast<long long>(valid_pixels), 100.0 * inlier_ratio, static_cast<long long>(outliers),
-                1000.0 * rms_residual, milliseconds);
-  return text;
+                1000.0 * rms_residual, 1000.0 * seconds);
+  return message.empty() ? std::string(text) : std::string(text) + " (" + message + ")";
 }
 
 struct IcpTracker::Buffers {
@@ -343,13 +343,26 @@ IcpSummary IcpTracker::track(const ImageF& depth, const PinholeCamera& camera, c
           : 0.0f;
 
   const Rigid3d motion = initial.inverse() * pose;
-  if (!finite || !pose.matrix().allFinite())
+  const double moved = translation_norm(motion);
+  const double turned_deg = rotation_angle(motion) * 180.0 / std::numbers::pi;
+  char why[160] = "";
+  if (!finite || !pose.matrix().allFinite()) {
     summary.status = TrackingStatus::kDegenerate;
-  else if (summary.inliers < options_.min_inliers || summary.inlier_ratio < options_.min_inlier_ratio)
+    std::snprintf(why, sizeof why, "the normal equations had no finite solution after %d iterations",
+                  summary.iterations);
+  } else if (summary.inliers < options_.min_inliers || summary.inlier_ratio < options_.min_inlier_ratio) {
     summary.status = TrackingStatus::kTooFewInliers;
-  else if (translation_norm(motion) > options_.max_translation ||
-           rotation_angle(motion) > options_.max_rotation_deg * std::numbers::pi / 180.0)
+    std::snprintf(why, sizeof why, "%lld inliers (%.1f%% of %lld), below min_inliers %lld or min_inlier_ratio %.1f%%",
+                  static_cast<long long>(summary.inliers), 100.0 * summary.inlier_ratio,
+                  static_cast<long long>(summary.valid_pixels), static_cast<long long>(options_.min_inliers),
+                  100.0 * options_.min_inlier_ratio);
+  } else if (moved > options_.max_translation || turned_deg > options_.max_rotation_deg) {
     summary.status = TrackingStatus::kLargeJump;
+    std::snprintf(why, sizeof why, "moved %.3f m and %.1f deg from the initial guess (limits %.3f m, %.1f deg)", moved,
+                  turned_deg, static_cast<double>(options_.max_translation),
+                  static_cast<double>(options_.max_rotation_deg));
+  }
+  summary.message = why;
   summary.world_from_camera = summary.ok() ? estimate : initial_world_from_camera;
   if (!summary.ok()) {
     // The foreground at the pose returned instead.
@@ -357,7 +370,7 @@ IcpSummary IcpTracker::track(const ImageF& depth, const PinholeCamera& camera, c
     accumulate(source, 0, model, limits, initial_world_from_camera.linear(), initial_world_from_camera.translation(),
                false, &summary.outlier_mask);
   }
-  summary.milliseconds = ms_since(start);
+  summary.seconds = seconds_since(start);
   return summary;
 }
 

@@ -447,7 +447,7 @@ IntegrationSummary TsdfVolume::integrate(const ImageF& depth, const PinholeCamer
   summary.touched_blocks = static_cast<std::int64_t>(touched.size());
   summary.dropped_blocks = static_cast<std::int64_t>(dropped.size());
   summary.capacity_reached = summary.dropped_blocks > 0;
-  summary.allocate_ms = ms_since(start);
+  summary.allocate_seconds = seconds_since(start);
 
   // 2. Voxel updates, one block per task (no two tasks share a voxel).
   start = Clock::now();
@@ -468,7 +468,7 @@ IntegrationSummary TsdfVolume::integrate(const ImageF& depth, const PinholeCamer
         [](std::int64_t a, std::int64_t b) { return a + b; }, 16);
   };
   summary.updated_voxels = channels.tsdf_f32 ? update(channels.tsdf_f32) : update(channels.tsdf_i16);
-  summary.update_ms = ms_since(start);
+  summary.update_seconds = seconds_since(start);
   return summary;
 }
 

@@ -54,7 +54,7 @@ std::string IntegrationSummary::brief() const {
   std::snprintf(text, sizeof text, "%lld blocks (%lld new%s), %lld voxels updated, %.1f + %.1f ms%s",
                 static_cast<long long>(touched_blocks), static_cast<long long>(new_blocks),
                 dropped_blocks > 0 ? (", " + std::to_string(dropped_blocks) + " dropped").c_str() : "",
-                static_cast<long long>(updated_voxels), allocate_ms, update_ms,
+                static_cast<long long>(updated_voxels), 1000.0 * allocate_seconds, 1000.0 * update_seconds,
                 capacity_reached ? ", capacity reached" : "");
   return text;
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "collection/scene_fixture.hpp"
 #include "intrinsic/core/error.hpp"
@@ -122,6 +123,35 @@ TEST(IlluminationSolver, IterativeAndDirectSolversAgree) {
         EXPECT_LT(intrinsic::test::max_abs_difference(a.illumination[k], b.illumination[k]), 1e-5)
             << "grey " << grey << ", cells of " << cell_spacing;
     }
+}
+
+TEST(IlluminationSolver, AnIterationLimitIsReportedAndItsLastIteratesKept) {
+  const Problem problem = make_problem(tiny_spec(), {1, 3});
+  IlluminationOptions options;
+  options.linear_solver.kind = LinearSolverKind::kConjugateGradient;
+  const IlluminationResult converged = solve_illumination(problem.collection, problem.points, problem.ratios, options);
+  EXPECT_EQ(converged.summary.termination.type, TerminationType::kConvergence) << converged.summary.termination.message;
+  EXPECT_EQ(converged.summary.termination.message, "");
+
+  options.linear_solver.cg_max_iterations = 2;
+  options.linear_solver.init_cg_tolerance = 1e-12;
+  options.linear_solver.sweep_cg_tolerance = 1e-12;
+  const IlluminationResult stopped = solve_illumination(problem.collection, problem.points, problem.ratios, options);
+  const Termination& end = stopped.summary.termination;
+  EXPECT_EQ(end.type, TerminationType::kNoConvergence);
+  EXPECT_TRUE(end.usable());
+  // Each photo and stage that stopped short is named, with the limit and the residual.
+  const std::string& first = problem.collection.photos[problem.collection.decomposed[0]].name;
+  EXPECT_NE(end.message.find(first + ", initialisation: conjugate gradients reached the iteration limit (2)"), std::string::npos)
+      << end.message;
+  EXPECT_NE(end.message.find(", sweep 4: "), std::string::npos) << end.message;
+  EXPECT_NE(stopped.summary.brief().find("no convergence: "), std::string::npos);
+  // The last iterates are an illumination: finite, the sweeps still lowering the energy of the
+  // stopped initialisation, to near the converged one.
+  for (const ImageF& image : stopped.illumination)
+    for (const float v : image.values()) ASSERT_TRUE(std::isfinite(v));
+  EXPECT_LT(stopped.summary.energy.back(), stopped.summary.energy.front());
+  EXPECT_LT(stopped.summary.energy.back(), 2.0 * converged.summary.energy.back());
 }
 
 // The photos of a sweep's initialisation are solved at once on the threads there are: the result

@@ -63,6 +63,23 @@ TEST(IntrinsicCollectionTool, WritesLayersPreviewsAndTheReport) {
   EXPECT_EQ(report["energy_per_sweep"].size(), 5u);
   EXPECT_TRUE(report["seconds"].contains("pair sampling"));
   EXPECT_TRUE(report["seconds"].contains("total"));
+  EXPECT_EQ(report["termination"]["type"], "convergence");
+}
+
+TEST(IntrinsicCollectionTool, AnIterationLimitWarnsAndStillWritesTheLayers) {
+  TempDir dir;
+  write_collection(dir);
+  const std::string base = "--model " + (dir / "model").string() + " --images " + (dir / "images").string() +
+                           " --decompose photo_2.exr --no-previews --solver cg --cg-max-iterations 1";
+  std::string err;
+  ASSERT_EQ(run(dir, base + " -o " + (dir / "out").string(), &err), 0) << err;
+  EXPECT_NE(err.find("warning: photo_2.exr, initialisation: conjugate gradients reached the iteration limit (1)"),
+            std::string::npos) << err;
+  const io::IntrinsicLayers layers = io::read_layers(dir / "out" / "photo_2.exr");
+  for (const float v : layers.shading.values()) ASSERT_TRUE(std::isfinite(v));
+  const nlohmann::json report = nlohmann::json::parse(read_text(dir / "out" / "report.json"));
+  EXPECT_EQ(report["termination"]["type"], "no convergence");
+  EXPECT_NE(report["termination"]["message"].get<std::string>().find("sweep 4"), std::string::npos);
 }
 
 TEST(IntrinsicCollectionTool, TransfersLighting) {

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <string>
+
 #include "collection/scene_fixture.hpp"
 
 namespace intrinsic::collection {
@@ -39,6 +42,22 @@ TEST(LightingTransfer, RelightsATargetWithTheSourceIllumination) {
       ++compared;
     }
   EXPECT_GT(compared, 200);
+  EXPECT_EQ(result.termination.type, TerminationType::kConvergence);
+}
+
+TEST(LightingTransfer, AnIterationLimitKeepsTheLastIterateAndSaysSo) {
+  const auto rendered = test::render_collection({.photos = 3, .width = 48, .height = 36, .focal = 40.0f});
+  const PhotoCollection collection = rendered.collection({0, 2});
+  TransferOptions options;
+  options.linear_solver.kind = LinearSolverKind::kConjugateGradient;
+  options.linear_solver.cg_max_iterations = 1;
+  options.linear_solver.cg_tolerance = 1e-12;
+  const TransferResult result =
+      transfer_lighting(collection, 0, rendered.true_illumination[0], 2, rendered.true_albedo[2], {}, options);
+  EXPECT_EQ(result.termination.type, TerminationType::kNoConvergence);
+  EXPECT_NE(result.termination.message.find("reached the iteration limit (1)"), std::string::npos) << result.termination.message;
+  ASSERT_EQ(result.illumination.pixel_count(), collection.photos[2].radiance.pixel_count());
+  for (const float v : result.illumination.values()) ASSERT_TRUE(std::isfinite(v));
 }
 
 TEST(LightingTransfer, PhotosWithoutSharedPointsAreAnError) {

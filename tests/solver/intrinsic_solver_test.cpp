@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <string>
 
 #include "intrinsic/core/parallel.hpp"
 #include "intrinsic/solver/baselines.hpp"
@@ -114,6 +116,25 @@ TEST(IntrinsicSolver, BlackSaturatedAndMaskedPixelsStayFinite) {
     EXPECT_EQ(result.albedo(x, 45, 1), problem.image(x, 45, 1));
   }
   EXPECT_TRUE(std::isfinite(result.summary.final_energy.total));
+  EXPECT_EQ(result.summary.termination.type, TerminationType::kConvergence);
+}
+
+TEST(IntrinsicSolver, NonFiniteInputPixelsAreSolvedAsBlackOnes) {
+  IntrinsicProblem problem;
+  problem.image = patches(64, 48).image;
+  for (int c = 0; c < 3; ++c) problem.image(30, 20, c) = 0.0f;
+  const IntrinsicResult black = decompose(problem);
+  for (const float bad : {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::quiet_NaN()}) {
+    problem.image(30, 20, 1) = bad;
+    const IntrinsicResult result = decompose(problem);
+    // Not the same bits: on the coarser levels the pixel's 2x2 means are non-finite too, so
+    // black, where a black pixel's are not. (An infinite pixel once ended at 4700x the energy.)
+    EXPECT_NEAR(result.summary.final_energy.total, black.summary.final_energy.total,
+                0.01 * black.summary.final_energy.total) << bad;
+    for (const float v : result.albedo.values()) ASSERT_TRUE(std::isfinite(v)) << bad;
+    for (const float v : result.shading.values()) ASSERT_TRUE(std::isfinite(v)) << bad;
+    EXPECT_EQ(result.summary.termination.type, TerminationType::kConvergence);
+  }
 }
 
 TEST(IntrinsicSolver, NormalisesTheAlbedoPercentileToOne) {

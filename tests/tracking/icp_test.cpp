@@ -62,6 +62,7 @@ TEST_F(IcpTest, RecoversAKnownRigidMotion) {
   const Rigid3f truth = moved(model_pose);
   const IcpSummary summary = track_icp(scene.render_depth(camera, truth), camera, model, camera, model_pose, model_pose);
   ASSERT_TRUE(summary.ok()) << summary.brief();
+  EXPECT_TRUE(summary.message.empty()) << summary.message;
   expect_close(summary.world_from_camera, truth, 1e-3, 0.1);
   // The others: pixels the motion brings outside the model view, and pixels next to edges,
   // which have no quarter-resolution normal to compare.
@@ -121,6 +122,7 @@ TEST_F(IcpTest, LossIsDetectedAndThePoseKept) {
   EXPECT_EQ(summary.status, TrackingStatus::kTooFewInliers) << summary.brief();
   EXPECT_TRUE(summary.world_from_camera.isApprox(model_pose));
   EXPECT_NE(summary.brief().find("too few inliers"), std::string::npos);
+  EXPECT_NE(summary.message.find("below min_inliers 1000"), std::string::npos) << summary.message;
 }
 
 TEST_F(IcpTest, LargeJumpIsDetectedAndThePoseKept) {
@@ -130,6 +132,7 @@ TEST_F(IcpTest, LargeJumpIsDetectedAndThePoseKept) {
       track_icp(scene.render_depth(camera, moved(model_pose)), camera, model, camera, model_pose, model_pose, options);
   EXPECT_EQ(summary.status, TrackingStatus::kLargeJump) << summary.brief();
   EXPECT_TRUE(summary.world_from_camera.isApprox(model_pose));
+  EXPECT_NE(summary.message.find("limits 0.010 m"), std::string::npos) << summary.message;
 }
 
 TEST_F(IcpTest, SameEstimateForAnyThreadCount) {

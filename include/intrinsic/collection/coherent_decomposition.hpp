@@ -52,6 +52,8 @@ struct CoherentSummary {
   double scene_extent = 0.0;
   double total_seconds = 0.0;
 
+  // The end of the pipeline's one iterative stage, the illumination solve.
+  const Termination& termination() const { return illumination.termination; }
   std::string brief() const;
 };
 

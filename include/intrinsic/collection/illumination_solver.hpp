@@ -11,6 +11,7 @@
 #include "intrinsic/collection/photo_collection.hpp"
 #include "intrinsic/collection/reflectance_ratios.hpp"
 #include "intrinsic/core/image.hpp"
+#include "intrinsic/core/termination.hpp"
 
 namespace intrinsic::collection {
 
@@ -72,6 +73,9 @@ struct IlluminationOptions {
 };
 
 struct IlluminationSummary {
+  // Convergence, or no convergence when a CG solve stopped at cg_max_iterations: its last
+  // iterate is kept and the sweeps go on from it (the message names each photo and stage).
+  Termination termination;
   // The full energy E after the initialisation (index 0) and after each sweep.
   std::vector<double> energy;
   std::size_t pairwise_terms = 0;    // (pair, photo) terms over the decomposed photos

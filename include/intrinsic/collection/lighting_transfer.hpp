@@ -6,6 +6,7 @@
 #include "intrinsic/collection/linear_solver.hpp"
 #include "intrinsic/collection/photo_collection.hpp"
 #include "intrinsic/core/image.hpp"
+#include "intrinsic/core/termination.hpp"
 
 namespace intrinsic::collection {
 
@@ -29,6 +30,8 @@ struct TransferResult {
   ImageF illumination;  // the target's transferred illumination, 3 channels
   ImageF relit;         // target reflectance ⊙ transferred illumination
   std::size_t shared_points = 0;
+  // No convergence when a CG solve stopped at cg_max_iterations: its last iterate is kept.
+  Termination termination;
 };
 
 // `points`: the point indices to use as correspondences (all when empty). Throws InvalidArgument

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "intrinsic/core/image.hpp"
+#include "intrinsic/core/termination.hpp"
 #include "intrinsic/solver/intrinsic_energy.hpp"
 #include "intrinsic/solver/intrinsic_options.hpp"
 #include "intrinsic/solver/intrinsic_problem.hpp"
@@ -17,7 +18,7 @@ struct LevelSummary {
   int height = 0;
   int irls_iterations = 0;
   int pcg_iterations = 0;  // local PCG steps per sub-domain, summed over IRLS iterations
-  double ms = 0.0;
+  double seconds = 0.0;
   // At this level's grid, after its initialisation and at its end; evaluated only with
   // IntrinsicOptions::trace_energy (zero otherwise).
   EnergyTerms energy_before;
@@ -28,8 +29,11 @@ struct IntrinsicSummary {
   std::vector<LevelSummary> levels;  // coarsest first
   EnergyTerms initial_energy;        // finest grid, at the initialisation (r = i or model, s = i - r)
   EnergyTerms final_energy;          // finest grid, at the solution
-  double total_ms = 0.0;
+  double total_seconds = 0.0;
   double scale_shift = 0.0;          // the c of (r + c, s - c) applied by normalisation
+  // Always kConvergence: the solver runs its fixed schedule of IRLS and PCG iterations (and
+  // reads non-finite input pixels as black). Read alike with every other solver's end.
+  Termination termination;
 
   // "5 levels, 7x7 IRLS/PCG, E 1.23e5 -> 4.56e3, 41.2 ms"
   std::string brief() const;

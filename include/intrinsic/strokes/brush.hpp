@@ -15,7 +15,7 @@ struct BrushSummary {
   std::int64_t surface_points = 0;  // stroke samples with a surface behind them in the view
   std::int64_t missed_points = 0;   // stroke samples where the view has no depth
   std::int64_t voxels = 0;          // voxels given the stroke's id
-  double ms = 0.0;
+  double seconds = 0.0;
 
   std::string brief() const;
 };

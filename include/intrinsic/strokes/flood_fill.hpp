@@ -29,7 +29,7 @@ struct FloodFillSummary {
   int rounds = 0;            // frontier advances
   bool size_limit_reached = false;  // filled reached max_size and the fill stopped there
   Eigen::Vector3f mean_reflectance = Eigen::Vector3f::Zero();  // of the seeds, linear RGB
-  double ms = 0.0;
+  double seconds = 0.0;
 
   std::string brief() const;
 };

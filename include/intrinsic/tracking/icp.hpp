@@ -57,6 +57,7 @@ inline constexpr std::uint8_t kForeground = 1;  // correspondence rejected by th
 struct IcpSummary {
   TrackingStatus status = TrackingStatus::kOk;
   bool ok() const { return status == TrackingStatus::kOk; }
+  std::string message;  // unless ok(): the numbers that decided the loss
   // The estimate; the initial guess again unless ok().
   Rigid3f world_from_camera = Rigid3f::Identity();
   int iterations = 0;  // over all levels
@@ -71,7 +72,7 @@ struct IcpSummary {
   float rms_residual = 0.0f;      // point-to-plane, metres, over the inliers
   // kForeground where a source pixel's correspondence is rejected at the returned pose.
   ImageU8 outlier_mask;
-  double milliseconds = 0.0;
+  double seconds = 0.0;
 
   std::string brief() const;
 };

@@ -81,8 +81,8 @@ struct IntegrationSummary {
   std::int64_t dropped_blocks = 0;  // needed but refused because the capacity was reached
   std::int64_t updated_voxels = 0;
   bool capacity_reached = false;
-  double allocate_ms = 0.0;
-  double update_ms = 0.0;
+  double allocate_seconds = 0.0;
+  double update_seconds = 0.0;
 
   std::string brief() const;
 };
