@@ -263,21 +263,23 @@ void print_pair_ratio_errors(const char* what, const std::vector<double>& errors
   std::printf("| %s | %.4f | %.4f | %zu |\n", what, errors[errors.size() / 2], errors[errors.size() * 9 / 10],
               errors.size());
 }
-}  // namespace
 
-int main(int argc, char** argv) {
-  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // lines appear as each result is known
-  std::map<std::string, std::string> args = {{"--data", ""}, {"--set", "facade"}, {"--decompose", "10"},
-                                             {"--max-size", "640"}, {"--threads", "2"}, {"--footprint", "1"},
-                                             {"--encoding", "srgb"}, {"--out", ""},
-                                             {"--solver", "auto"}, {"--compare-solvers", "0"},
-                                             {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-3"},
-                                             {"--init-cg-tolerance", "1e-2"},
-                                             {"--coarse-spacing", "12"}, {"--cell-spacing", "48"}, {"--cell-min-pairs-per-pixel", "0.1"}, {"--baselines", "1"}, {"--dense-truth", "0"},
-                                             {"--reference-rows", "0"}, {"--stabilised-rows", "0"}, {"--per-photo", "0"}, {"--ao", "0"},
-                                             {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"},
-                                             {"--pair-inlier-exponent", "4"}, {"--pair-weight", "1"},
-                                             {"--coherence-weight", "10"}, {"--epsilon", "1e-6"}};
+using Args = std::map<std::string, std::string>;
+
+// The options and their defaults; nullopt after --help, or with the exit code's message printed.
+std::optional<Args> parse_args(int argc, char** argv, int& exit_code) {
+  Args args = {{"--data", ""}, {"--set", "facade"}, {"--decompose", "10"},
+               {"--max-size", "640"}, {"--threads", "2"}, {"--footprint", "1"},
+               {"--encoding", "srgb"}, {"--out", ""},
+               {"--solver", "auto"}, {"--compare-solvers", "0"},
+               {"--cg-tolerance", "1e-5"}, {"--sweep-cg-tolerance", "1e-3"},
+               {"--init-cg-tolerance", "1e-2"},
+               {"--coarse-spacing", "12"}, {"--cell-spacing", "48"}, {"--cell-min-pairs-per-pixel", "0.1"},
+               {"--baselines", "1"}, {"--dense-truth", "0"},
+               {"--reference-rows", "0"}, {"--stabilised-rows", "0"}, {"--per-photo", "0"}, {"--ao", "0"},
+               {"--grey-target", "single-image"}, {"--grey-weight", "1e-3"},
+               {"--pair-inlier-exponent", "4"}, {"--pair-weight", "1"},
+               {"--coherence-weight", "10"}, {"--epsilon", "1e-6"}};
   for (int i = 1; i < argc; i += 2) {
     const std::string option = argv[i];
     if (option == "--help" || option == "-h") {
@@ -286,109 +288,87 @@ int main(int argc, char** argv) {
       std::printf("--data DIR (required for --set facade): a data folder holding synth-facade/ (images/, a COLMAP\n"
                   "  model in sparse/0, the exact cameras in sparse_gt/, ground-truth albedo/ and shading/ EXRs\n"
                   "  and depth/). --set synth renders its collection and reads no data.\n");
-      return 0;
+      exit_code = 0;
+      return std::nullopt;
     }
     if (!args.contains(option) || i + 1 == argc) {
       std::fprintf(stderr, "%s option %s (--help lists them)\n", args.contains(option) ? "no value for" : "unknown",
                    option.c_str());
-      return 2;
+      exit_code = 2;
+      return std::nullopt;
     }
     args[option] = argv[i + 1];
   }
-  set_thread_count(std::stoi(args["--threads"]));
-  const int decompose_count = std::stoi(args["--decompose"]);
-  const std::string set = args["--set"];
+  return args;
+}
 
+// Where a set's photos, model and ground truth are, and which views are decomposed.
+struct DataSet {
   fs::path folder, model_dir;
-  std::vector<std::string> truth_views;
-  std::optional<fs::path> temporary;
-  if (set == "facade") {
-    folder = fs::path(args["--data"]) / "synth-facade";
-    model_dir = folder / "sparse" / "0";
+  std::vector<std::string> truth_views;  // sorted, the first --decompose of them
+  std::optional<fs::path> temporary;     // the rendered set's folder, removed at the end
+};
+
+// nullopt when the data folder lacks what the set needs (the message printed).
+std::optional<DataSet> prepare_set(Args& args) {
+  DataSet set;
+  if (args["--set"] == "facade") {
+    set.folder = fs::path(args["--data"]) / "synth-facade";
+    set.model_dir = set.folder / "sparse" / "0";
     if (!check_data_folder("bench_collection", args["--data"],
                            {"synth-facade/images", "synth-facade/sparse/0", "synth-facade/albedo", "synth-facade/shading"}))
-      return 2;
-    for (const auto& entry : fs::directory_iterator(folder / "albedo")) truth_views.push_back(entry.path().stem().string());
+      return std::nullopt;
+    for (const auto& entry : fs::directory_iterator(set.folder / "albedo"))
+      set.truth_views.push_back(entry.path().stem().string());
   } else {
-    temporary = fs::temp_directory_path() / "intrinsic-bench-collection";
-    folder = *temporary;
-    model_dir = folder / "sparse";
+    set.temporary = fs::temp_directory_path() / "intrinsic-bench-collection";
+    set.folder = *set.temporary;
+    set.model_dir = set.folder / "sparse";
     const Clock::time_point start = Clock::now();
     const std::vector<synth::CollectionView> views = synth::facade_views(12);
-    synth::write_photo_collection(folder, synth::facade_scene(), synth::facade_camera(), views);
+    synth::write_photo_collection(set.folder, synth::facade_scene(), synth::facade_camera(), views);
     std::printf("rendered the synth collection in %.1f s\n", seconds_since(start));
-    for (const auto& view : views) truth_views.push_back(view.name);
+    for (const auto& view : views) set.truth_views.push_back(view.name);
   }
-  std::sort(truth_views.begin(), truth_views.end());
-  truth_views.resize(std::min<std::size_t>(truth_views.size(), static_cast<std::size_t>(decompose_count)));
+  std::sort(set.truth_views.begin(), set.truth_views.end());
+  set.truth_views.resize(std::min<std::size_t>(set.truth_views.size(), std::stoul(args["--decompose"])));
+  if (args["--dense-truth"] != "0") set.model_dir = set.folder / "sparse_gt";
+  return set;
+}
 
-  collection::LoadOptions load;
-  load.max_size = std::stoi(args["--max-size"]);
-  load.encoding = args["--encoding"] == "srgb" ? ColorEncoding::kSrgb : ColorEncoding::kGamma22;
-  for (const auto& v : truth_views) load.decompose.push_back(v + ".png");
+// The collection method's options from the command line.
+collection::CoherentOptions collection_options(Args& args) {
   collection::CoherentOptions options;
-  options.illumination.footprint_radius = std::stoi(args["--footprint"]);
-  options.illumination.grey_weight = std::stod(args["--grey-weight"]);
-  options.illumination.pair_inlier_exponent = std::stod(args["--pair-inlier-exponent"]);
-  options.illumination.pairwise_weight = std::stod(args["--pair-weight"]);
-  options.illumination.coherence_weight = std::stod(args["--coherence-weight"]);
+  collection::IlluminationOptions& illumination = options.illumination;
+  illumination.footprint_radius = std::stoi(args["--footprint"]);
+  illumination.grey_weight = std::stod(args["--grey-weight"]);
+  illumination.pair_inlier_exponent = std::stod(args["--pair-inlier-exponent"]);
+  illumination.pairwise_weight = std::stod(args["--pair-weight"]);
+  illumination.coherence_weight = std::stod(args["--coherence-weight"]);
+  illumination.epsilon = std::stod(args["--epsilon"]);
+  // "truth": each photo's true shading as the shading prior (prepared by the caller).
+  illumination.grey_target = args["--grey-target"] == "truth" ? collection::GreyTarget::kShadingPrior
+                                                               : collection::parse_grey_target(args["--grey-target"]);
   options.ambient_occlusion = args["--ao"] == "1";
-  options.illumination.epsilon = std::stod(args["--epsilon"]);
-  const std::map<std::string, collection::GreyTarget> grey_targets = {
-      {"single-image", collection::GreyTarget::kSingleImage},
-      {"luminance", collection::GreyTarget::kLuminance},
-      {"truth", collection::GreyTarget::kShadingPrior}};
-  options.illumination.grey_target = grey_targets.at(args["--grey-target"]);
-  options.illumination.linear_solver.kind = collection::parse_linear_solver_kind(args["--solver"]);
-  options.illumination.linear_solver.cg_tolerance = std::stod(args["--cg-tolerance"]);
-  options.illumination.linear_solver.sweep_cg_tolerance = std::stod(args["--sweep-cg-tolerance"]);
-  options.illumination.linear_solver.init_cg_tolerance = std::stod(args["--init-cg-tolerance"]);
-  options.illumination.linear_solver.coarse_spacing = std::stoi(args["--coarse-spacing"]);
-  options.illumination.linear_solver.cell_spacing = std::stoi(args["--cell-spacing"]);
-  options.illumination.linear_solver.cell_min_pairs_per_pixel = std::stod(args["--cell-min-pairs-per-pixel"]);
+  collection::LinearSolverOptions& linear = illumination.linear_solver;
+  linear.kind = collection::parse_linear_solver_kind(args["--solver"]);
+  linear.cg_tolerance = std::stod(args["--cg-tolerance"]);
+  linear.sweep_cg_tolerance = std::stod(args["--sweep-cg-tolerance"]);
+  linear.init_cg_tolerance = std::stod(args["--init-cg-tolerance"]);
+  linear.coarse_spacing = std::stoi(args["--coarse-spacing"]);
+  linear.cell_spacing = std::stoi(args["--cell-spacing"]);
+  linear.cell_min_pairs_per_pixel = std::stod(args["--cell-min-pairs-per-pixel"]);
+  return options;
+}
 
-  std::printf("load average before: %s\n", load_average().c_str());
-  const Clock::time_point begin = Clock::now();
-  if (args["--dense-truth"] != "0") model_dir = folder / "sparse_gt";
-  const io::ColmapModel model = io::read_colmap_model(model_dir);
-  if (args["--dense-truth"] != "0") {
-    const fs::path dense = fs::temp_directory_path() / "intrinsic-bench-dense-truth";
-    fs::create_directories(dense);
-    load.dense_points = write_dense_truth(folder, model, std::stoi(args["--dense-truth"]), dense / "fused.ply");
-  }
-  collection::PhotoCollection photos = collection::load_photo_collection(model, folder / "images", load);
-  if (options.illumination.grey_target == collection::GreyTarget::kShadingPrior)
-    for (const int k : photos.decomposed)  // the sky, 0 in the truth, takes the luminance (grey_target)
-      photos.photos[k].shading_prior = truth_layer(folder, model, photos.photos[k], "shading");
-  const double load_seconds = seconds_since(begin);
-  std::string stage_now;
-  const collection::CoherentResult result = collection::decompose_collection(
-      photos, options, [&](const std::string& stage, std::size_t done, std::size_t total) {
-        if (stage == stage_now && done < total) return;
-        stage_now = stage;
-        std::fprintf(stderr, "[%7.1f s] %s %zu/%zu\n", seconds_since(begin), stage.c_str(), done, total);
-      });
-  const double end_to_end = seconds_since(begin);
-  std::printf("load average after: %s\n", load_average().c_str());
-
-  std::vector<ImageF> truth_albedo, truth_shading, masks, radiance;
-  for (const int k : photos.decomposed) {
-    const collection::CollectionPhoto& photo = photos.photos[k];
-    truth_albedo.push_back(truth_layer(folder, model, photo, "albedo"));
-    truth_shading.push_back(truth_layer(folder, model, photo, "shading"));
-    masks.push_back(mask_of(truth_albedo.back()));
-    radiance.push_back(photo.radiance);
-  }
-
-  std::vector<Method> methods;
-  methods.push_back({"collection (this)", result.albedo, result.illumination, result.summary.total_seconds});
+// The single-image solver and Color Retinex on each photo alone.
+void add_baselines(const std::vector<ImageF>& radiance, std::vector<Method>& methods) {
   for (const std::string name : {"single-image solver", "Color Retinex"}) {
-    if (args["--baselines"] != "1") break;
     Method m{name, {}, {}, 0.0};
     const Clock::time_point start = Clock::now();
-    for (std::size_t k = 0; k < radiance.size(); ++k) {
+    for (const ImageF& image : radiance) {
       solver::IntrinsicProblem problem;
-      problem.image = radiance[k];
+      problem.image = image;
       const solver::IntrinsicResult r =
           name == "Color Retinex" ? solver::color_retinex(problem) : solver::decompose(problem);
       m.albedo.push_back(r.albedo);
@@ -397,8 +377,13 @@ int main(int argc, char** argv) {
     m.seconds = seconds_since(start);
     methods.push_back(std::move(m));
   }
+}
+
+// The single-image solver stabilised towards the collection's reflectance (eq. 8 of the video
+// method, confidence 1).
+void add_stabilised(const std::vector<ImageF>& radiance, const collection::CoherentResult& result,
+                    std::vector<Method>& methods) {
   for (const float w_stab : {1.0f, 10.0f}) {
-    if (args["--stabilised-rows"] != "1") break;
     Method m{"single-image solver, collection reflectance as its model, w_stab " + std::to_string(static_cast<int>(w_stab)),
              {}, {}, 0.0};
     const Clock::time_point start = Clock::now();
@@ -416,8 +401,12 @@ int main(int argc, char** argv) {
     m.seconds = seconds_since(start);
     methods.push_back(std::move(m));
   }
+}
+
+// The true illumination box-blurred, with albedo = photo / it: a scale for the LMSE.
+void add_reference_rows(const std::vector<ImageF>& radiance, const std::vector<ImageF>& truth_shading,
+                        std::vector<Method>& methods) {
   for (const int r : {1, 2, 4}) {
-    if (args["--reference-rows"] != "1") break;
     Method m{"true illumination, " + std::to_string(2 * r + 1) + "x" + std::to_string(2 * r + 1) + " box blur", {}, {}, 0.0};
     for (std::size_t k = 0; k < radiance.size(); ++k) {
       m.shading.push_back(box_blur(truth_shading[k], r));
@@ -425,17 +414,10 @@ int main(int argc, char** argv) {
     }
     methods.push_back(std::move(m));
   }
+}
 
-  // The long-range reflectance ratios that the pairs constrain, against the truth (LMSE, local,
-  // does not see them).
-  std::printf("\n| reliable pairs, |log ratio error| against the true albedo | median | 90th percentile | channel observations |\n");
-  std::printf("|---|---|---|---|\n");
-  print_pair_ratio_errors("estimated ratios (eq. 3)", pair_ratio_errors(photos, result.ratios, truth_albedo, {}));
-  for (const Method& m : methods)
-    print_pair_ratio_errors(m.name.c_str(), pair_ratio_errors(photos, result.ratios, truth_albedo, m.albedo));
-
-  // Tracks at the working geometry: where each decomposed (resized) photo sees the
-  // model's points, the same pixels for every method.
+// Where each decomposed (resized) photo sees the model's points: the same pixels for every method.
+std::vector<eval::PointTrack> tracks_at_working_geometry(const collection::PhotoCollection& photos) {
   const std::vector<int> slots = collection::decomposed_slots(photos);
   std::vector<eval::PointTrack> tracks;
   for (const auto& observations : photos.observations) {
@@ -448,9 +430,14 @@ int main(int argc, char** argv) {
     }
     if (track.observations.size() >= 2) tracks.push_back(std::move(track));
   }
-  std::printf("\n%s: %zu photos decomposed at %dx%d, %zu photos for ratios, %d threads\n\n", set.c_str(),
-              photos.decomposed.size(), photos.photos[photos.decomposed[0]].camera.width,
-              photos.photos[photos.decomposed[0]].camera.height, photos.photos.size(), thread_count());
+  return tracks;
+}
+
+// Each method's mean LMSE over the photos and its cross-view spread, one table row each.
+void print_scores(const collection::PhotoCollection& photos, const std::vector<Method>& methods,
+                  const std::vector<ImageF>& truth_albedo, const std::vector<ImageF>& truth_shading,
+                  const std::vector<ImageF>& masks, bool per_photo) {
+  const std::vector<eval::PointTrack> tracks = tracks_at_working_geometry(photos);
   std::printf("| method | LMSE reflectance | LMSE illumination | mean | cross-view spread (aligned) | raw | seconds |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
   for (const Method& m : methods) {
@@ -459,7 +446,7 @@ int main(int argc, char** argv) {
       const eval::MitScore score = eval::mit_score(truth_albedo[k], truth_shading[k], m.albedo[k], m.shading[k], masks[k]);
       a += score.albedo_lmse;
       s += score.shading_lmse;
-      if (args["--per-photo"] == "1")
+      if (per_photo)
         std::printf("  %s %s: %.4f %.4f\n", m.name.c_str(), photos.photos[photos.decomposed[k]].name.c_str(),
                     score.albedo_lmse, score.shading_lmse);
     }
@@ -469,7 +456,9 @@ int main(int argc, char** argv) {
     std::printf("| %s | %.4f | %.4f | %.4f | %.4f | %.4f | %.1f |\n", m.name.c_str(), a, s, 0.5 * (a + s),
                 coherence.scale_aligned.mean, coherence.raw.mean, m.seconds);
   }
-  const collection::CoherentSummary& summary = result.summary;
+}
+
+void print_stages(const collection::CoherentSummary& summary, double load_seconds, double end_to_end) {
   std::printf("\nTable 1: %s\n", summary.brief().c_str());
   std::printf("%s\n\n| stage | seconds |\n|---|---|\n| load photos and model | %.2f |\n", summary.illumination.brief().c_str(),
               load_seconds);
@@ -477,20 +466,93 @@ int main(int argc, char** argv) {
   std::printf("| **end to end** | **%.2f** |\n\nenergy per sweep:", end_to_end);
   for (const double e : summary.illumination.energy) std::printf(" %.6g", e);
   std::printf("\n");
+}
+
+void write_layers(const fs::path& folder, const collection::PhotoCollection& photos,
+                  const std::vector<ImageF>& radiance, const collection::CoherentResult& result) {
+  for (std::size_t k = 0; k < photos.decomposed.size(); ++k) {
+    io::IntrinsicLayers layers;
+    layers.input = radiance[k];
+    layers.albedo = result.albedo[k];
+    layers.shading = result.illumination[k];
+    const fs::path stem = folder / fs::path(photos.photos[photos.decomposed[k]].name).stem();
+    io::write_layers(stem.string() + ".exr", layers);
+    io::write_previews(stem, layers);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // lines appear as each result is known
+  int exit_code = 0;
+  std::optional<Args> parsed = parse_args(argc, argv, exit_code);
+  if (!parsed) return exit_code;
+  Args& args = *parsed;
+  set_thread_count(std::stoi(args["--threads"]));
+  const std::optional<DataSet> set = prepare_set(args);
+  if (!set) return 2;
+
+  collection::LoadOptions load;
+  load.max_size = std::stoi(args["--max-size"]);
+  load.encoding = args["--encoding"] == "srgb" ? ColorEncoding::kSrgb : ColorEncoding::kGamma22;
+  for (const auto& v : set->truth_views) load.decompose.push_back(v + ".png");
+  const collection::CoherentOptions options = collection_options(args);
+
+  std::printf("load average before: %s\n", load_average().c_str());
+  const Clock::time_point begin = Clock::now();
+  const io::ColmapModel model = io::read_colmap_model(set->model_dir);
+  if (args["--dense-truth"] != "0") {
+    const fs::path dense = fs::temp_directory_path() / "intrinsic-bench-dense-truth";
+    fs::create_directories(dense);
+    load.dense_points = write_dense_truth(set->folder, model, std::stoi(args["--dense-truth"]), dense / "fused.ply");
+  }
+  collection::PhotoCollection photos = collection::load_photo_collection(model, set->folder / "images", load);
+  if (options.illumination.grey_target == collection::GreyTarget::kShadingPrior)
+    for (const int k : photos.decomposed)  // the sky, 0 in the truth, takes the luminance (grey_target)
+      photos.photos[k].shading_prior = truth_layer(set->folder, model, photos.photos[k], "shading");
+  const double load_seconds = seconds_since(begin);
+  std::string stage_now;
+  const collection::CoherentResult result = collection::decompose_collection(
+      photos, options, [&](const std::string& stage, std::size_t done, std::size_t total) {
+        if (stage == stage_now && done < total) return;
+        stage_now = stage;
+        std::fprintf(stderr, "[%7.1f s] %s %zu/%zu\n", seconds_since(begin), stage.c_str(), done, total);
+      });
+  const double end_to_end = seconds_since(begin);
+  std::printf("load average after: %s\n", load_average().c_str());
+
+  std::vector<ImageF> truth_albedo, truth_shading, masks, radiance;
+  for (const int k : photos.decomposed) {
+    const collection::CollectionPhoto& photo = photos.photos[k];
+    truth_albedo.push_back(truth_layer(set->folder, model, photo, "albedo"));
+    truth_shading.push_back(truth_layer(set->folder, model, photo, "shading"));
+    masks.push_back(mask_of(truth_albedo.back()));
+    radiance.push_back(photo.radiance);
+  }
+
+  std::vector<Method> methods;
+  methods.push_back({"collection (this)", result.albedo, result.illumination, result.summary.total_seconds});
+  if (args["--baselines"] == "1") add_baselines(radiance, methods);
+  if (args["--stabilised-rows"] == "1") add_stabilised(radiance, result, methods);
+  if (args["--reference-rows"] == "1") add_reference_rows(radiance, truth_shading, methods);
+
+  // The long-range reflectance ratios that the pairs constrain, against the truth (LMSE, local,
+  // does not see them).
+  std::printf("\n| reliable pairs, |log ratio error| against the true albedo | median | 90th percentile | channel observations |\n");
+  std::printf("|---|---|---|---|\n");
+  print_pair_ratio_errors("estimated ratios (eq. 3)", pair_ratio_errors(photos, result.ratios, truth_albedo, {}));
+  for (const Method& m : methods)
+    print_pair_ratio_errors(m.name.c_str(), pair_ratio_errors(photos, result.ratios, truth_albedo, m.albedo));
+
+  std::printf("\n%s: %zu photos decomposed at %dx%d, %zu photos for ratios, %d threads\n\n", args["--set"].c_str(),
+              photos.decomposed.size(), photos.photos[photos.decomposed[0]].camera.width,
+              photos.photos[photos.decomposed[0]].camera.height, photos.photos.size(), thread_count());
+  print_scores(photos, methods, truth_albedo, truth_shading, masks, args["--per-photo"] == "1");
+  print_stages(result.summary, load_seconds, end_to_end);
 
   if (args["--compare-solvers"] == "1") compare_solvers(photos, result, options);
-
-  if (!args["--out"].empty()) {
-    for (std::size_t k = 0; k < photos.decomposed.size(); ++k) {
-      io::IntrinsicLayers layers;
-      layers.input = radiance[k];
-      layers.albedo = result.albedo[k];
-      layers.shading = result.illumination[k];
-      const fs::path stem = fs::path(args["--out"]) / fs::path(photos.photos[photos.decomposed[k]].name).stem();
-      io::write_layers(stem.string() + ".exr", layers);
-      io::write_previews(stem, layers);
-    }
-  }
-  if (temporary) fs::remove_all(*temporary);
+  if (!args["--out"].empty()) write_layers(args["--out"], photos, radiance, result);
+  if (set->temporary) fs::remove_all(*set->temporary);
   return 0;
 }
