@@ -13,7 +13,6 @@
 #include "common/tool_main.hpp"
 #include "intrinsic/core/color.hpp"
 #include "intrinsic/core/error.hpp"
-#include "intrinsic/core/statistics.hpp"
 #include "intrinsic/io/image_io.hpp"
 #include "intrinsic/io/layers.hpp"
 #include "intrinsic/io/stroke_file.hpp"
@@ -44,21 +43,17 @@ std::optional<ColorEncoding> parse_encoding(const std::string& name) {
   return parse_color_encoding(name);
 }
 
-// Input | albedo | shading side by side, shading divided by its 99th percentile. Unlike
-// io::write_previews, the percentile is taken over every shading value (all channels, mask
-// ignored), not over the masked pixels' channel maxima.
+// Input | albedo | shading side by side, the shading scaled as io::write_previews scales it.
 void write_strip(const fs::path& path, const io::IntrinsicLayers& layers) {
   const int w = layers.input.width(), h = layers.input.height();
-  std::vector<float> values(layers.shading.values().begin(), layers.shading.values().end());
-  const float top = percentile_in_place(values, 0.99);
+  const ImageF shading = io::preview_shading(layers);
   ImageF strip(3 * w, h, 3);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x)
       for (int c = 0; c < 3; ++c) {
         strip(x, y, c) = layers.input(x, y, c);
         strip(x + w, y, c) = layers.albedo(x, y, c);
-        const float s = layers.shading(x, y, layers.shading.channels() == 3 ? c : 0);
-        strip(x + 2 * w, y, c) = top > 0.0f ? s / top : s;
+        strip(x + 2 * w, y, c) = shading(x, y, shading.channels() == 3 ? c : 0);
       }
   io::write_png(path, strip);
 }

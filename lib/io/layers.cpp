@@ -203,8 +203,7 @@ IntrinsicLayers read_layers(const fs::path& path) {
   return layers;
 }
 
-std::vector<fs::path> write_previews(const fs::path& stem, const IntrinsicLayers& layers) {
-  validate_for(stem, layers);
+ImageF preview_shading(const IntrinsicLayers& layers) {
   // Per-pixel channel maxima of the shading over the counted pixels.
   std::vector<float> maxima;
   maxima.reserve(layers.shading.pixel_count());
@@ -218,12 +217,17 @@ std::vector<fs::path> write_previews(const fs::path& stem, const IntrinsicLayers
   const float p99 = percentile_in_place(maxima, 0.99);  // 0 when no pixel counts
   if (p99 > 0.0f)
     for (float& v : shading.values()) v /= p99;
+  return shading;
+}
+
+std::vector<fs::path> write_previews(const fs::path& stem, const IntrinsicLayers& layers) {
+  validate_for(stem, layers);
   const auto named = [&](const char* suffix) { return fs::path(stem.string() + suffix); };
   const std::vector<fs::path> paths = {named(".input.png"), named(".albedo.png"),
                                        named(".shading.png")};
   write_png(paths[0], layers.input);
   write_png(paths[1], layers.albedo);
-  write_png(paths[2], shading);
+  write_png(paths[2], preview_shading(layers));
   return paths;
 }
 

@@ -80,7 +80,8 @@ TEST_F(IntrinsicImageTool, MaskedOutPixelsKeepTheInputAsAlbedoUnderUnitShading) 
   for (int y = 0; y < 30; ++y)
     for (int x = 0; x < 8; ++x) mask(x, y, 0) = 0.0f;
   io::write_png(dir_ / "mask.png", mask);
-  const ToolRun r = run(path("in.exr") + " -o " + path("out.exr") + " --mask " + path("mask.png") + " --threads 1");
+  const ToolRun r = run(path("in.exr") + " -o " + path("out.exr") + " --mask " + path("mask.png") + " --preview " +
+                        path("strip.png") + " --threads 1");
   ASSERT_EQ(r.status, 0) << r.err;
   const io::IntrinsicLayers layers = io::read_layers(dir_ / "out.exr");
   ASSERT_FALSE(layers.mask.empty());
@@ -90,6 +91,13 @@ TEST_F(IntrinsicImageTool, MaskedOutPixelsKeepTheInputAsAlbedoUnderUnitShading) 
     EXPECT_NEAR(layers.albedo(3, 10, c), input(3, 10, c), 1e-3);
     EXPECT_EQ(layers.shading(3, 10, c), 1.0f);
   }
+  // The strip's shading is scaled as the shading preview is: over the masked-in pixels.
+  const ImageF strip = io::read_rgb(dir_ / "strip.png");
+  const ImageF preview = io::read_rgb(dir_ / "out.shading.png");
+  ASSERT_EQ(strip.width(), 3 * 40);
+  for (int y = 0; y < 30; ++y)
+    for (int x = 0; x < 40; ++x)
+      for (int c = 0; c < 3; ++c) ASSERT_EQ(strip(80 + x, y, c), preview(x, y, c)) << x << "," << y;
 }
 
 TEST_F(IntrinsicImageTool, ConstantShadingStrokeFlattensTheShadingUnderIt) {

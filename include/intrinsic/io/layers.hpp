@@ -42,12 +42,15 @@ void write_layers(const std::filesystem::path& path, const IntrinsicLayers& laye
 // finite, or a stroke.id is not an integer in 0-255; IoError when the file cannot be read.
 IntrinsicLayers read_layers(const std::filesystem::path& path);
 
-// sRGB PNGs (8-bit) for people, beside `stem` (its name extended, not replaced):
-// <stem>.input.png, <stem>.albedo.png, <stem>.shading.png. Input and albedo are written as
-// they are, clamped to [0, 1]. Shading is divided by its 99th percentile p: the value of rank
+// The shading as previews show it: divided by its 99th percentile p, the value of rank
 // floor(0.99 · (n − 1)) (0-based) among the n per-pixel channel maxima, over the pixels with
-// mask > 0.5 when a mask is present; then clamped to [0, 1], so at most 1% of pixels saturate.
-// When no pixel counts or p is not > 0, the shading is written unscaled. Returns the paths written, in that order.
+// mask > 0.5 when a mask is present, so that once clamped to [0, 1] at most 1% of pixels
+// saturate. Unscaled when no pixel counts or p is not > 0.
+ImageF preview_shading(const IntrinsicLayers& layers);
+
+// sRGB PNGs (8-bit) for people, beside `stem` (its name extended, not replaced):
+// <stem>.input.png, <stem>.albedo.png, <stem>.shading.png: input and albedo as they are and
+// preview_shading, clamped to [0, 1]. Returns the paths written, in that order.
 std::vector<std::filesystem::path> write_previews(const std::filesystem::path& stem,
                                                   const IntrinsicLayers& layers);
 
