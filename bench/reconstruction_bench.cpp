@@ -79,7 +79,7 @@ json speed(const Sequence& sequence, const tracking::ReconstructionOptions& opti
       integrate.push_back(1000.0 * (summary.allocate_seconds + summary.update_seconds));
       allocate.push_back(1000.0 * summary.allocate_seconds);
       volume::raycast(volume, sequence.camera, sequence.truth[k], options.raycast, model);
-      raycast.push_back(model.milliseconds);
+      raycast.push_back(1000.0 * model.seconds);
       if (k + 1 < sequence.depth.size())
         icp.push_back(1000.0 * tracker.track(sequence.depth[k + 1], sequence.camera, model, sequence.camera,
                                              sequence.truth[k], sequence.truth[k])
@@ -87,7 +87,7 @@ json speed(const Sequence& sequence, const tracking::ReconstructionOptions& opti
     }
     for (const Rigid3f& pose : sequence.truth) {
       volume::raycast(volume, sequence.camera, pose, options.raycast, model);
-      revisit.push_back(model.milliseconds);
+      revisit.push_back(1000.0 * model.seconds);
     }
     blocks = volume.block_count();
     bytes = volume.memory_bytes();

@@ -171,9 +171,9 @@ int run_reconstruction(const Settings& settings) {
         frame["tracking"] = to_string(result.icp.status);
         frame["inlier_ratio"] = result.icp.inlier_ratio;
         frame["icp_ms"] = 1000.0 * result.icp.seconds;
-        if (result.raycast_ms > 0.0) {
-          raycast_ms.push_back(result.raycast_ms);
-          frame["raycast_ms"] = result.raycast_ms;
+        if (result.raycast_seconds > 0.0) {
+          raycast_ms.push_back(1000.0 * result.raycast_seconds);
+          frame["raycast_ms"] = 1000.0 * result.raycast_seconds;
         }
         if (result.lost()) lost.push_back(i);
       }

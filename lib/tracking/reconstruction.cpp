@@ -34,7 +34,7 @@ FrameResult Reconstruction::track(const ImageF& depth) {
     volume::raycast(volume_, camera_, pose_, options_.raycast, *model_);
     model_pose_ = pose_;
     model_stale_ = false;
-    result.raycast_ms = model_->milliseconds;
+    result.raycast_seconds = model_->seconds;
   }
   result.tracked = true;
   result.icp = tracker_.track(depth, camera_, *model_, camera_, model_pose_, pose_);

@@ -39,7 +39,7 @@ TEST_F(ReconstructionTest, TracksFrameToModel) {
     EXPECT_TRUE(result.integrated);
     EXPECT_GT(result.integration.updated_voxels, 0);
     if (k > 0) {
-      EXPECT_GT(result.raycast_ms, 0.0);
+      EXPECT_GT(result.raycast_seconds, 0.0);
     }
     EXPECT_LT(translation_error(result.world_from_camera, trajectory(k)), 1e-3) << "frame " << k;
     EXPECT_LT(rotation_error(result.world_from_camera, trajectory(k)), 0.1 * kDegree) << "frame " << k;
@@ -67,7 +67,7 @@ TEST_F(ReconstructionTest, LostFrameIsNotFusedAndDoesNotMoveThePose) {
   // The next frame is tracked from the last good pose against the same model.
   const FrameResult next = reconstruction.add_frame(depth(3));
   ASSERT_FALSE(next.lost()) << next.brief();
-  EXPECT_EQ(next.raycast_ms, 0.0);
+  EXPECT_EQ(next.raycast_seconds, 0.0);
   EXPECT_LT(translation_error(next.world_from_camera, trajectory(3)), 1e-3);
 }
 
@@ -78,7 +78,7 @@ TEST_F(ReconstructionTest, GivenPosesAreUsedAsTheyAre) {
     EXPECT_FALSE(result.tracked);
     EXPECT_TRUE(result.integrated);
     EXPECT_TRUE(result.world_from_camera.isApprox(trajectory(k)));
-    EXPECT_EQ(result.raycast_ms, 0.0);
+    EXPECT_EQ(result.raycast_seconds, 0.0);
   }
   EXPECT_TRUE(reconstruction.current_pose().isApprox(trajectory(2)));
 }

@@ -28,7 +28,7 @@ struct FrameResult {
   IcpSummary icp;        // when tracked
   bool integrated = false;
   volume::IntegrationSummary integration;  // when integrated
-  double raycast_ms = 0.0;  // the model ray-cast this frame was tracked against (0 if reused)
+  double raycast_seconds = 0.0;  // the model ray-cast this frame was tracked against (0 if reused)
   bool lost() const { return tracked && !icp.ok(); }
 
   std::string brief() const;

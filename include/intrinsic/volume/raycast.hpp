@@ -53,7 +53,7 @@ struct RaycastResult {
   ImageF reflectance_weight;
   ImageU8 stroke_id;
   std::int64_t hits = 0;
-  double milliseconds = 0.0;
+  double seconds = 0.0;  // wall time of the ray-cast
   RaycastWorkspace workspace;
 
   std::string brief() const;
