@@ -114,8 +114,8 @@ Run run_video(const Frames& frames, const video::VideoOptions& options, bool tra
   Run run;
   video::IntrinsicVideo video(frames.camera, options, frames.truth.front());
   auto load = [&](std::size_t i) {
-    return video::RgbdInput{frames.color[i], frames.depth[i],
-                            track ? std::nullopt : std::optional<Rigid3f>(frames.truth[i])};
+    return std::optional<video::RgbdInput>(video::RgbdInput{
+        frames.color[i], frames.depth[i], track ? std::nullopt : std::optional<Rigid3f>(frames.truth[i])});
   };
   video::SequenceCallbacks callbacks;
   callbacks.frame_done = [&](int pass, std::size_t, const video::RgbdInput&, const video::FrameResult& result) {
@@ -126,14 +126,14 @@ Run run_video(const Frames& frames, const video::VideoOptions& options, bool tra
   };
   const video::SequenceResult passes = video::decompose_sequence(video, frames.color.size(), load, strokes, callbacks);
   run.strokes = passes.strokes;
-  const std::vector<Rigid3f>& poses = passes.poses;
+  const std::vector<std::optional<Rigid3f>>& poses = passes.poses;  // every frame is read
   run.mesh = video.mesh();
   for (std::size_t i = 0; i < frames.color.size(); ++i) {
     if (frames.albedo[i].empty()) {
       run.model_albedo.emplace_back();
       continue;
     }
-    const volume::RaycastResult model = video.render(poses[i]);
+    const volume::RaycastResult model = video.render(*poses[i]);
     ImageF albedo = run.frames[i].decomposition.albedo;
     for (std::size_t k = 0; k < albedo.pixel_count(); ++k)
       if (model.reflectance_weight.data()[k] > 0.0f)

@@ -95,7 +95,49 @@ struct Settings {
   bool no_strokes = false;
   bool no_fusion = false;
   bool previews = true;
+  std::string on_bad_frame = "skip";
   video::VideoOptions video;
+};
+
+// Frames whose files cannot be read or do not fit the sequence (--on-bad-frame): skipped with a
+// warning and listed in the report, so that one bad file does not lose a long run; or, with
+// stop, the end of the run before anything is written.
+class BadFrames {
+ public:
+  BadFrames(const io::RgbdSequence& sequence, std::size_t first, bool skip)
+      : sequence_(sequence), first_(first), skip_(skip) {}
+
+  // read() for frame i, or nullopt when it throws an intrinsic::Error and bad frames are skipped.
+  template <typename Read>
+  auto read(std::size_t i, Read&& read) -> std::optional<decltype(read())> {
+    try {
+      return read();
+    } catch (const Error& e) {
+      const std::string where = "frame " + std::to_string(first_ + i) + " (" + sequence_.frames()[i].name + ")";
+      if (!skip_) throw Error(where + ": " + e.what() + " (--on-bad-frame skip goes on past it)");
+      std::cerr << "\nwarning: " << where << " skipped: " << e.what() << "\n";
+      skipped_.push_back({{"index", first_ + i}, {"name", sequence_.frames()[i].name}, {"error", e.what()}});
+      return std::nullopt;
+    }
+  }
+  const json& skipped() const { return skipped_; }
+  void require_one_read() const {
+    if (skipped_.size() == sequence_.size())
+      throw Error("none of the " + std::to_string(sequence_.size()) + " frames could be read");
+  }
+  // The exit status: 1 when a frame was skipped, so that scripts notice.
+  int exit_status() const {
+    if (skipped_.empty()) return 0;
+    std::cerr << skipped_.size() << " of " << sequence_.size()
+              << " frames could not be read and were skipped (report.json: skipped_frames)\n";
+    return 1;
+  }
+
+ private:
+  const io::RgbdSequence& sequence_;
+  std::size_t first_;
+  bool skip_;
+  json skipped_ = json::array();
 };
 
 tracking::ReconstructionOptions reconstruction_options(const Settings& settings) {
@@ -156,14 +198,19 @@ int run_reconstruction(const Settings& settings) {
   std::int64_t dropped_blocks = 0;
   bool capacity_warned = false;
   json per_frame = json::array();
+  BadFrames bad_frames(sequence, opened.first, settings.on_bad_frame == "skip");
   {
     tools::Progress progress("reconstruct", sequence.size());
     for (std::size_t i = 0; i < sequence.size(); ++i) {
       const io::RgbdFrameInfo& info = sequence.frames()[i];
-      const ImageF depth = io::read_depth(info.depth_path, sequence.depth_scale());
+      const std::optional<ImageF> depth = bad_frames.read(i, [&] { return sequence.load_depth(i); });
+      if (!depth) {
+        progress.advance();
+        continue;
+      }
       std::optional<Rigid3f> pose;
       if (given_poses) pose = info.world_from_camera->cast<float>();
-      const tracking::FrameResult result = reconstruction.add_frame(depth, pose);
+      const tracking::FrameResult result = reconstruction.add_frame(*depth, pose);
       trajectory.push_back(to_tum(info.timestamp, result.world_from_camera.cast<double>()));
       json frame = {{"index", i}, {"timestamp", info.timestamp}, {"name", info.name}};
       if (result.tracked) {
@@ -195,6 +242,7 @@ int run_reconstruction(const Settings& settings) {
       progress.advance();
     }
   }
+  bad_frames.require_one_read();
 
   fs::create_directories(settings.output);
   io::write_tum_trajectory(settings.output / "trajectory.txt", trajectory);
@@ -225,6 +273,7 @@ int run_reconstruction(const Settings& settings) {
       {"dropped_blocks", dropped_blocks},
       {"tracking_failures", lost.size()},
       {"lost_frames", lost},
+      {"skipped_frames", bad_frames.skipped()},
       {"mesh", {{"vertices", mesh.positions.size()}, {"triangles", mesh.faces.size()}}},
       {"per_frame", per_frame},
   };
@@ -232,7 +281,7 @@ int run_reconstruction(const Settings& settings) {
   std::cerr << sequence.size() << " frames, " << lost.size() << " tracking failures, " << volume.block_count()
             << " blocks, mesh " << mesh.brief() << "; median ms: integrate " << median(integrate_ms) << ", raycast "
             << median(raycast_ms) << ", icp " << median(icp_ms) << "\n";
-  return 0;
+  return bad_frames.exit_status();
 }
 
 
@@ -321,9 +370,11 @@ int run_video(const Settings& settings) {
   // The strokes name frames of the whole sequence; the passes count from the first selected one.
   std::vector<io::Stroke> placed_strokes = strokes;
   for (io::Stroke& stroke : placed_strokes) *stroke.frame -= static_cast<int>(opened.first);
-  auto load = [&](std::size_t i) {
-    io::RgbdFrame frame = sequence.load(i);
-    video::RgbdInput input{std::move(frame.color), std::move(frame.depth), std::nullopt};
+  BadFrames bad_frames(sequence, opened.first, settings.on_bad_frame == "skip");
+  auto load = [&](std::size_t i) -> std::optional<video::RgbdInput> {
+    std::optional<io::RgbdFrame> frame = bad_frames.read(i, [&] { return sequence.load(i); });
+    if (!frame) return std::nullopt;
+    video::RgbdInput input{std::move(frame->color), std::move(frame->depth), std::nullopt};
     if (given_poses) input.world_from_camera = sequence.frames()[i].world_from_camera->cast<float>();
     return input;
   };
@@ -333,10 +384,14 @@ int run_video(const Settings& settings) {
   json per_frame = json::array();
   std::optional<tools::Progress> progress;
   video::SequenceCallbacks callbacks;
+  int pass_now = 0;
   callbacks.frame_done = [&](int pass, std::size_t i, const video::RgbdInput& input, const video::FrameResult& result) {
-    if (i == 0) {
+    if (pass != pass_now) {  // the pass's first frame that could be read
+      pass_now = pass;
       progress.reset();
-      progress.emplace(pass == 1 ? "pass 1: reconstruct and fuse" : "pass 2: decompose", sequence.size());
+      // Pass 2 reads only the frames that pass 1 could.
+      progress.emplace(pass == 1 ? "pass 1: reconstruct and fuse" : "pass 2: decompose",
+                       sequence.size() - (pass == 1 ? 0 : bad_frames.skipped().size()));
       if (pass == 2) {  // nothing is written before the first pass and the strokes succeeded
         fs::create_directories(settings.output / "frames");
         if (settings.previews) fs::create_directories(settings.output / "previews");
@@ -369,11 +424,12 @@ int run_video(const Settings& settings) {
   const video::SequenceResult passes =
       video::decompose_sequence(video, sequence.size(), load, placed_strokes, callbacks);
   progress.reset();
-  const std::vector<Rigid3f>& poses = passes.poses;
+  bad_frames.require_one_read();
+  const std::vector<std::optional<Rigid3f>>& poses = passes.poses;
 
   std::vector<TumPose> trajectory;
   for (std::size_t i = 0; i < sequence.size(); ++i)
-    trajectory.push_back(to_tum(sequence.frames()[i].timestamp, poses[i].cast<double>()));
+    if (poses[i]) trajectory.push_back(to_tum(sequence.frames()[i].timestamp, poses[i]->cast<double>()));
   io::write_tum_trajectory(settings.output / "trajectory.txt", trajectory);
   const volume::TriangleMesh mesh = video.mesh();
   io::write_ply(settings.output / "mesh.ply", volume::to_ply(mesh));
@@ -398,13 +454,14 @@ int run_video(const Settings& settings) {
       {"pass1", pass_json(first_pass)},
       {"pass2", pass_json(second_pass)},
       {"strokes", stroke_reports},
+      {"skipped_frames", bad_frames.skipped()},
       {"mesh", {{"vertices", mesh.positions.size()}, {"triangles", mesh.faces.size()}}},
       {"per_frame", per_frame},
   };
   write_json(settings.output / "report.json", report);
   std::cerr << "pass 1: " << first_pass.brief() << "\npass 2: " << second_pass.brief() << "\n"
             << strokes.size() << " strokes, mesh " << mesh.brief() << "\n";
-  return 0;
+  return bad_frames.exit_status();
 }
 
 int run(const Settings& settings) { return settings.reconstruct_only ? run_reconstruction(settings) : run_video(settings); }
@@ -460,6 +517,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--intrinsics", settings.intrinsics, "fx,fy,cx,cy overriding the sequence's camera file");
   app.add_option("--frames", settings.frames, "Frames A:B (B excluded; either may be left out)");
+  app.add_option("--on-bad-frame", settings.on_bad_frame,
+                 "A frame whose colour or depth cannot be read or has the wrong size: skip it with a warning, "
+                 "list it in report.json and exit 1 after writing everything else (skip: one bad file must not "
+                 "lose a long run), or stop the run there, writing nothing")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"skip", "stop"}));
   app.add_option("--max-blocks", settings.max_blocks, "Capacity of the volume in 8^3-voxel blocks")
       ->check(tools::kPositiveNumber)
       ->capture_default_str();

@@ -458,12 +458,20 @@ RgbdFrame RgbdSequence::load(std::size_t index) const {
   for (std::size_t i = 0; i < color.pixel_count(); ++i)
     for (int c = 0; c < 3; ++c)
       frame.color.data()[i * 3 + c] = color.data()[i * color.channels() + (color.channels() >= 3 ? c : 0)];
-  frame.depth = read_depth(info.depth_path, depth_scale_);
-  check_size(info.depth_path, camera_, frame.depth.width(), frame.depth.height());
-  if (frame.depth.channels() != 1)
-    throw IoError(info.depth_path.string() + ": a depth image must have one channel, found " +
-                  std::to_string(frame.depth.channels()));
+  frame.depth = load_depth(index);
   return frame;
+}
+
+ImageF RgbdSequence::load_depth(std::size_t index) const {
+  require(index < frames_.size(), "RgbdSequence::load_depth: frame index " + std::to_string(index) +
+                                      " out of range (" + std::to_string(frames_.size()) + " frames)");
+  const RgbdFrameInfo& info = frames_[index];
+  ImageF depth = read_depth(info.depth_path, depth_scale_);
+  check_size(info.depth_path, camera_, depth.width(), depth.height());
+  if (depth.channels() != 1)
+    throw IoError(info.depth_path.string() + ": a depth image must have one channel, found " +
+                  std::to_string(depth.channels()));
+  return depth;
 }
 
 void RgbdSequence::restrict_to(std::size_t first, std::size_t last) {

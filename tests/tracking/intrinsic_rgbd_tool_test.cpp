@@ -180,6 +180,43 @@ TEST_F(IntrinsicRgbdTool, DecomposesEveryFrameWithFusionAndStrokes) {
   EXPECT_FALSE(std::filesystem::exists(output_ / "alone" / "previews"));
 }
 
+TEST_F(IntrinsicRgbdTool, ABadFrameIsSkippedAndTheRestWritten) {
+  // The sequence again, with frame 2's depth PNG cut short.
+  const std::filesystem::path copy = output_ / "sequence";
+  std::filesystem::copy(sequence_->path(), copy, std::filesystem::copy_options::recursive);
+  const io::RgbdSequence sequence = io::RgbdSequence::open(copy);
+  const io::RgbdFrameInfo& bad = sequence.frames()[2];
+  std::filesystem::resize_file(bad.depth_path, 40);
+  const auto run_on_copy = [&](const std::string& arguments) {
+    return test::run_tool(INTRINSIC_RGBD_TOOL, copy.string() + " --depth-max 2.5 " + arguments, output_);
+  };
+  const std::string warning = "warning: frame 2 (" + bad.name + ") skipped: " + bad.depth_path.string();
+  for (const std::string mode : {"video", "reconstruct"}) {
+    const std::filesystem::path out = output_ / mode;
+    const test::ToolRun result =
+        run_on_copy("-o " + out.string() + (mode == "reconstruct" ? " --reconstruct-only" : " --no-previews"));
+    EXPECT_EQ(result.status, 1 << 8) << mode << ": " << result.err;  // std::system's status of exit(1)
+    EXPECT_NE(result.err.find(warning), std::string::npos) << mode << ": " << result.err;
+    EXPECT_NE(result.err.find("1 of 4 frames could not be read"), std::string::npos) << result.err;
+    const json report = json::parse(test::read_text(out / "report.json"));
+    ASSERT_EQ(report["skipped_frames"].size(), 1u) << mode;
+    EXPECT_EQ(report["skipped_frames"][0]["index"], 2);
+    EXPECT_EQ(report["skipped_frames"][0]["name"], bad.name);
+    EXPECT_EQ(report["per_frame"].size(), 3u) << mode;
+    EXPECT_EQ(io::read_tum_trajectory(out / "trajectory.txt").size(), 3u) << mode;
+    EXPECT_GT(io::read_ply(out / "mesh.ply").positions.size(), 1000u) << mode;
+    if (mode == "video")
+      for (std::size_t k = 0; k < sequence.size(); ++k)
+        EXPECT_EQ(std::filesystem::exists(out / "frames" / (sequence.frames()[k].name + ".exr")), k != 2) << k;
+  }
+
+  const test::ToolRun stopped = run_on_copy("-o " + (output_ / "stopped").string() + " --on-bad-frame stop");
+  EXPECT_NE(stopped.status, 0);
+  EXPECT_NE(stopped.err.find("error: frame 2 (" + bad.name + "): " + bad.depth_path.string()), std::string::npos)
+      << stopped.err;
+  EXPECT_FALSE(std::filesystem::exists(output_ / "stopped"));
+}
+
 TEST_F(IntrinsicRgbdTool, NumberOptionsStateTheirBound) {
   // Rejected while parsing, before the sequence is read.
   test::ToolRun result = run("-o " + (output_ / "c").string() + " --reconstruct-only --voxel-size 0");

@@ -1,8 +1,11 @@
 #include "intrinsic/video/intrinsic_video.hpp"
+#include "intrinsic/video/offline.hpp"
 
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -246,6 +249,35 @@ TEST(IntrinsicVideo, FrozenGeometryFusesReflectanceOnly) {
   EXPECT_EQ(video.volume().block_count(), blocks);
   for (std::int64_t v = 0; v < video.volume().voxel_count(); ++v)
     ASSERT_EQ(video.volume().weight(v), weights[static_cast<std::size_t>(v)]);
+}
+
+TEST(DecomposeSequence, AFrameTheLoaderSkipsIsLeftOutOfBothPasses) {
+  const RoomFrames& room = room_frames();
+  IntrinsicVideo video(room.camera, small_options(), room.poses.front());
+  std::vector<std::size_t> reads;
+  std::vector<std::pair<int, std::size_t>> done;
+  const FrameLoader load = [&](std::size_t i) -> std::optional<RgbdInput> {
+    reads.push_back(i);
+    if (i == 1) return std::nullopt;
+    return RgbdInput{room.frames[i].image, room.frames[i].depth, room.poses[i]};
+  };
+  SequenceCallbacks callbacks;
+  callbacks.frame_done = [&](int pass, std::size_t i, const RgbdInput&, const FrameResult&) { done.emplace_back(pass, i); };
+  const SequenceResult result = decompose_sequence(video, 3, load, {}, callbacks);
+  ASSERT_EQ(result.poses.size(), 3u);
+  EXPECT_FALSE(result.poses[1].has_value());
+  EXPECT_TRUE(result.poses[2].has_value());
+  const std::vector<std::pair<int, std::size_t>> expected = {{1, 0}, {1, 2}, {2, 0}, {2, 2}};
+  EXPECT_EQ(done, expected);
+  EXPECT_EQ(reads, (std::vector<std::size_t>{0, 1, 2, 0, 2}));  // frame 1 is not read again in pass 2
+
+  // A stroke drawn on the skipped frame cannot be placed.
+  io::Stroke stroke;
+  stroke.type = io::StrokeType::kConstantShading;
+  stroke.frame = 1;
+  stroke.points = {{80.0f, 60.0f}};
+  IntrinsicVideo again(room.camera, small_options(), room.poses.front());
+  EXPECT_THROW(decompose_sequence(again, 3, load, {stroke}), InvalidArgument);
 }
 
 TEST(IntrinsicVideo, RejectsFramesOfTheWrongSize) {

@@ -78,6 +78,8 @@ class RgbdSequence {
   // Reads frame `index`; colour and depth must have the camera's size (IoError otherwise).
   // Grey colour files are repeated to three channels, alpha is dropped.
   RgbdFrame load(std::size_t index) const;
+  // Only the depth of frame `index` (metres), checked as load() checks it.
+  ImageF load_depth(std::size_t index) const;
 
   // Keeps frames [first, last) only (InvalidArgument unless first <= last <= size()).
   void restrict_to(std::size_t first, std::size_t last);

@@ -28,18 +28,24 @@ struct SequenceCallbacks {
 };
 
 struct SequenceResult {
-  std::vector<Rigid3f> poses;  // pass 1's pose of every frame
+  // Pass 1's pose of every frame; empty for a frame that `load` skipped in pass 1.
+  std::vector<std::optional<Rigid3f>> poses;
   std::vector<StrokeResult> strokes;
 };
+
+// Reads frame i of the sequence; nullopt skips it (an unreadable or inconsistent frame: the
+// loader reports why). Exceptions it throws end the run.
+using FrameLoader = std::function<std::optional<RgbdInput>(std::size_t)>;
 
 // The paper's two phases over a recorded sequence of `frames` frames, read by `load(i)` once per
 // pass: pass 1 adds every frame (tracking, reconstruction, fusion); then every stroke is placed
 // on the view of the frame it names (its `frame`, 0-based in this sequence) at pass 1's pose of
 // that frame; then the geometry is frozen and pass 2 adds every frame again at pass 1's poses,
-// now with the strokes and the complete model. `video` should be fresh. Throws InvalidArgument
-// for a stroke without a frame or with one outside [0, frames), before any frame is read.
-SequenceResult decompose_sequence(IntrinsicVideo& video, std::size_t frames,
-                                  const std::function<RgbdInput(std::size_t)>& load,
+// now with the strokes and the complete model. A frame skipped in pass 1 is not read in pass 2;
+// tracking resumes from the last pose. `video` should be fresh. Throws InvalidArgument for a
+// stroke without a frame or with one outside [0, frames), before any frame is read, and for a
+// stroke on a frame that pass 1 skipped, before any stroke is placed.
+SequenceResult decompose_sequence(IntrinsicVideo& video, std::size_t frames, const FrameLoader& load,
                                   const std::vector<io::Stroke>& strokes = {},
                                   const SequenceCallbacks& callbacks = {});
 
