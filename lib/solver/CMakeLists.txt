@@ -7,6 +7,7 @@ intrinsic_add_module(NAME solver
     intrinsic_solver.cpp
     log_layers.cpp
     quadratic_system.cpp
+    schwarz_sweep.cpp
     stroke_guided.cpp
   DEPENDS core strokes)
 # The solver's inner loops use `omp simd` reductions (vectorised, still deterministic).

@@ -56,7 +56,9 @@ void assemble(const IntrinsicEnergy& energy, const LogLayers& current,
 // checkerboard: all tiles of one colour are solved in parallel, each by `pcg_iterations` steps
 // of block-Jacobi preconditioned CG on its own unknowns with the neighbouring tiles' values
 // fixed, then the other colour. Every step lowers the quadratic, so the sweep does too. The tile
-// grid is shifted by `offset` pixels (callers alternate it so that tile seams move).
+// grid is shifted by `offset` pixels (callers alternate it so that tile seams move). In
+// schwarz_sweep.cpp, on AVX2 where intrinsic::detail::use_avx2() says so, else on the baseline;
+// the two differ only by the rounding of the CG's dot products (lanes summed in another order).
 void schwarz_sweep(const QuadraticSystem& system, PaddedLayers& x, int tile_size, int pcg_iterations,
                    int offset = 0);
 
