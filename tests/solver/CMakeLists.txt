@@ -1,11 +1,9 @@
 intrinsic_add_test(solver quadratic_system_test)
 target_include_directories(test_solver_quadratic_system_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/solver)
 # The sweep's tile solve has an AVX2 path and a baseline (SSE2) one: run its tests on the baseline
-# too, and compare the two paths in one process.
+# too (the test also compares the two paths in one process).
 add_test(NAME solver/quadratic_system_test_baseline_isa COMMAND test_solver_quadratic_system_test)
 set_tests_properties(solver/quadratic_system_test_baseline_isa PROPERTIES LABELS solver ENVIRONMENT INTRINSIC_BASELINE_ISA=1)
-intrinsic_add_test(solver schwarz_sweep_test)
-target_include_directories(test_solver_schwarz_sweep_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/solver)
 intrinsic_add_test(solver albedo_normalisation_test)
 target_include_directories(test_solver_albedo_normalisation_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/solver)
 
