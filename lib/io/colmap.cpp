@@ -41,7 +41,7 @@ std::optional<ColmapProblem> find_colmap_problem(const ColmapModel& model) {
     if (auto problem = find_camera_problem(camera)) return problem;
   }
   for (const auto& [id, image] : model.images) {
-    const auto problem = [&](const std::string& what) {
+    const auto problem = [&, id = id, &image = image](const std::string& what) {
       return ColmapProblem{ColmapRecordKind::kImage, id, describe_image(image) + ": " + what};
     };
     if (id != image.id) return problem("stored under another id");
@@ -68,7 +68,7 @@ std::optional<ColmapProblem> find_colmap_problem(const ColmapModel& model) {
   // triangulated 2D point must be in its point's track: observations and tracks are one set.
   std::unordered_set<std::uint64_t> observations;
   for (const auto& [id, point] : model.points) {
-    const auto problem = [&](const std::string& what) {
+    const auto problem = [id = id](const std::string& what) {
       return ColmapProblem{ColmapRecordKind::kPoint, id, "3D point " + std::to_string(id) + ": " + what};
     };
     if (id != point.id) return problem("stored under another id");

@@ -96,7 +96,7 @@ class StrokeParser {
                                           "fill", "frame",  "color"};
     for (const auto& [key, value] : object.items())
       if (std::none_of(std::begin(kFields), std::end(kFields),
-                       [&](const char* f) { return key == f; }))
+                       [&key = key](const char* f) { return key == f; }))
         fail(where, "unknown field '" + key + "'");
 
     Stroke stroke;

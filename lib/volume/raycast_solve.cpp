@@ -104,37 +104,36 @@ template <typename Ints>
 template <int N, typename Floats>
 [[gnu::always_inline]] inline void transpose_corners(const std::array<const float*, N>& values,
                                                      std::array<Floats, 8>& v) {
-  using Ints = typename Lanes<N>::Ints;
   if constexpr (N == 8) {
     std::array<Floats, 8> r;
     for (int k = 0; k < 8; ++k) std::memcpy(&r[k], values[k], sizeof(Floats));
     std::array<Floats, 8> t, u;
     for (int k = 0; k < 8; k += 2) {  // pairs of rows, interleaved within each half
-      t[k] = __builtin_shuffle(r[k], r[k + 1], Ints{0, 8, 1, 9, 4, 12, 5, 13});
-      t[k + 1] = __builtin_shuffle(r[k], r[k + 1], Ints{2, 10, 3, 11, 6, 14, 7, 15});
+      t[k] = __builtin_shufflevector(r[k], r[k + 1], 0, 8, 1, 9, 4, 12, 5, 13);
+      t[k + 1] = __builtin_shufflevector(r[k], r[k + 1], 2, 10, 3, 11, 6, 14, 7, 15);
     }
     for (int k = 0; k < 8; k += 4)  // quadruples of rows
       for (int h = 0; h < 2; ++h) {
-        u[k + 2 * h] = __builtin_shuffle(t[k + h], t[k + h + 2], Ints{0, 1, 8, 9, 4, 5, 12, 13});
-        u[k + 2 * h + 1] = __builtin_shuffle(t[k + h], t[k + h + 2], Ints{2, 3, 10, 11, 6, 7, 14, 15});
+        u[k + 2 * h] = __builtin_shufflevector(t[k + h], t[k + h + 2], 0, 1, 8, 9, 4, 5, 12, 13);
+        u[k + 2 * h + 1] = __builtin_shufflevector(t[k + h], t[k + h + 2], 2, 3, 10, 11, 6, 7, 14, 15);
       }
     for (int c = 0; c < 4; ++c) {  // the halves: corners c and c + 4
-      v[c] = __builtin_shuffle(u[c], u[c + 4], Ints{0, 1, 2, 3, 8, 9, 10, 11});
-      v[c + 4] = __builtin_shuffle(u[c], u[c + 4], Ints{4, 5, 6, 7, 12, 13, 14, 15});
+      v[c] = __builtin_shufflevector(u[c], u[c + 4], 0, 1, 2, 3, 8, 9, 10, 11);
+      v[c + 4] = __builtin_shufflevector(u[c], u[c + 4], 4, 5, 6, 7, 12, 13, 14, 15);
     }
   } else {
     static_assert(N == 4);
     for (int half = 0; half < 2; ++half) {
       std::array<Floats, 4> r;
       for (int k = 0; k < 4; ++k) std::memcpy(&r[k], values[k] + 4 * half, sizeof(Floats));
-      const Floats t0 = __builtin_shuffle(r[0], r[1], Ints{0, 4, 1, 5});
-      const Floats t1 = __builtin_shuffle(r[0], r[1], Ints{2, 6, 3, 7});
-      const Floats t2 = __builtin_shuffle(r[2], r[3], Ints{0, 4, 1, 5});
-      const Floats t3 = __builtin_shuffle(r[2], r[3], Ints{2, 6, 3, 7});
-      v[4 * half] = __builtin_shuffle(t0, t2, Ints{0, 1, 4, 5});
-      v[4 * half + 1] = __builtin_shuffle(t0, t2, Ints{2, 3, 6, 7});
-      v[4 * half + 2] = __builtin_shuffle(t1, t3, Ints{0, 1, 4, 5});
-      v[4 * half + 3] = __builtin_shuffle(t1, t3, Ints{2, 3, 6, 7});
+      const Floats t0 = __builtin_shufflevector(r[0], r[1], 0, 4, 1, 5);
+      const Floats t1 = __builtin_shufflevector(r[0], r[1], 2, 6, 3, 7);
+      const Floats t2 = __builtin_shufflevector(r[2], r[3], 0, 4, 1, 5);
+      const Floats t3 = __builtin_shufflevector(r[2], r[3], 2, 6, 3, 7);
+      v[4 * half] = __builtin_shufflevector(t0, t2, 0, 1, 4, 5);
+      v[4 * half + 1] = __builtin_shufflevector(t0, t2, 2, 3, 6, 7);
+      v[4 * half + 2] = __builtin_shufflevector(t1, t3, 0, 1, 4, 5);
+      v[4 * half + 3] = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
     }
   }
 }
