@@ -1,7 +1,7 @@
 # What every tool shares: error reporting, --threads, progress output.
 add_library(intrinsic_tool_common STATIC common/tool_main.cpp common/progress.cpp common/output_folder.cpp)
 target_include_directories(intrinsic_tool_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(intrinsic_tool_common PUBLIC intrinsic_core CLI11::CLI11)
+target_link_libraries(intrinsic_tool_common PUBLIC intrinsic_core CLI11::CLI11 PRIVATE intrinsic_io)
 intrinsic_set_warnings(intrinsic_tool_common)
 
 # intrinsic_add_tool(<name> LIBS <modules...>): tools/<name>.cpp -> executable <name>.

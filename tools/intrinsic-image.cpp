@@ -32,6 +32,7 @@ struct Settings {
   std::string method = "meka";
   std::string encoding = "auto";
   bool previews = true;
+  bool resume = false;
   solver::IntrinsicOptions options;
   solver::RetinexOptions retinex;
   strokes::FloodFillOptions fill;
@@ -122,6 +123,18 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
   return text;
 }
 
+// Whether an earlier run wrote this output in full: the EXR and, when previews are on, the three
+// PNGs written after it. Every file is renamed into place once written, so one that exists is
+// whole.
+bool output_complete(const fs::path& exr, const Settings& settings) {
+  if (!fs::exists(exr)) return false;
+  if (!settings.previews) return true;
+  const fs::path stem = fs::path(exr).replace_extension();
+  for (const char* suffix : {".input.png", ".albedo.png", ".shading.png"})
+    if (!fs::exists(stem.string() + suffix)) return false;
+  return true;
+}
+
 int run(const Settings& settings) {
   // One solver for every image: same-sized images reuse its workspace.
   solver::IntrinsicSolver meka_solver(settings.options);
@@ -144,19 +157,27 @@ int run(const Settings& settings) {
   fs::create_directories(settings.output);
 
   std::vector<std::string> failures;
+  std::size_t complete = 0;
   tools::Progress progress("decomposing", inputs.size());
   for (const fs::path& input : inputs) {
-    try {
-      decompose_file(input, settings.output / (input.stem().string() + ".exr"), settings, meka_solver);
-    } catch (const std::exception& e) {
-      failures.push_back(e.what());
+    const fs::path output = settings.output / (input.stem().string() + ".exr");
+    if (settings.resume && output_complete(output, settings)) {
+      ++complete;
+    } else {
+      try {
+        decompose_file(input, output, settings, meka_solver);
+      } catch (const std::exception& e) {
+        failures.push_back(e.what());
+      }
     }
     progress.advance();
   }
   progress.finish();
   for (const std::string& failure : failures) std::cerr << "error: " << failure << "\n";
-  std::cout << inputs.size() - failures.size() << " of " << inputs.size() << " images decomposed into "
-            << settings.output.string() << "\n";
+  std::cout << inputs.size() - failures.size() - complete << " of " << inputs.size() << " images decomposed into "
+            << settings.output.string();
+  if (settings.resume) std::cout << ", " << complete << " already complete";
+  std::cout << "\n";
   return failures.empty() ? 0 : 1;
 }
 
@@ -180,6 +201,9 @@ int main(int argc, char** argv) {
   app.add_option("--mask", s.mask, "Solve only where this image is non-zero")->check(CLI::ExistingFile);
   app.add_option("--preview", s.preview, "Also write input | albedo | shading side by side to this PNG");
   app.add_flag("!--no-previews", s.previews, "Do not write the PNG previews beside the EXR");
+  app.add_flag("--resume", s.resume,
+               "With a folder: skip the images whose outputs an earlier run wrote in full (the EXR and, unless "
+               "--no-previews, its previews), so that a stopped run goes on where it was");
   app.add_option("--method", s.method, "meka (the solver), retinex (Color Retinex baseline), constant (albedo = image)")
       ->check(CLI::IsMember({"meka", "retinex", "constant"}))
       ->capture_default_str();

@@ -14,7 +14,47 @@ namespace {
 
 std::atomic<unsigned> g_counter{0};
 
+// The temporaries being written, for remove_writes_in_progress: fixed storage, as a signal
+// handler may read it at any moment. A slot is kFree, kFilling (its path being copied) or kLive.
+// More writes at once than slots, or a longer path, go untracked.
+enum SlotState : int { kFree, kFilling, kLive };
+struct InProgress {
+  std::atomic<int> state{kFree};
+  char path[4096];
+};
+InProgress g_in_progress[32];
+
+// Tracks `path` while it lives.
+class TrackedTemporary {
+ public:
+  explicit TrackedTemporary(const std::string& path) {
+    if (path.size() >= sizeof(InProgress::path)) return;
+    for (InProgress& slot : g_in_progress) {
+      int expected = kFree;
+      if (!slot.state.compare_exchange_strong(expected, kFilling)) continue;
+      path.copy(slot.path, path.size());
+      slot.path[path.size()] = '\0';
+      slot.state.store(kLive);
+      slot_ = &slot;
+      return;
+    }
+  }
+  ~TrackedTemporary() {
+    if (slot_) slot_->state.store(kFree);
+  }
+  TrackedTemporary(const TrackedTemporary&) = delete;
+  TrackedTemporary& operator=(const TrackedTemporary&) = delete;
+
+ private:
+  InProgress* slot_ = nullptr;
+};
+
 }  // namespace
+
+void remove_writes_in_progress() noexcept {
+  for (InProgress& slot : g_in_progress)
+    if (slot.state.load() == kLive) ::unlink(slot.path);
+}
 
 void write_atomically(const std::filesystem::path& target,
                       const std::function<void(const std::filesystem::path& temporary)>& write) {
@@ -27,6 +67,7 @@ void write_atomically(const std::filesystem::path& target,
   const fs::path temporary =
       folder / ("." + target.stem().string() + ".tmp" + std::to_string(::getpid()) + "-" +
                 std::to_string(g_counter++) + target.extension().string());
+  const TrackedTemporary tracked(temporary.string());
   try {
     write(temporary);
   } catch (...) {

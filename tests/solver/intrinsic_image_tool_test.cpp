@@ -1,6 +1,12 @@
 // End-to-end runs of the intrinsic-image tool on images the test writes.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
+
 #include <cmath>
 #include <filesystem>
 
@@ -154,6 +160,67 @@ TEST_F(IntrinsicImageTool, FolderInputGivesOneExrPerImage) {
   EXPECT_TRUE(fs::exists(dir_ / "out" / "b.exr"));
   EXPECT_FALSE(fs::exists(dir_ / "out" / "notes.exr"));
   EXPECT_NE(r.out.find("2 of 2 images"), std::string::npos) << r.out;
+}
+
+// A folder run stopped by a real Ctrl-C (SIGINT) partway leaves only whole files, and --resume
+// then decomposes just the images without complete outputs.
+TEST_F(IntrinsicImageTool, AnInterruptedFolderRunLeavesWholeFilesAndResumes) {
+  constexpr int kImages = 40;
+  fs::create_directories(dir_ / "in");
+  for (int k = 0; k < kImages; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "img%02d.png", k);
+    io::write_png(dir_ / "in" / name, two_patches_under_a_ramp(160, 120));
+  }
+  const std::string out = path("out");
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen("/dev/null", "w", stderr);
+    ::execl(INTRINSIC_IMAGE_TOOL, INTRINSIC_IMAGE_TOOL, path("in").c_str(), "-o", out.c_str(), "--threads", "1",
+            static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  const auto exrs = [&] {
+    int count = 0;
+    if (fs::exists(out))
+      for (const auto& entry : fs::directory_iterator(out))  // not the hidden temporaries
+        count += entry.path().extension() == ".exr" && !entry.path().filename().string().starts_with(".");
+    return count;
+  };
+  // Stop it once a few images are done, far from the end.
+  for (int waited = 0; exrs() < 3 && waited < 60000; waited += 5) ::usleep(5000);
+  ::kill(child, SIGINT);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGINT) << "the run ended before the signal";
+  const int done = exrs();
+  ASSERT_GE(done, 3);
+  ASSERT_LT(done, kImages);
+  for (const auto& entry : fs::directory_iterator(out)) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_FALSE(name.starts_with(".")) << "a temporary was left: " << name;
+    if (entry.path().extension() == ".exr") EXPECT_NO_THROW(io::read_layers(entry.path())) << name;
+    if (entry.path().extension() == ".png") EXPECT_NO_THROW(io::read_rgb(entry.path())) << name;
+  }
+
+  // Complete: the EXR and its three previews (an EXR left without them is done again).
+  int complete = 0;
+  for (const auto& entry : fs::directory_iterator(out)) {
+    if (entry.path().extension() != ".exr") continue;
+    const std::string stem = (fs::path(out) / entry.path().stem()).string();
+    complete += fs::exists(stem + ".input.png") && fs::exists(stem + ".albedo.png") && fs::exists(stem + ".shading.png");
+  }
+  const fs::file_time_type first_written = fs::last_write_time(dir_ / "out" / "img00.exr");
+  const ToolRun resumed = run(path("in") + " -o " + out + " --resume --threads 2");
+  ASSERT_EQ(resumed.status, 0) << resumed.err;
+  EXPECT_EQ(exrs(), kImages);
+  EXPECT_EQ(fs::last_write_time(dir_ / "out" / "img00.exr"), first_written);  // not written again
+  EXPECT_NE(resumed.out.find(std::to_string(kImages - complete) + " of " + std::to_string(kImages) +
+                             " images decomposed into " + out + ", " + std::to_string(complete) + " already complete"),
+            std::string::npos)
+      << resumed.out;
 }
 
 TEST_F(IntrinsicImageTool, BlackAndSaturatedPixelsGiveFiniteLayers) {

@@ -4,10 +4,28 @@
 #include <iostream>
 #include <string>
 
+#include <csignal>
+
 #include "intrinsic/core/parallel.hpp"
+#include "intrinsic/io/atomic_file.hpp"
 
 namespace intrinsic::tools {
 namespace {
+
+// Ctrl-C, a kill or a closed terminal: the files being written are removed, then the signal
+// takes its default course (the exit status still tells which signal it was).
+extern "C" void remove_partial_files_and_stop(int signal) {
+  io::remove_writes_in_progress();
+  std::signal(signal, SIG_DFL);
+  std::raise(signal);
+}
+
+void install_signal_handlers() {
+  for (const int signal : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) std::signal(signal, remove_partial_files_and_stop);
+  // Past a file size limit (ulimit -f) a write then fails with EFBIG, which the writers report as
+  // an error naming the file, instead of the process being killed mid-write.
+  std::signal(SIGXFSZ, SIG_IGN);
+}
 
 // A number > 0, or >= 0 when zero is allowed.
 CLI::Validator sign_check(bool zero_allowed) {
@@ -27,6 +45,7 @@ const CLI::Validator kPositiveNumber = sign_check(false);
 const CLI::Validator kNonNegativeNumber = sign_check(true);
 
 int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
+  install_signal_handlers();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

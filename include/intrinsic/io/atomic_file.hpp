@@ -13,6 +13,11 @@ namespace intrinsic::io {
 void write_atomically(const std::filesystem::path& target,
                       const std::function<void(const std::filesystem::path& temporary)>& write);
 
+// Removes the temporary files of the write_atomically calls in progress in this process.
+// Async-signal-safe: a tool calls it from its handler of SIGINT, SIGTERM and the like, so that
+// a run stopped by Ctrl-C or a kill leaves no partial file behind (a SIGKILL still can).
+void remove_writes_in_progress() noexcept;
+
 // Writes `text` byte for byte (no newline translation) to `path` through write_atomically, for
 // JSON reports and other text files. Throws IoError naming `path` when it cannot be written.
 void write_text_atomically(const std::filesystem::path& path, std::string_view text);
