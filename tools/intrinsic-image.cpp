@@ -1,6 +1,8 @@
 // intrinsic-image: decomposes one image, or every image of a folder, into albedo and shading
 // layers (EXR, with sRGB PNG previews beside it).
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -59,11 +61,28 @@ void write_strip(const fs::path& path, const io::IntrinsicLayers& layers) {
   io::write_png(path, strip);
 }
 
+// Sets every pixel with a NaN or infinite channel to black and returns how many there were: one
+// policy for every method, the solver's own reading of such pixels, and the EXR layers
+// (half floats) can hold the input then.
+std::int64_t blacken_non_finite(ImageF& image) {
+  std::int64_t count = 0;
+  for (std::size_t i = 0; i < image.pixel_count(); ++i) {
+    float* pixel = image.data() + i * static_cast<std::size_t>(image.channels());
+    if (std::all_of(pixel, pixel + image.channels(), [](float v) { return std::isfinite(v); })) continue;
+    std::fill(pixel, pixel + image.channels(), 0.0f);
+    ++count;
+  }
+  return count;
+}
+
 // Decomposes one image and writes its EXR (and previews); returns a one-line summary.
 std::string decompose_file(const fs::path& input, const fs::path& output, const Settings& settings,
                            solver::IntrinsicSolver& meka_solver) {
   solver::IntrinsicProblem problem;
   problem.image = io::read_rgb(input, parse_encoding(settings.encoding));
+  if (const std::int64_t blackened = blacken_non_finite(problem.image))
+    std::cerr << "warning: " << input.string() << ": " << blackened
+              << " pixels with a NaN or infinite channel, read as black\n";
   if (!settings.mask.empty()) {
     problem.mask = io::read_mask(settings.mask);
     if (!problem.mask.same_size(problem.image))

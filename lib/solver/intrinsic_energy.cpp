@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <sstream>
 
 #include "intrinsic/core/color.hpp"
@@ -50,19 +51,27 @@ void IntrinsicEnergy::reset(const IntrinsicProblem& problem, const IntrinsicOpti
   fit_weight_.resize(n);
   std::vector<Eigen::Vector3f>& chroma = chroma_;
   chroma.resize(n);
-  parallel_for(static_cast<std::int64_t>(n), [&](std::int64_t k0, std::int64_t k1) {
-    for (auto k = static_cast<std::size_t>(k0); k < static_cast<std::size_t>(k1); ++k) {
-      Eigen::Vector3f rgb(image.data()[3 * k], image.data()[3 * k + 1], image.data()[3 * k + 2]);
-      // A pixel with a non-finite channel is read as black, so also its chromaticity and the
-      // edge weights it enters (an infinite one made them huge: the solve ended far above its
-      // initial energy).
-      if (!rgb.allFinite()) rgb.setZero();
-      for (int c = 0; c < 3; ++c) log_image_[c][k] = safe_log(rgb[c]);
-      chroma[k] = chromaticity(rgb);
-      const bool unreliable = rgb.maxCoeff() >= options.saturation || luminance(rgb) < options.dark;
-      fit_weight_[k] = solved_[k] ? (unreliable ? options.unreliable_fit_weight : 1.0f) : 0.0f;
-    }
-  });
+  non_finite_pixels_ = parallel_reduce(
+      static_cast<std::int64_t>(n), std::int64_t{0},
+      [&](std::int64_t k0, std::int64_t k1) {
+        std::int64_t non_finite = 0;
+        for (auto k = static_cast<std::size_t>(k0); k < static_cast<std::size_t>(k1); ++k) {
+          Eigen::Vector3f rgb(image.data()[3 * k], image.data()[3 * k + 1], image.data()[3 * k + 2]);
+          // A pixel with a non-finite channel is read as black, so also its chromaticity and the
+          // edge weights it enters (an infinite one made them huge: the solve ended far above its
+          // initial energy).
+          if (!rgb.allFinite()) {
+            rgb.setZero();
+            non_finite += solved_[k];
+          }
+          for (int c = 0; c < 3; ++c) log_image_[c][k] = safe_log(rgb[c]);
+          chroma[k] = chromaticity(rgb);
+          const bool unreliable = rgb.maxCoeff() >= options.saturation || luminance(rgb) < options.dark;
+          fit_weight_[k] = solved_[k] ? (unreliable ? options.unreliable_fit_weight : 1.0f) : 0.0f;
+        }
+        return non_finite;
+      },
+      std::plus<>());
 
   // Edge weights: omega_cs of eq. 6 and the shading smoothness weight.
   chroma_right_.assign(n, 0.0f);

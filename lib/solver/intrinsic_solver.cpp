@@ -51,7 +51,8 @@ std::string IntrinsicSummary::brief() const {
   char text[160];
   std::snprintf(text, sizeof text, "%zu levels, %dx%d IRLS/PCG, E %.4g -> %.4g, %.1f ms", levels.size(), irls,
                 pcg, initial_energy.total, final_energy.total, 1000.0 * total_seconds);
-  return text;
+  if (non_finite_pixels == 0) return text;
+  return std::string(text) + ", " + std::to_string(non_finite_pixels) + " non-finite pixels read as black";
 }
 
 // Everything one pyramid level needs, kept between calls so that a stream of same-sized frames
@@ -137,6 +138,7 @@ void IntrinsicSolver::solve(const IntrinsicProblem& problem, IntrinsicResult& re
       levels[static_cast<std::size_t>(level) + 1].layers.resize_into(energy.width(), energy.height(), layers);
     }
     if (level == 0) {
+      result.summary.non_finite_pixels = energy.non_finite_pixels();
       initialise(energy, workspace_->initial);
       result.summary.initial_energy = energy.evaluate(workspace_->initial);
     }

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "intrinsic/io/image_io.hpp"
 #include "intrinsic/io/layers.hpp"
@@ -221,6 +222,19 @@ TEST_F(IntrinsicImageTool, AnInterruptedFolderRunLeavesWholeFilesAndResumes) {
                              " images decomposed into " + out + ", " + std::to_string(complete) + " already complete"),
             std::string::npos)
       << resumed.out;
+}
+
+TEST_F(IntrinsicImageTool, NonFinitePixelsAreCountedAndReadAsBlack) {
+  ImageF input = two_patches_under_a_ramp(40, 30);
+  input(5, 5, 0) = std::numeric_limits<float>::quiet_NaN();
+  input(20, 9, 2) = std::numeric_limits<float>::infinity();
+  io::write_exr(dir_ / "in.exr", input);
+  const ToolRun r = run(path("in.exr") + " -o " + path("out.exr") + " --threads 1");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: " + path("in.exr") + ": 2 pixels with a NaN or infinite channel, read as black"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NO_THROW(io::read_layers(dir_ / "out.exr"));  // which rejects non-finite values
 }
 
 TEST_F(IntrinsicImageTool, BlackAndSaturatedPixelsGiveFiniteLayers) {

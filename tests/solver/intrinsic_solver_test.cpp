@@ -134,7 +134,10 @@ TEST(IntrinsicSolver, NonFiniteInputPixelsAreSolvedAsBlackOnes) {
     for (const float v : result.albedo.values()) ASSERT_TRUE(std::isfinite(v)) << bad;
     for (const float v : result.shading.values()) ASSERT_TRUE(std::isfinite(v)) << bad;
     EXPECT_EQ(result.summary.termination.type, TerminationType::kConvergence);
+    EXPECT_EQ(result.summary.non_finite_pixels, 1) << bad;
+    EXPECT_NE(result.summary.brief().find("1 non-finite pixels read as black"), std::string::npos);
   }
+  EXPECT_EQ(black.summary.non_finite_pixels, 0);
 }
 
 TEST(IntrinsicSolver, NormalisesTheAlbedoPercentileToOne) {

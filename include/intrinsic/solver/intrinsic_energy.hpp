@@ -83,6 +83,8 @@ class IntrinsicEnergy {
   const std::array<std::vector<float>, 3>& model() const { return model_; }
   const std::vector<float>& model_confidence() const { return confidence_; }  // empty: none
   const std::vector<std::uint8_t>& solved() const { return solved_; }
+  // Input pixels with a NaN or infinite channel, read as black (unreliable: the priors fill them).
+  std::int64_t non_finite_pixels() const { return non_finite_pixels_; }
   bool has_model() const { return !confidence_.empty(); }
   // Whether the energy is invariant under (r + c, s - c): no recolour stroke, no model.
   bool scale_is_free() const;
@@ -102,6 +104,7 @@ class IntrinsicEnergy {
   std::vector<std::int32_t> bin_of_cell_;
   std::vector<float> fit_weight_;
   std::vector<std::uint8_t> solved_;
+  std::int64_t non_finite_pixels_ = 0;
   std::vector<float> chroma_right_, chroma_down_;
   std::vector<float> shading_right_, shading_down_;
   std::vector<std::int32_t> chroma_bin_;

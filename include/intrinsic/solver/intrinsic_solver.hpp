@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -31,6 +32,7 @@ struct IntrinsicSummary {
   EnergyTerms final_energy;          // finest grid, at the solution
   double total_seconds = 0.0;
   double scale_shift = 0.0;          // the c of (r + c, s - c) applied by normalisation
+  std::int64_t non_finite_pixels = 0;  // solved input pixels with a NaN or infinite channel, read as black
   // Always kConvergence: the solver runs its fixed schedule of IRLS and PCG iterations (and
   // reads non-finite input pixels as black). Read alike with every other solver's end.
   Termination termination;
