@@ -280,6 +280,14 @@ void add_common_options(CLI::App& app, Settings& s) {
   app.add_option("--sweeps", s.options.illumination.sweeps, "Block Gauss-Seidel sweeps after the initialisation")
       ->capture_default_str()->check(tools::kNonNegativeNumber);
   app.add_option("--seed", s.options.pairs.seed, "Seed of the pair sampling")->capture_default_str();
+  app.add_option_function<double>(
+         "--max-memory",
+         [&s](double mb) { s.options.illumination.linear_solver.max_factor_bytes = static_cast<std::size_t>(mb * 1e6); },
+         "Bound on the memory of the direct solver's sparse factors, all photos together (MB; 0 = none), the part "
+         "that grows faster than the pixels: a photo whose factors would pass it is an error before they are "
+         "allocated (then use --solver cg or a smaller --max-size)")
+      ->default_val(0)
+      ->check(tools::kNonNegativeNumber);
   app.add_option("--cg-max-iterations", s.options.illumination.linear_solver.cg_max_iterations,
                  "Iteration limit of each conjugate-gradient solve; a solve that reaches it keeps its last iterate "
                  "and the tool warns")

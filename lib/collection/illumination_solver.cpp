@@ -99,13 +99,14 @@ IlluminationResult solve_illumination(const PhotoCollection& collection, std::sp
   summary.coherence_points = terms.coherence.size();
   summary.coherence_terms = terms.coherence_terms;
   std::vector<std::unique_ptr<detail::ImageSystem>> systems(images);
+  detail::FactorBudget budget(options.linear_solver.max_factor_bytes);
   report("setup", 0);
   parallel_for(
       static_cast<std::int64_t>(images),
       [&](std::int64_t first, std::int64_t last) {
         for (std::int64_t k = first; k < last; ++k)
           systems[k] = std::make_unique<detail::ImageSystem>(collection.photos[collection.decomposed[k]],
-                                                             static_cast<int>(k), terms, options);
+                                                             static_cast<int>(k), terms, options, &budget);
       },
       1);
   summary.direct = images > 0 && systems.front()->direct();

@@ -418,10 +418,11 @@ void set_interleaved(ImageF& image, const Eigen::VectorXd& values) {
 }  // namespace
 
 ImageSystem::ImageSystem(const CollectionPhoto& photo, int slot, const CollectionTerms& terms,
-                         const IlluminationOptions& options)
+                         const IlluminationOptions& options, FactorBudget* budget)
     : terms_(terms),
       options_(options),
       name_(photo.name),
+      budget_(budget),
       slot_(slot),
       width_(photo.radiance.width()),
       height_(photo.radiance.height()),
@@ -499,7 +500,7 @@ Eigen::VectorXd ImageSystem::solve_direct(int channel, bool with_coherence, cons
     const Eigen::Index n = static_cast<Eigen::Index>(width_) * height_;
     SparseLower couplings(n, n);
     couplings.setFromTriplets(triplets.begin(), triplets.end());
-    factor->factorize(base_.to_sparse_lower(couplings));
+    factor->factorize(base_.to_sparse_lower(couplings), budget_, name_ + ", channel " + std::to_string(channel));
     factor_has_coherence_[channel] = with_coherence;
   }
   return factor->solve(rhs);

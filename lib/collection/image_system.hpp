@@ -146,7 +146,9 @@ double coherence_energy(const CollectionTerms& terms, const CoherenceMeans& mean
 // spd_solve.hpp), so that the shared matrix and preconditioner are read once for all three.
 class ImageSystem {
  public:
-  ImageSystem(const CollectionPhoto& photo, int slot, const CollectionTerms& terms, const IlluminationOptions& options);
+  // `budget`: where the direct factors reserve their bytes (may be null: no bound).
+  ImageSystem(const CollectionPhoto& photo, int slot, const CollectionTerms& terms, const IlluminationOptions& options,
+              FactorBudget* budget = nullptr);
   ~ImageSystem();
   ImageSystem(const ImageSystem&) = delete;
   ImageSystem& operator=(const ImageSystem&) = delete;
@@ -184,6 +186,7 @@ class ImageSystem {
   const CollectionTerms& terms_;
   IlluminationOptions options_;
   std::string name_;  // the photo's
+  FactorBudget* budget_;
   int slot_;
   int width_, height_;
   bool direct_;

@@ -84,7 +84,20 @@ CholeskyFactor::CholeskyFactor(Ordering ordering) : impl_(std::make_unique<Impl>
 }
 CholeskyFactor::~CholeskyFactor() = default;
 
-void CholeskyFactor::factorize(const SparseLower& lower) {
+void FactorBudget::reserve(std::size_t bytes, const std::string& what) {
+  if (max_bytes_ == 0) return;
+  const std::size_t before = used_.fetch_add(bytes);
+  if (before + bytes <= max_bytes_) return;
+  used_.fetch_sub(bytes);
+  char text[200];
+  std::snprintf(text, sizeof text,
+                ": its sparse factor needs %.3g MB, which with the %.3g MB of factors already held passes the "
+                "bound of %.3g MB",
+                bytes / 1e6, before / 1e6, max_bytes_ / 1e6);
+  throw Error(what + text);
+}
+
+void CholeskyFactor::factorize(const SparseLower& lower, FactorBudget* budget, const std::string& what) {
   const std::unique_lock<std::mutex> turn = blas_turn();
   if (!impl_->analysed) {
     // One ordering: CHOLMOD's default tries AMD and METIS, whose set-up dominates on the small
@@ -96,6 +109,11 @@ void CholeskyFactor::factorize(const SparseLower& lower) {
         impl_->nested_dissection ? ordering_turn() : std::unique_lock<std::mutex>();
     impl_->llt.analyzePattern(lower);
     impl_->analysed = true;
+    if (budget) {
+      // The supernodal symbolic factor knows the sizes of its values and row indices.
+      const cholmod_factor& symbolic = impl_->llt.factor();
+      budget->reserve(symbolic.xsize * sizeof(double) + symbolic.ssize * sizeof(int), what);
+    }
   }
   impl_->llt.factorize(lower);
   if (impl_->llt.info() != Eigen::Success)

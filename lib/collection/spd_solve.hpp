@@ -1,6 +1,8 @@
 #pragma once
 
 #include <array>
+#include <atomic>
+#include <cstddef>
 #include <functional>
 #include <memory>
 #include <string>
@@ -23,6 +25,19 @@ using SparseLower = Eigen::SparseMatrix<double>;
 // Vectors of K channels over n pixels are Eigen::VectorXd of size n·K, interleaved: value
 // (pixel i, channel c) at [i·K + c], so that every matrix entry read serves all K channels.
 
+// A bound on the bytes of the sparse factors held at once (0: none), shared by the photos'
+// systems (LinearSolverOptions::max_factor_bytes). Thread-safe.
+class FactorBudget {
+ public:
+  explicit FactorBudget(std::size_t max_bytes) : max_bytes_(max_bytes) {}
+  // Reserves `bytes` for `what`, or throws Error naming it, its size and the bound.
+  void reserve(std::size_t bytes, const std::string& what);
+
+ private:
+  std::size_t max_bytes_;
+  std::atomic<std::size_t> used_{0};
+};
+
 // An exact sparse Cholesky factor (CHOLMOD supernodal). The symbolic analysis of the first
 // matrix is kept: later matrices with the same pattern are factorised numerically only.
 class CholeskyFactor {
@@ -36,7 +51,9 @@ class CholeskyFactor {
   CholeskyFactor(const CholeskyFactor&) = delete;
   CholeskyFactor& operator=(const CholeskyFactor&) = delete;
 
-  void factorize(const SparseLower& lower);
+  // With a budget, the factor's size (known from the symbolic analysis) is reserved from it
+  // before the numeric factorisation allocates the factor: past the bound, Error naming `what`.
+  void factorize(const SparseLower& lower, FactorBudget* budget = nullptr, const std::string& what = {});
   Eigen::VectorXd solve(const Eigen::VectorXd& rhs) const;
 
  private:

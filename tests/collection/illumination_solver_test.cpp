@@ -154,6 +154,32 @@ TEST(IlluminationSolver, AnIterationLimitIsReportedAndItsLastIteratesKept) {
   EXPECT_LT(stopped.summary.energy.back(), 2.0 * converged.summary.energy.back());
 }
 
+TEST(IlluminationSolver, AFactorPastTheMemoryBoundIsAnErrorNamingThePhoto) {
+  const Problem problem = make_problem(tiny_spec(), {1, 3});
+  IlluminationOptions options;
+  options.linear_solver.kind = LinearSolverKind::kCholmod;
+  const IlluminationResult unbounded = solve_illumination(problem.collection, problem.points, problem.ratios, options);
+  options.linear_solver.max_factor_bytes = 1'000'000'000;
+  const IlluminationResult bounded = solve_illumination(problem.collection, problem.points, problem.ratios, options);
+  for (std::size_t k = 0; k < bounded.illumination.size(); ++k)
+    EXPECT_EQ(intrinsic::test::max_abs_difference(bounded.illumination[k], unbounded.illumination[k]), 0.0);
+
+  // 1200 pixels: a factor of some ten thousand values, past a bound of 10 kB.
+  options.linear_solver.max_factor_bytes = 10'000;
+  try {
+    solve_illumination(problem.collection, problem.points, problem.ratios, options);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(", channel "), std::string::npos) << what;
+    EXPECT_NE(what.find("passes the bound of 0.01 MB"), std::string::npos) << what;
+    bool names_a_photo = false;
+    for (const int k : problem.collection.decomposed)
+      names_a_photo = names_a_photo || what.starts_with(problem.collection.photos[k].name + ", channel ");
+    EXPECT_TRUE(names_a_photo) << what;
+  }
+}
+
 // The photos of a sweep's initialisation are solved at once on the threads there are: the result
 // must not depend on how many. (Photos this small seldom order their coarse grids at the same
 // moment; the orderings' shared random state is tested by CholeskyFactor's

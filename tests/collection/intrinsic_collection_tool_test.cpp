@@ -66,6 +66,19 @@ TEST(IntrinsicCollectionTool, WritesLayersPreviewsAndTheReport) {
   EXPECT_EQ(report["termination"]["type"], "convergence");
 }
 
+TEST(IntrinsicCollectionTool, AMemoryBoundPastIsAnErrorBeforeAnythingIsWritten) {
+  TempDir dir;
+  write_collection(dir);
+  const std::string base = "--model " + (dir / "model").string() + " --images " + (dir / "images").string() +
+                           " --decompose photo_2.exr --solver cholmod";
+  std::string err;
+  EXPECT_NE(run(dir, base + " -o " + (dir / "out").string() + " --max-memory 0.01", &err), 0);
+  EXPECT_NE(err.find("error: photo_2.exr, channel "), std::string::npos) << err;
+  EXPECT_NE(err.find("passes the bound of 0.01 MB"), std::string::npos) << err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+  EXPECT_EQ(run(dir, base + " -o " + (dir / "ok").string() + " --max-memory 1000", &err), 0) << err;
+}
+
 TEST(IntrinsicCollectionTool, AnIterationLimitWarnsAndStillWritesTheLayers) {
   TempDir dir;
   write_collection(dir);

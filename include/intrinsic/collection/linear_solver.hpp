@@ -26,6 +26,11 @@ LinearSolverKind parse_linear_solver_kind(std::string_view name);
 struct LinearSolverOptions {
   LinearSolverKind kind = LinearSolverKind::kAuto;
   std::size_t direct_max_pixels = 50'000;
+  // Bound on the bytes of the direct solver's sparse factors held at once over all photos
+  // (three per photo, kept for the sweeps), 0 for none. They are what grows faster than the
+  // pixels: at 640 px one photo's can take gigabytes. A factorisation that would pass it throws
+  // Error naming the photo before the factor is allocated.
+  std::size_t max_factor_bytes = 0;
   // On the relative residual |b − Ax| / |b|, for a solve whose result is final (lighting
   // transfer; the illumination's initialisation when no sweeps follow it).
   double cg_tolerance = 1e-5;
