@@ -38,6 +38,7 @@ add_subdirectory(video)
 add_subdirectory(synth)
 add_subdirectory(eval)
 add_subdirectory(collection)
+add_subdirectory(tools)
 
 add_test(NAME layering
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DLAYERS_FILE=${PROJECT_BINARY_DIR}/layers.txt

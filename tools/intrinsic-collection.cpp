@@ -6,6 +6,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -13,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/output_folder.hpp"
 #include "common/progress.hpp"
 #include "common/tool_main.hpp"
 #include "intrinsic/collection/coherent_decomposition.hpp"
@@ -143,7 +145,16 @@ void write_layers(const fs::path& exr, const ImageF& input, const ImageF& albedo
   layers.shading = shading;
   layers.metadata = std::move(meta);
   io::write_layers(exr, layers);
-  if (previews) io::write_previews(exr.parent_path() / exr.stem(), layers);
+  if (!previews) return;
+  try {
+    io::write_previews(exr.parent_path() / exr.stem(), layers);
+  } catch (...) {
+    // All or nothing: an EXR without its previews would pass for a whole result.
+    std::error_code ignored;
+    for (const char* suffix : {".exr", ".input.png", ".albedo.png", ".shading.png"})
+      fs::remove(exr.parent_path() / (exr.stem().string() + suffix), ignored);
+    throw;
+  }
 }
 
 // A solve stopped by its iteration limit still gives a usable result: written, with a warning.
@@ -201,8 +212,8 @@ json report_json(const Settings& settings, const collection::PhotoCollection& ph
   };
 }
 
-int run_decompose(Settings& settings) {
-  const Clock::time_point begin = Clock::now();
+// Decomposes the photos and writes them and the report into `output`.
+void decompose(Settings& settings, const Clock::time_point begin, const fs::path& output) {
   const std::vector<std::string> names = settings.decompose == "all" ? std::vector<std::string>{} : split_list(settings.decompose);
   collection::LoadSummary load_summary;
   const collection::PhotoCollection photos = load(settings, names, load_summary);
@@ -215,19 +226,31 @@ int run_decompose(Settings& settings) {
   warn_unless_converged(result.summary.termination());
 
   const Clock::time_point write_start = Clock::now();
-  fs::create_directories(settings.output);
   std::set<std::string> stems;
   for (std::size_t k = 0; k < photos.decomposed.size(); ++k) {
     const collection::CollectionPhoto& photo = photos.photos[photos.decomposed[k]];
     const std::string stem = fs::path(photo.name).stem().string();
     if (!stems.insert(stem).second) throw InvalidArgument("two decomposed photos share the file stem " + stem);
-    write_layers(settings.output / (stem + ".exr"), photo.radiance, result.albedo[k], result.illumination[k],
+    write_layers(output / (stem + ".exr"), photo.radiance, result.albedo[k], result.illumination[k],
                  metadata(settings, photo.name), settings.previews);
   }
   const double write_seconds = seconds_since(write_start);
   const json report = report_json(settings, photos, load_summary, result, load_seconds, write_seconds, seconds_since(begin));
-  io::write_text_atomically(settings.output / "report.json", report.dump(2) + "\n");
+  io::write_text_atomically(output / "report.json", report.dump(2) + "\n");
   std::cerr << result.summary.brief() << "\n";
+}
+
+int run_decompose(Settings& settings) {
+  const Clock::time_point begin = Clock::now();
+  // Written beside the output folder and moved into it once whole: a failed run (a full disk)
+  // adds nothing to it; files of earlier runs stay.
+  tools::StagedFolder staged(settings.output, tools::StagedFolder::Existing::kMerge);
+  try {
+    decompose(settings, begin, staged.path());
+    staged.commit();
+  } catch (const std::exception& e) {
+    throw Error(staged.for_target(e.what()));
+  }
   return 0;
 }
 
@@ -236,6 +259,10 @@ int run_transfer(Settings& settings) {
   if (targets.empty()) throw InvalidArgument("--to: no photo named");
   std::vector<std::string> names = targets;
   names.push_back(settings.from);
+  // Several targets go to a folder, staged as decompose's is; one goes to its file (and previews).
+  const bool folder = targets.size() > 1;
+  std::optional<tools::StagedFolder> staged;
+  if (folder) staged.emplace(settings.output, tools::StagedFolder::Existing::kMerge);
   collection::LoadSummary load_summary;
   const collection::PhotoCollection photos = load(settings, names, load_summary);
   StageProgress progress;
@@ -248,20 +275,25 @@ int run_transfer(Settings& settings) {
     throw InvalidArgument(name + " is not among the decomposed photos");
   };
   const int source = slot_of(settings.from);
-  const bool folder = targets.size() > 1;
-  if (folder) fs::create_directories(settings.output);
-  for (const std::string& target_name : targets) {
-    const int target = slot_of(target_name);
-    const collection::TransferResult transfer = collection::transfer_lighting(
-        photos, photos.decomposed[source], result.illumination[source], photos.decomposed[target], result.albedo[target]);
-    warn_unless_converged(transfer.termination);
-    std::map<std::string, std::string> meta = metadata(settings, target_name);
-    meta["lighting_from"] = settings.from;
-    meta["layers"] = "R,G,B = relit photo = albedo * shading (the transferred illumination)";
-    const fs::path exr = folder ? settings.output / (fs::path(target_name).stem().string() + ".exr") : settings.output;
-    write_layers(exr, transfer.relit, result.albedo[target], transfer.illumination, meta, settings.previews);
-    std::cerr << settings.from << " -> " << target_name << ": " << transfer.shared_points << " shared points, wrote "
-              << exr.string() << "\n";
+  try {
+    for (const std::string& target_name : targets) {
+      const int target = slot_of(target_name);
+      const collection::TransferResult transfer = collection::transfer_lighting(
+          photos, photos.decomposed[source], result.illumination[source], photos.decomposed[target], result.albedo[target]);
+      warn_unless_converged(transfer.termination);
+      std::map<std::string, std::string> meta = metadata(settings, target_name);
+      meta["lighting_from"] = settings.from;
+      meta["layers"] = "R,G,B = relit photo = albedo * shading (the transferred illumination)";
+      const std::string file = fs::path(target_name).stem().string() + ".exr";
+      write_layers(folder ? staged->path() / file : settings.output, transfer.relit, result.albedo[target],
+                   transfer.illumination, meta, settings.previews);
+      std::cerr << settings.from << " -> " << target_name << ": " << transfer.shared_points << " shared points, wrote "
+                << (folder ? settings.output / file : settings.output).string() << "\n";
+    }
+    if (staged) staged->commit();
+  } catch (const std::exception& e) {
+    if (!staged) throw;
+    throw Error(staged->for_target(e.what()));
   }
   return 0;
 }

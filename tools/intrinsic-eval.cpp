@@ -1,8 +1,10 @@
 // intrinsic-eval: scores a decomposition (a layers EXR) against ground truth, or the temporal
 // stability of a decomposed RGB-D sequence, and prints one JSON object with every metric to stdout.
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -79,8 +81,13 @@ int run_image(const fs::path& pred, const fs::path& albedo_path, const fs::path&
   const ImageF truth_albedo = read_truth("--albedo", albedo_path, encoding, layers.albedo, pred);
   const ImageF truth_shading = read_truth("--shading", shading_path, encoding, layers.albedo, pred);
   const ImageF mask = mask_path ? read_mask(*mask_path, layers.albedo, pred) : ImageF();
-  const eval::DecompositionErrors e =
-      eval::evaluate_decomposition(truth_albedo, truth_shading, layers.albedo, layers.shading, mask);
+  const eval::DecompositionErrors e = [&] {
+    try {
+      return eval::evaluate_decomposition(truth_albedo, truth_shading, layers.albedo, layers.shading, mask);
+    } catch (const InvalidArgument& error) {  // e.g. an image smaller than one LMSE window
+      throw InvalidArgument("--pred " + pred.string() + ": " + error.what());
+    }
+  }();
   if (brief) {
     std::cout << e.brief() << "\n";
     return 0;
@@ -391,12 +398,21 @@ int main(int argc, char** argv) {
   temporal->add_flag("--brief", t.brief, "Print one line of text instead of JSON");
 
   return intrinsic::tools::run_tool(app, argc, argv, [&] {
-    if (temporal->parsed()) return run_temporal(t);
-    if (image->parsed()) {
-      const std::optional<ColorEncoding> encoding =
-          gt_encoding == "auto" ? std::nullopt : std::optional(parse_color_encoding(gt_encoding));
-      return run_image(pred, albedo, shading, mask, encoding, brief);
-    }
-    return run_whdr(pred, judgements, delta);
+    const int status = [&] {
+      if (temporal->parsed()) return run_temporal(t);
+      if (image->parsed()) {
+        const std::optional<ColorEncoding> encoding =
+            gt_encoding == "auto" ? std::nullopt : std::optional(parse_color_encoding(gt_encoding));
+        return run_image(pred, albedo, shading, mask, encoding, brief);
+      }
+      return run_whdr(pred, judgements, delta);
+    }();
+    // The scores are the output: on a full disk the run must not pass for one that printed them.
+    errno = 0;
+    std::cout.flush();
+    if (!std::cout)
+      throw IoError(std::string("stdout: cannot write the scores") +
+                    (errno != 0 ? std::string(": ") + std::strerror(errno) : ""));
+    return status;
   });
 }

@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/output_folder.hpp"
 #include "common/progress.hpp"
 #include "common/tool_main.hpp"
 #include "intrinsic/core/error.hpp"
@@ -156,6 +157,24 @@ tracking::ReconstructionOptions reconstruction_options(const Settings& settings)
 
 void write_json(const fs::path& path, const json& value) { io::write_text_atomically(path, value.dump(1) + "\n"); }
 
+// Whether a pixel's depth lies in [--depth-min, --depth-max], the range every stage uses.
+bool has_depth_in_range(const ImageF& depth, const Settings& settings) {
+  return std::any_of(depth.values().begin(), depth.values().end(),
+                     [&](float z) { return z >= settings.depth_min && z <= settings.depth_max; });
+}
+
+// Without one depth pixel in range nothing is tracked, fused or stroked, and an empty model is no
+// result: the depth files, their scale or the range is wrong.
+void require_depth_in_range(bool any, const io::RgbdSequence& sequence, const Settings& settings) {
+  if (any) return;
+  std::ostringstream text;
+  text << "none of the " << sequence.size() << " frames has a depth value within --depth-min " << settings.depth_min
+       << " m and --depth-max " << settings.depth_max << " m at " << sequence.depth_scale()
+       << " units per metre (--depth-scale): " << sequence.frames().front().depth_path.string();
+  if (sequence.size() > 1) text << " to " << sequence.frames().back().depth_path.string();
+  throw Error(text.str());
+}
+
 struct OpenedSequence {
   io::RgbdSequence sequence;
   std::size_t first = 0;  // index in the whole sequence of the first selected frame
@@ -181,7 +200,7 @@ json camera_json(const PinholeCamera& camera) {
           {"cx", camera.cx}, {"cy", camera.cy}};
 }
 
-int run_reconstruction(const Settings& settings) {
+int run_reconstruction(const Settings& settings, const fs::path& output) {
   OpenedSequence opened = open_sequence(settings);
   const io::RgbdSequence& sequence = opened.sequence;
   const bool given_poses = settings.poses == "groundtruth";
@@ -199,6 +218,7 @@ int run_reconstruction(const Settings& settings) {
   bool capacity_warned = false;
   json per_frame = json::array();
   BadFrames bad_frames(sequence, opened.first, settings.on_bad_frame == "skip");
+  bool any_depth = false;
   {
     tools::Progress progress("reconstruct", sequence.size());
     for (std::size_t i = 0; i < sequence.size(); ++i) {
@@ -208,6 +228,7 @@ int run_reconstruction(const Settings& settings) {
         progress.advance();
         continue;
       }
+      any_depth = any_depth || has_depth_in_range(*depth, settings);
       std::optional<Rigid3f> pose;
       if (given_poses) pose = info.world_from_camera->cast<float>();
       const tracking::FrameResult result = reconstruction.add_frame(*depth, pose);
@@ -243,11 +264,11 @@ int run_reconstruction(const Settings& settings) {
     }
   }
   bad_frames.require_one_read();
+  require_depth_in_range(any_depth, sequence, settings);
 
-  fs::create_directories(settings.output);
-  io::write_tum_trajectory(settings.output / "trajectory.txt", trajectory);
+  io::write_tum_trajectory(output / "trajectory.txt", trajectory);
   const volume::TriangleMesh mesh = volume::extract_mesh(reconstruction.volume());
-  io::write_ply(settings.output / "mesh.ply", volume::to_ply(mesh));
+  io::write_ply(output / "mesh.ply", volume::to_ply(mesh));
 
   const volume::TsdfVolume& volume = reconstruction.volume();
   const PinholeCamera& camera = sequence.camera();
@@ -277,7 +298,7 @@ int run_reconstruction(const Settings& settings) {
       {"mesh", {{"vertices", mesh.positions.size()}, {"triangles", mesh.faces.size()}}},
       {"per_frame", per_frame},
   };
-  write_json(settings.output / "report.json", report);
+  write_json(output / "report.json", report);
   std::cerr << sequence.size() << " frames, " << lost.size() << " tracking failures, " << volume.block_count()
             << " blocks, mesh " << mesh.brief() << "; median ms: integrate " << median(integrate_ms) << ", raycast "
             << median(raycast_ms) << ", icp " << median(icp_ms) << "\n";
@@ -353,7 +374,7 @@ void write_frame(const fs::path& output, const Settings& settings, const io::Rgb
   if (settings.previews) io::write_previews(output / "previews" / info.name, layers);
 }
 
-int run_video(const Settings& settings) {
+int run_video(const Settings& settings, const fs::path& output) {
   OpenedSequence opened = open_sequence(settings);
   const io::RgbdSequence& sequence = opened.sequence;
   const std::vector<io::Stroke> strokes = read_video_strokes(settings, opened);
@@ -371,9 +392,11 @@ int run_video(const Settings& settings) {
   std::vector<io::Stroke> placed_strokes = strokes;
   for (io::Stroke& stroke : placed_strokes) *stroke.frame -= static_cast<int>(opened.first);
   BadFrames bad_frames(sequence, opened.first, settings.on_bad_frame == "skip");
+  bool any_depth = false;
   auto load = [&](std::size_t i) -> std::optional<video::RgbdInput> {
     std::optional<io::RgbdFrame> frame = bad_frames.read(i, [&] { return sequence.load(i); });
     if (!frame) return std::nullopt;
+    any_depth = any_depth || has_depth_in_range(frame->depth, settings);
     video::RgbdInput input{std::move(frame->color), std::move(frame->depth), std::nullopt};
     if (given_poses) input.world_from_camera = sequence.frames()[i].world_from_camera->cast<float>();
     return input;
@@ -393,8 +416,8 @@ int run_video(const Settings& settings) {
       progress.emplace(pass == 1 ? "pass 1: reconstruct and fuse" : "pass 2: decompose",
                        sequence.size() - (pass == 1 ? 0 : bad_frames.skipped().size()));
       if (pass == 2) {  // nothing is written before the first pass and the strokes succeeded
-        fs::create_directories(settings.output / "frames");
-        if (settings.previews) fs::create_directories(settings.output / "previews");
+        fs::create_directories(output / "frames");
+        if (settings.previews) fs::create_directories(output / "previews");
       }
     }
     if (pass == 1) {
@@ -402,7 +425,7 @@ int run_video(const Settings& settings) {
     } else {
       second_pass.add(result);
       const io::RgbdFrameInfo& info = sequence.frames()[i];
-      write_frame(settings.output, settings, info, input.rgb, result);
+      write_frame(output, settings, info, input.rgb, result);
       per_frame.push_back(frame_json(opened.first + i, result, info));
     }
     progress->advance();
@@ -425,14 +448,15 @@ int run_video(const Settings& settings) {
       video::decompose_sequence(video, sequence.size(), load, placed_strokes, callbacks);
   progress.reset();
   bad_frames.require_one_read();
+  require_depth_in_range(any_depth, sequence, settings);
   const std::vector<std::optional<Rigid3f>>& poses = passes.poses;
 
   std::vector<TumPose> trajectory;
   for (std::size_t i = 0; i < sequence.size(); ++i)
     if (poses[i]) trajectory.push_back(to_tum(sequence.frames()[i].timestamp, poses[i]->cast<double>()));
-  io::write_tum_trajectory(settings.output / "trajectory.txt", trajectory);
+  io::write_tum_trajectory(output / "trajectory.txt", trajectory);
   const volume::TriangleMesh mesh = video.mesh();
-  io::write_ply(settings.output / "mesh.ply", volume::to_ply(mesh));
+  io::write_ply(output / "mesh.ply", volume::to_ply(mesh));
 
   const volume::TsdfVolume& volume = video.volume();
   const json report = {
@@ -458,13 +482,25 @@ int run_video(const Settings& settings) {
       {"mesh", {{"vertices", mesh.positions.size()}, {"triangles", mesh.faces.size()}}},
       {"per_frame", per_frame},
   };
-  write_json(settings.output / "report.json", report);
+  write_json(output / "report.json", report);
   std::cerr << "pass 1: " << first_pass.brief() << "\npass 2: " << second_pass.brief() << "\n"
             << strokes.size() << " strokes, mesh " << mesh.brief() << "\n";
   return bad_frames.exit_status();
 }
 
-int run(const Settings& settings) { return settings.reconstruct_only ? run_reconstruction(settings) : run_video(settings); }
+int run(const Settings& settings) {
+  // Written beside the output folder and moved into it once whole: a failed run (a full disk, a
+  // bad frame with --on-bad-frame stop) adds nothing to it; files of earlier runs stay.
+  tools::StagedFolder staged(settings.output, tools::StagedFolder::Existing::kMerge);
+  try {
+    const int status =
+        settings.reconstruct_only ? run_reconstruction(settings, staged.path()) : run_video(settings, staged.path());
+    staged.commit();
+    return status;
+  } catch (const std::exception& e) {
+    throw Error(staged.for_target(e.what()));
+  }
+}
 
 }  // namespace
 
@@ -494,7 +530,8 @@ int main(int argc, char** argv) {
       "  intrinsic-rgbd room/ -o out/room-geometry --reconstruct-only");
   Settings settings;
   app.add_option("SEQUENCE", settings.sequence, "The RGB-D sequence folder")->required()->check(CLI::ExistingDirectory);
-  app.add_option("-o,--output", settings.output, "Output folder (created if missing)")->required();
+  app.add_option("-o,--output", settings.output, "Output folder (created if missing; written only by a run that succeeds)")
+      ->required();
   app.add_option("--strokes", settings.strokes, "User strokes, JSON (docs/strokes.md), each with its \"frame\"")
       ->check(CLI::ExistingFile);
   app.add_flag("--no-strokes", settings.no_strokes, "Ignore --strokes");

@@ -39,14 +39,21 @@ template <typename Write>
 int write_output(const fs::path& output, bool force, const std::string& label, int total, Write&& write) {
   tools::StagedFolder folder(output, force);
   std::unique_ptr<tools::Progress> progress;
-  const synth::WriteSummary summary = write(folder.path(), [&](int done, int) {
-    if (!progress) progress = std::make_unique<tools::Progress>(label, static_cast<std::size_t>(total));
-    progress->advance();
-    (void)done;
-  });
-  if (progress) progress->finish();
-  folder.commit();
-  std::cout << output.string() << ": " << summary.brief() << "\n";
+  std::string brief;
+  try {
+    const synth::WriteSummary summary = write(folder.path(), [&](int done, int) {
+      if (!progress) progress = std::make_unique<tools::Progress>(label, static_cast<std::size_t>(total));
+      progress->advance();
+      (void)done;
+    });
+    if (progress) progress->finish();
+    folder.commit();
+    brief = summary.brief();
+  } catch (const std::exception& e) {
+    // Name the file in the output folder asked for, not in the staging folder that goes with it.
+    throw Error(folder.for_target(e.what()));
+  }
+  std::cout << output.string() << ": " << brief << "\n";
   return 0;
 }
 

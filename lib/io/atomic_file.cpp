@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <string>
 #include <system_error>
@@ -84,10 +86,13 @@ void write_atomically(const std::filesystem::path& target,
 
 void write_text_atomically(const std::filesystem::path& path, std::string_view text) {
   write_atomically(path, [&](const std::filesystem::path& temporary) {
+    errno = 0;
     std::ofstream out(temporary, std::ios::binary);
     out.write(text.data(), static_cast<std::streamsize>(text.size()));
     out.close();
-    if (!out) throw IoError(path.string() + ": cannot write file");
+    // errno says why ("No space left on device", "File too large").
+    if (!out)
+      throw IoError(path.string() + ": cannot write file" + (errno != 0 ? std::string(": ") + std::strerror(errno) : ""));
   });
 }
 

@@ -1,5 +1,6 @@
 #include "intrinsic/io/image_io.hpp"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -25,6 +26,22 @@ std::unique_ptr<OIIO::ImageInput> open_input(const fs::path& path) {
   return input;
 }
 
+// Refuses a header that declares far more pixels than a file of its size can hold: 69 bytes of
+// PNG can declare 100000 x 100000 pixels, whose buffer alone would exhaust memory. Deflate (PNG,
+// ZIP-compressed EXR) expands at most ~1032:1; up to 256 MiB is allowed whatever the file size.
+// layers.cpp applies the same limit.
+void check_decoded_size(const fs::path& path, const OIIO::ImageSpec& spec, std::size_t value_size) {
+  constexpr double kAlwaysAllowed = 256.0 * 1024 * 1024;
+  constexpr double kMaxExpansion = 4096.0;
+  const double bytes = static_cast<double>(spec.width) * spec.height * spec.nchannels * static_cast<double>(value_size);
+  std::error_code error;
+  const auto file_size = fs::file_size(path, error);
+  if (bytes > kAlwaysAllowed && (error || bytes > kMaxExpansion * static_cast<double>(file_size)))
+    throw IoError(path.string() + ": the header declares " + std::to_string(spec.width) + "x" +
+                  std::to_string(spec.height) + " pixels of " + std::to_string(spec.nchannels) +
+                  " channels, far more than the file can hold (corrupt or truncated)");
+}
+
 // Reads the first subimage's pixels converted to `type`.
 template <typename T>
 Image<T> read_pixels(const fs::path& path, OIIO::TypeDesc type) {
@@ -32,6 +49,7 @@ Image<T> read_pixels(const fs::path& path, OIIO::TypeDesc type) {
   const OIIO::ImageSpec& spec = input->spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
     throw IoError(path.string() + ": image has no pixels");
+  check_decoded_size(path, spec, sizeof(T));
   Image<T> image(spec.width, spec.height, spec.nchannels);
   const bool ok = input->read_image(0, 0, 0, spec.nchannels, type, image.data());
   // Decoders report truncation and corruption through the error state even where they return
@@ -47,13 +65,17 @@ void write_pixels(const fs::path& path, OIIO::ImageSpec spec, OIIO::TypeDesc sou
                   const void* pixels) {
   // The pixels are stored as they are; OpenImageIO would otherwise divide PNG colour by alpha.
   spec.attribute("oiio:UnassociatedAlpha", 1);
-  write_atomically(path, [&](const fs::path& temporary) {
-    auto output = OIIO::ImageOutput::create(temporary.string());
-    if (!output) throw IoError(path.string() + ": unsupported image format: " + OIIO::geterror());
-    if (!output->open(temporary.string(), spec) || !output->write_image(source_type, pixels) ||
-        !output->close())
-      throw IoError(path.string() + ": cannot write image: " + output->geterror());
-  });
+  // Encoded in memory, then written by write_text_atomically, which checks every byte: the
+  // writers lose the error of the last buffered write when they close a file, so that a full
+  // disk or `ulimit -f` left a short file in place of the image.
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput memory(bytes);
+  auto output = OIIO::ImageOutput::create(path.string());  // the format from the extension
+  if (!output) throw IoError(path.string() + ": unsupported image format: " + OIIO::geterror());
+  if (!output->set_ioproxy(&memory) || !output->open(path.string(), spec) ||
+      !output->write_image(source_type, pixels) || !output->close())
+    throw IoError(path.string() + ": cannot write image: " + output->geterror());
+  write_text_atomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 }  // namespace
@@ -118,6 +140,9 @@ ImageU16 read_image_u16(const fs::path& path) {
 ImageF read_depth(const fs::path& path, double depth_scale) {
   require(depth_scale > 0.0, "read_depth: depth_scale must be > 0");
   const ImageInfo info = read_image_info(path);
+  // A colour image listed as depth would otherwise pass as the depth of its first channel.
+  if (info.channels != 1)
+    throw IoError(path.string() + ": a depth image must have one channel, found " + std::to_string(info.channels));
   ImageF depth;
   if (info.is_float) {
     depth = read_pixels<float>(path, OIIO::TypeDesc::FLOAT);
@@ -128,7 +153,6 @@ ImageF read_depth(const fs::path& path, double depth_scale) {
     std::transform(raw.values().begin(), raw.values().end(), depth.values().begin(),
                    [inverse](std::uint16_t v) { return static_cast<float>(v) * inverse; });
   }
-  if (depth.channels() != 1) depth = extract_channel(depth, 0);
   for (float& z : depth.values())
     if (!std::isfinite(z) || z < 0.0f) z = 0.0f;
   return depth;

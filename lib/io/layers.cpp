@@ -1,5 +1,6 @@
 #include "intrinsic/io/layers.hpp"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -124,14 +125,17 @@ void write_layers(const fs::path& path, const IntrinsicLayers& layers) {
     if (key != "version") spec.attribute(std::string(kAttributePrefix) + key, value);
   spec.attribute(std::string(kAttributePrefix) + "version", kVersionString);
 
-  write_atomically(path, [&](const fs::path& temporary) {
-    auto output = OIIO::ImageOutput::create(temporary.string());
-    if (!output)
-      throw IoError(path.string() + ": cannot create an EXR writer: " + OIIO::geterror());
-    if (!output->open(temporary.string(), spec) ||
-        !output->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) || !output->close())
-      throw IoError(path.string() + ": cannot write layers: " + output->geterror());
-  });
+  // Encoded in memory and written by write_text_atomically, which checks every byte (the EXR
+  // writer loses the error of its last buffered write on close: a full disk left a short file).
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput memory(bytes);
+  auto output = OIIO::ImageOutput::create(path.string());
+  if (!output)
+    throw IoError(path.string() + ": cannot create an EXR writer: " + OIIO::geterror());
+  if (!output->set_ioproxy(&memory) || !output->open(path.string(), spec) ||
+      !output->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) || !output->close())
+    throw IoError(path.string() + ": cannot write layers: " + output->geterror());
+  write_text_atomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 IntrinsicLayers read_layers(const fs::path& path) {
@@ -140,6 +144,17 @@ IntrinsicLayers read_layers(const fs::path& path) {
   if (!input) throw IoError(path.string() + ": cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec spec = input->spec();
   if (spec.width <= 0 || spec.height <= 0) throw ParseError(path.string(), "image has no pixels");
+  // As image_io.cpp's read_pixels: a few bytes of header can declare pixels that would exhaust
+  // memory; ZIP expands at most ~1032:1, and up to 256 MiB is allowed whatever the file size.
+  constexpr double kAlwaysAllowed = 256.0 * 1024 * 1024;
+  constexpr double kMaxExpansion = 4096.0;
+  const double bytes = static_cast<double>(spec.width) * spec.height * spec.nchannels * sizeof(float);
+  std::error_code size_error;
+  const auto file_size = fs::file_size(path, size_error);
+  if (bytes > kAlwaysAllowed && (size_error || bytes > kMaxExpansion * static_cast<double>(file_size)))
+    throw IoError(path.string() + ": the header declares " + std::to_string(spec.width) + "x" +
+                  std::to_string(spec.height) + " pixels of " + std::to_string(spec.nchannels) +
+                  " channels, far more than the file can hold (corrupt or truncated)");
   ImageF all(spec.width, spec.height, spec.nchannels);
   if (!input->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, all.data()) ||
       input->has_error())

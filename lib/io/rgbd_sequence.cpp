@@ -26,7 +26,11 @@ using detail::TextLines;
 constexpr double kTumDepthScale = 5000.0;
 constexpr double kMillimetreDepthScale = 1000.0;
 
-bool is_file(const fs::path& path) { return fs::is_regular_file(path); }
+// Not throwing: a listed name that cannot name a file (longer than NAME_MAX, say) names none.
+bool is_file(const fs::path& path) {
+  std::error_code error;
+  return fs::is_regular_file(path, error);
+}
 
 // ---------------------------------------------------------------------------------------------
 // Intrinsics
@@ -114,15 +118,32 @@ struct IndexEntry {
   throw IoError(lines.file() + ":" + std::to_string(line) + ": listed file " + path.string() + " does not exist");
 }
 
+// Two frames of one time stamp are ambiguous (which one does a pose or a depth map belong to?):
+// a ParseError naming both lines.
+class UniqueTimes {
+ public:
+  void add(const TextLines& lines, double timestamp, std::string_view text) {
+    const auto [it, inserted] = first_line_.emplace(timestamp, lines.line_number());
+    if (!inserted)
+      lines.fail("time stamp " + std::string(text) + " is listed twice (line " + std::to_string(it->second) + " and " +
+                 std::to_string(lines.line_number()) + ")");
+  }
+
+ private:
+  std::map<double, int> first_line_;
+};
+
 // rgb.txt / depth.txt: "timestamp filename" lines; with `check_files`, each listed file must exist.
 std::vector<IndexEntry> read_index(const fs::path& folder, const fs::path& path, bool check_files) {
   TextLines lines(path);
   std::vector<IndexEntry> entries;
+  UniqueTimes times;
   std::string line;
   while (lines.next_data(line)) {
     const LineFields fields(lines, line);
     fields.expect_at_least(2, "timestamp filename");
     IndexEntry entry{fields.real(0, "timestamp"), folder / fs::path(std::string(fields.rest(1))), lines.line_number()};
+    times.add(lines, entry.timestamp, fields[0]);
     if (check_files && !is_file(entry.path)) missing_listed_file(lines, entry.line, entry.path);
     entries.push_back(std::move(entry));
   }
@@ -148,6 +169,7 @@ std::vector<RgbdFrameInfo> read_associations(const fs::path& folder, const fs::p
   TextLines lines(path);
   std::vector<RgbdFrameInfo> frames;
   std::optional<bool> depth_first;
+  UniqueTimes times;
   std::string line;
   while (lines.next_data(line)) {
     const LineFields fields(lines, line);
@@ -156,6 +178,7 @@ std::vector<RgbdFrameInfo> read_associations(const fs::path& folder, const fs::p
     IndexEntry b{fields.real(2, "timestamp"), folder / fs::path(std::string(fields[3])), lines.line_number()};
     if (!depth_first) depth_first = !color_files.contains(a.path) && color_files.contains(b.path);
     if (*depth_first) std::swap(a, b);
+    times.add(lines, a.timestamp, fields[*depth_first ? 2 : 0]);
     for (const IndexEntry* entry : {&a, &b})
       if (!is_file(entry->path)) missing_listed_file(lines, entry->line, entry->path);
     frames.push_back(make_frame(a, b));
@@ -224,6 +247,9 @@ std::vector<RgbdFrameInfo> tum_frames(const fs::path& folder, const RgbdSequence
                                                ? read_index(folder, folder / "rgb.txt", /*check_files=*/false)
                                                : std::vector<IndexEntry>{};
     frames = read_associations(folder, associations, colors);
+    // In time order, as frames paired from rgb.txt and depth.txt are: tracking follows the camera.
+    std::stable_sort(frames.begin(), frames.end(),
+                     [](const RgbdFrameInfo& a, const RgbdFrameInfo& b) { return a.timestamp < b.timestamp; });
   } else {
     for (const char* index : {"rgb.txt", "depth.txt"})
       if (!is_file(folder / index))
@@ -433,6 +459,9 @@ RgbdSequence RgbdSequence::open(const fs::path& folder, const RgbdSequenceOption
   check_size(first.color_path, sequence.camera_, color.width, color.height);
   const ImageInfo depth = read_image_info(first.depth_path);
   check_size(first.depth_path, sequence.camera_, depth.width, depth.height);
+  if (depth.channels != 1)
+    throw IoError(first.depth_path.string() + ": a depth image must have one channel, found " +
+                  std::to_string(depth.channels));
 
   sequence.depth_scale_ = options.depth_scale     ? *options.depth_scale
                           : intrinsics.depth_scale ? *intrinsics.depth_scale
@@ -531,6 +560,9 @@ CameraFile read_camera_json(const fs::path& path) {
     const std::size_t end = std::min(text.size(), e.byte > 0 ? e.byte - 1 : 0);
     const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(end), '\n'));
     throw ParseError(path.string(), line, std::string("invalid JSON: ") + e.what());
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number beyond double's range ("1e400") is an out_of_range, not a parse_error.
+    throw ParseError(path.string(), std::string("invalid JSON: ") + e.what());
   }
   if (!json.is_object()) throw ParseError(path.string(), "expected a JSON object");
   const auto number = [&](const char* key) -> std::optional<double> {

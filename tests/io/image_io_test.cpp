@@ -129,6 +129,25 @@ TEST(ImageIo, TruncatedAndCorruptFilesThrow) {
   EXPECT_THROW(read_image(dir / "text.xyz"), IoError);
 }
 
+// Found by fuzz/: 69 bytes of PNG declaring 30000 x 30000 RGBA16 pixels made read_image allocate
+// 7 GB and spend half a minute before it found the pixel data missing.
+TEST(ImageIo, AHeaderDeclaringFarMorePixelsThanTheFileHoldsIsRefused) {
+  test::TempDir dir;
+  const unsigned char png[] = {
+      0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x48, 0x44, 0x52, 0x00, 0x00,
+      0x75, 0x30, 0x00, 0x00, 0x75, 0x30, 0x10, 0x06, 0x00, 0x00, 0x00, 0x36, 0xb7, 0x24, 0xf9, 0x00, 0x00, 0x00,
+      0x0c, 0x49, 0x44, 0x41, 0x54, 0x78, 0x9c, 0x63, 0x60, 0xa0, 0x3d, 0x00, 0x00, 0x00, 0x64, 0x00, 0x01, 0x86,
+      0x64, 0x3c, 0x35, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4e, 0x44, 0xae, 0x42, 0x60, 0x82};
+  test::write_text(dir / "huge.png", std::string(reinterpret_cast<const char*>(png), sizeof png));
+  ASSERT_EQ(read_image_info(dir / "huge.png").width, 30000);
+  try {
+    read_image(dir / "huge.png");
+    FAIL() << "expected IoError";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("far more than the file can hold"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ImageIo, FailedWriteLeavesNoFile) {
   test::TempDir dir;
   EXPECT_THROW(write_exr(dir / "bad.exr", gradient(2, 2, 3), {"R", "G"}), InvalidArgument);

@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
 #include <limits>
 
 #include "intrinsic/core/error.hpp"
@@ -173,6 +176,38 @@ TEST(Layers, FileMissingAChannelIsRejected) {
     EXPECT_NE(std::string(error.what()).find("shading.B"), std::string::npos) << error.what();
   }
   EXPECT_THROW(read_layers(dir / "missing.exr"), IoError);
+}
+
+// Found by fuzz/: a header declaring 10000 x 10000 pixels with a table of chunks but no pixel
+// data (5 kB) made read_layers allocate 4 GB before it found the data missing.
+TEST(Layers, AHeaderDeclaringFarMorePixelsThanTheFileHoldsIsRefused) {
+  test::TempDir dir;
+  write_layers(dir / "small.exr", sample_layers(1, 1));
+  std::ifstream in(dir / "small.exr", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  // After the 8-byte magic and version, attributes (name, type, int32 size, value) up to an
+  // empty name; the table of chunk offsets follows.
+  std::size_t end = 8;
+  while (bytes.at(end) != '\0') {
+    const std::size_t type_end = bytes.find('\0', bytes.find('\0', end) + 1);
+    std::int32_t size = 0;
+    std::memcpy(&size, bytes.data() + type_end + 1, sizeof size);
+    end = type_end + 1 + sizeof size + static_cast<std::size_t>(size);
+  }
+  const std::string window_attribute("dataWindow\0box2i\0", 17);
+  const std::size_t window = bytes.find(window_attribute) + window_attribute.size() + sizeof(std::int32_t);
+  std::string huge = bytes.substr(0, end + 1);
+  const std::int32_t box[4] = {0, 0, 9999, 9999};
+  std::memcpy(huge.data() + window, box, sizeof box);
+  huge += std::string(10000 / 16 * sizeof(std::uint64_t), '\0');  // ZIP: 16 lines a chunk
+  test::write_text(dir / "huge.exr", huge);
+  ASSERT_EQ(read_image_info(dir / "huge.exr").width, 10000);
+  try {
+    read_layers(dir / "huge.exr");
+    FAIL() << "expected IoError";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("far more than the file can hold"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Layers, ReaderRejectsNonFiniteValuesAndBadStrokeIds) {

@@ -195,6 +195,10 @@ TEST(RgbdSequence, TumErrorsNameTheFileAndLine) {
   expect_error<ParseError>([&] { RgbdSequence::open(dir.path()); }, "rgb.txt:1: expected at least 2 fields");
   test::write_text(dir / "rgb.txt", "1.0 rgb/1.0.png\n");
 
+  // Found by fuzz/: a name too long for the file system threw std::filesystem::filesystem_error.
+  test::write_text(dir / "rgb.txt", "1.0 rgb/1.0.png\n2.0 rgb/" + std::string(300, 'a') + ".png\n");
+  expect_error<IoError>([&] { RgbdSequence::open(dir.path()); }, "rgb.txt:2: listed file");
+
   test::write_text(dir / "rgb.txt", "1.0 rgb/1.0.png\n2.0 rgb/missing.png\n");
   test::write_text(dir / "associations.txt", "1.0 rgb/1.0.png 1.0 depth/1.0.png\n");
   EXPECT_EQ(RgbdSequence::open(dir.path()).size(), 1u) << "with associations, only the associated files must exist";
@@ -356,6 +360,7 @@ TEST(CameraJson, ReadsWritesAndRejectsMalformedFiles) {
   check("{\"width\": 4, \"fx\": 1, \"fy\": 1, \"cx\": 0, \"cy\": 0}", "camera.width and .height");
   check("{\"fx\": 1, \"fy\": 1, \"cx\": 0, \"cy\": 0, \"depth_scale\": 0}", "depth_scale must be a positive");
   check("{\n  \"fx\": 1,\n  \"fy\": 1,,\n}", "c.json:3: invalid JSON");
+  check("{\"fx\": 1e400, \"fy\": 1, \"cx\": 0, \"cy\": 0}", "c.json: invalid JSON");  // found by fuzz/
   check("[1, 2]", "c.json: expected a JSON object");
 }
 

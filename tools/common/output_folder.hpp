@@ -1,6 +1,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 
 namespace intrinsic::tools {
 
@@ -10,20 +11,35 @@ namespace intrinsic::tools {
 // a half-written result.
 class StagedFolder {
  public:
-  // Throws intrinsic::Error when `target` exists and is not a folder, or is a non-empty folder
-  // and `overwrite` is false.
-  StagedFolder(std::filesystem::path target, bool overwrite);
+  // What a target folder that exists and holds files gets.
+  enum class Existing {
+    kRefuse,   // an error, before anything is written
+    kReplace,  // replaced as a whole by commit()
+    kMerge,    // kept: commit() moves each staged file in, replacing the target's file of that path
+  };
+
+  // Throws intrinsic::Error naming the target when it exists and is not a folder, when it holds
+  // files and `existing` is kRefuse, or when the staging folder cannot be created beside it.
+  StagedFolder(std::filesystem::path target, Existing existing);
+  // kReplace when `overwrite`, else kRefuse.
+  StagedFolder(std::filesystem::path target, bool overwrite)
+      : StagedFolder(std::move(target), overwrite ? Existing::kReplace : Existing::kRefuse) {}
   ~StagedFolder();
   StagedFolder(const StagedFolder&) = delete;
   StagedFolder& operator=(const StagedFolder&) = delete;
 
   const std::filesystem::path& path() const { return staging_; }
-  // Replaces the target (and what it held, when overwriting) with the staged folder.
+  // Moves the staged folder into place (see Existing).
   void commit();
+  // `message` with the staging folder's path replaced by the target's as it was given: errors
+  // raised while writing into path() then name the file the user asked for.
+  std::string for_target(std::string message) const;
 
  private:
-  std::filesystem::path target_;
+  std::filesystem::path target_;  // absolute
+  std::filesystem::path shown_;   // as given
   std::filesystem::path staging_;
+  Existing existing_;
   bool committed_ = false;
 };
 

@@ -46,6 +46,9 @@ const CLI::Validator kNonNegativeNumber = sign_check(true);
 
 int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
   install_signal_handlers();
+  // Option errors start with "error: " as the body's do, so that scripts and logs find every one.
+  app.failure_message(
+      [](const CLI::App* failed, const CLI::Error& e) { return "error: " + CLI::FailureMessage::simple(failed, e); });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -19,7 +19,8 @@ void write_atomically(const std::filesystem::path& target,
 void remove_writes_in_progress() noexcept;
 
 // Writes `text` byte for byte (no newline translation) to `path` through write_atomically, for
-// JSON reports and other text files. Throws IoError naming `path` when it cannot be written.
+// JSON reports, other text files and images encoded in memory. Throws IoError naming `path`, and
+// why (a full disk, a file size limit), when any byte cannot be written.
 void write_text_atomically(const std::filesystem::path& path, std::string_view text);
 
 }  // namespace intrinsic::io

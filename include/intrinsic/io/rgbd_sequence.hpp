@@ -63,8 +63,10 @@ struct RgbdFrame {
 class RgbdSequence {
  public:
   // Throws IoError / ParseError naming the file (and line) at fault: no recognised layout,
-  // missing index files, a listed file missing, malformed lines, no frames, a first colour or
-  // depth image whose size differs from the camera.
+  // missing index files, a listed file missing, malformed lines, a time stamp listed twice (in
+  // rgb.txt, depth.txt or associations.txt's colour column), no frames, a first colour or
+  // depth image whose size differs from the camera, a first depth image of more than one
+  // channel. TUM frames are in time order, whatever the order of the index files' lines.
   static RgbdSequence open(const std::filesystem::path& folder, const RgbdSequenceOptions& options = {});
 
   RgbdLayout layout() const { return layout_; }
