@@ -16,6 +16,7 @@ option(INTRINSIC_BUILD_BENCH "Build the benchmarks in bench/" OFF)
 option(INTRINSIC_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(INTRINSIC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(INTRINSIC_NATIVE "Optimise for the build machine's CPU (-march=native)" OFF)
+option(INTRINSIC_BUILD_FUZZERS "Build the parser fuzz targets in fuzz/ (libFuzzer with Clang, corpus replay tests otherwise)" OFF)
 
 include(GNUInstallDirs)
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
@@ -35,6 +36,10 @@ if(INTRINSIC_BUILD_TESTS)
 endif()
 if(INTRINSIC_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(INTRINSIC_BUILD_FUZZERS)
+  enable_testing()  # the corpus replays are tests (label fuzz), with or without the unit tests
+  add_subdirectory(fuzz)
 endif()
 
 include(IntrinsicInstall)

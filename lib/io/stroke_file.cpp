@@ -60,6 +60,21 @@ std::string stroke_problem(const Stroke& stroke, std::size_t index) {
 // ---------------------------------------------------------------------------------------------
 // Reading
 
+// Whether `value` nests fewer than `limit` levels of arrays and objects; looks no deeper.
+bool nests_less_than(const json& value, int limit) {
+  if (!value.is_structured()) return true;
+  if (limit <= 1) return false;
+  return std::all_of(value.begin(), value.end(), [&](const json& item) { return nests_less_than(item, limit - 1); });
+}
+
+// A value as error messages show it. dump() recurses once per level of nesting, so a file of
+// a few hundred kB of '[' would overflow the stack: deeply nested values show as their type.
+std::string shown(const json& value) {
+  constexpr int kMaxShownNesting = 32;
+  if (nests_less_than(value, kMaxShownNesting)) return value.dump();
+  return std::string("a deeply nested ") + value.type_name();
+}
+
 class StrokeParser {
  public:
   explicit StrokeParser(std::string file) : file_(std::move(file)) {}
@@ -69,29 +84,29 @@ class StrokeParser {
   }
 
   float number(const json& value, const std::string& where) const {
-    if (!value.is_number()) fail(where, "must be a number, is " + value.dump());
+    if (!value.is_number()) fail(where, "must be a number, is " + shown(value));
     const double v = value.get<double>();
     if (!std::isfinite(static_cast<float>(v)))
-      fail(where, "must be a finite number, is " + value.dump());
+      fail(where, "must be a finite number, is " + shown(value));
     return static_cast<float>(v);
   }
 
   int integer(const json& value, const std::string& where) const {
     if (!value.is_number_integer() || value.get<double>() < std::numeric_limits<int>::min() ||
         value.get<double>() > std::numeric_limits<int>::max())
-      fail(where, "must be an integer, is " + value.dump());
+      fail(where, "must be an integer, is " + shown(value));
     return value.get<int>();
   }
 
   const json& pair(const json& value, const std::string& where) const {
     if (!value.is_array() || value.size() != 2)
-      fail(where, "must be a pair [x, y], is " + value.dump());
+      fail(where, "must be a pair [x, y], is " + shown(value));
     return value;
   }
 
   Stroke stroke(const json& object, std::size_t index) const {
     const std::string where = field_of(index, "");
-    if (!object.is_object()) fail(where, "must be an object, is " + object.dump());
+    if (!object.is_object()) fail(where, "must be an object, is " + shown(object));
     static const char* const kFields[] = {"type", "points", "pixels", "radius_px",
                                           "fill", "frame",  "color"};
     for (const auto& [key, value] : object.items())
@@ -104,10 +119,10 @@ class StrokeParser {
     if (!object.contains("type"))
       fail(type_field, "missing (constant_shading, constant_reflectance or recolor)");
     if (!object["type"].is_string())
-      fail(type_field, "must be a string, is " + object["type"].dump());
+      fail(type_field, "must be a string, is " + shown(object["type"]));
     const std::optional<StrokeType> type = parse_stroke_type(object["type"].get<std::string>());
     if (!type)
-      fail(type_field, "unknown type " + object["type"].dump() +
+      fail(type_field, "unknown type " + shown(object["type"]) +
                            " (expected constant_shading, constant_reflectance or recolor)");
     stroke.type = *type;
 
@@ -133,7 +148,7 @@ class StrokeParser {
       stroke.radius_px = number(object["radius_px"], field_of(index, "radius_px"));
     if (object.contains("fill")) {
       if (!object["fill"].is_boolean())
-        fail(field_of(index, "fill"), "must be true or false, is " + object["fill"].dump());
+        fail(field_of(index, "fill"), "must be true or false, is " + shown(object["fill"]));
       stroke.fill = object["fill"].get<bool>();
     }
     if (object.contains("frame")) stroke.frame = integer(object["frame"], field_of(index, "frame"));
@@ -143,7 +158,7 @@ class StrokeParser {
         fail(color_field, "only recolor strokes have a color");
       const json& color = object["color"];
       if (!color.is_array() || color.size() != 3)
-        fail(color_field, "must be [r, g, b], is " + color.dump());
+        fail(color_field, "must be [r, g, b], is " + shown(color));
       for (int c = 0; c < 3; ++c)
         stroke.color[c] = number(color[static_cast<std::size_t>(c)], color_field);
     } else if (stroke.type == StrokeType::kRecolor) {
@@ -164,6 +179,9 @@ class StrokeParser {
           text.begin() + static_cast<std::ptrdiff_t>(std::min(error.byte, text.size()));
       const int line = 1 + static_cast<int>(std::count(text.begin(), end, '\n'));
       throw ParseError(file_, line, std::string("invalid JSON: ") + error.what());
+    } catch (const json::out_of_range& error) {
+      // A number beyond double's range ("1e400") is an out_of_range, not a parse_error.
+      throw ParseError(file_, std::string("invalid JSON: ") + error.what());
     }
     if (!root.is_object())
       fail("top level", "must be an object {\"version\": 1, \"strokes\": [...]}");
@@ -171,7 +189,7 @@ class StrokeParser {
       if (key != "version" && key != "strokes") fail("top level", "unknown field '" + key + "'");
     if (root.contains("version") && root["version"] != kFormatVersion)
       fail("version",
-           "unsupported version " + root["version"].dump() + " (this library reads version 1)");
+           "unsupported version " + shown(root["version"]) + " (this library reads version 1)");
     if (!root.contains("strokes") || !root["strokes"].is_array())
       fail("strokes", "missing or not an array");
     std::vector<Stroke> strokes;

@@ -119,6 +119,8 @@ TEST(StrokeFile, MalformedFilesNameTheStrokeAndField) {
        "strokes[0].points[0]: must be a number"},
       {R"({"strokes": [{"type": "constant_shading", "points": [[1, 1e300]]}]})",
        "strokes[0].points[0]: must be a finite number"},
+      {R"({"strokes": [{"type": "constant_shading", "points": [[1, 1e400]]}]})",
+       "invalid JSON: [json.exception.out_of_range.406] number overflow"},  // found by fuzz/
       {R"({"strokes": [{"type": "constant_shading", "pixels": [[1, 2.5]]}]})",
        "strokes[0].pixels[0]: must be an integer"},
       {R"({"strokes": [{"type": "constant_shading", "pixels": [[-1, 2]]}]})",
@@ -159,6 +161,22 @@ TEST(StrokeFile, MalformedFilesNameTheStrokeAndField) {
     }
   }
   EXPECT_THROW(read_strokes(dir / "absent.json"), IoError);
+}
+
+// Found by fuzz/: the error message printed the value with dump(), one stack frame per level.
+TEST(StrokeFile, ADeeplyNestedValueIsAnErrorNotAStackOverflow) {
+  test::TempDir dir;
+  const std::size_t depth = 100000;
+  test::write_text(dir / "deep.json", R"({"strokes": [{"type": "constant_shading", "points": [)" +
+                                          std::string(depth, '[') + std::string(depth, ']') + "]}]}");
+  try {
+    read_strokes(dir / "deep.json");
+    ADD_FAILURE() << "expected ParseError";
+  } catch (const ParseError& error) {
+    EXPECT_NE(std::string(error.what()).find("strokes[0].points[0]: must be a pair [x, y], is a deeply nested array"),
+              std::string::npos)
+        << error.what();
+  }
 }
 
 // An RGB image, black unless painted.
