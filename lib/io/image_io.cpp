@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "intrinsic/core/error.hpp"
+#include "decoded_size.hpp"
 #include "intrinsic/io/atomic_file.hpp"
 
 namespace intrinsic::io {
@@ -27,21 +28,6 @@ std::unique_ptr<OIIO::ImageInput> open_input(const fs::path& path) {
 }
 
 // Refuses a header that declares far more pixels than a file of its size can hold: 69 bytes of
-// PNG can declare 100000 x 100000 pixels, whose buffer alone would exhaust memory. Deflate (PNG,
-// ZIP-compressed EXR) expands at most ~1032:1; up to 256 MiB is allowed whatever the file size.
-// layers.cpp applies the same limit.
-void check_decoded_size(const fs::path& path, const OIIO::ImageSpec& spec, std::size_t value_size) {
-  constexpr double kAlwaysAllowed = 256.0 * 1024 * 1024;
-  constexpr double kMaxExpansion = 4096.0;
-  const double bytes = static_cast<double>(spec.width) * spec.height * spec.nchannels * static_cast<double>(value_size);
-  std::error_code error;
-  const auto file_size = fs::file_size(path, error);
-  if (bytes > kAlwaysAllowed && (error || bytes > kMaxExpansion * static_cast<double>(file_size)))
-    throw IoError(path.string() + ": the header declares " + std::to_string(spec.width) + "x" +
-                  std::to_string(spec.height) + " pixels of " + std::to_string(spec.nchannels) +
-                  " channels, far more than the file can hold (corrupt or truncated)");
-}
-
 // Reads the first subimage's pixels converted to `type`.
 template <typename T>
 Image<T> read_pixels(const fs::path& path, OIIO::TypeDesc type) {
@@ -79,6 +65,21 @@ void write_pixels(const fs::path& path, OIIO::ImageSpec spec, OIIO::TypeDesc sou
 }
 
 }  // namespace
+
+void check_decoded_size(const fs::path& path, const OIIO::ImageSpec& spec, std::size_t value_size) {
+  // Deflate (PNG, ZIP-compressed EXR) expands at most ~1032:1; up to 256 MiB is allowed whatever
+  // the file size.
+  constexpr double kAlwaysAllowed = 256.0 * 1024 * 1024;
+  constexpr double kMaxExpansion = 4096.0;
+  const double bytes = static_cast<double>(spec.width) * spec.height * spec.nchannels * static_cast<double>(value_size);
+  std::error_code error;
+  const auto file_size = fs::file_size(path, error);
+  if (bytes > kAlwaysAllowed && (error || bytes > kMaxExpansion * static_cast<double>(file_size)))
+    throw IoError(path.string() + ": the header declares " + std::to_string(spec.width) + "x" +
+                  std::to_string(spec.height) + " pixels of " + std::to_string(spec.nchannels) +
+                  " channels, far more than the file can hold (corrupt or truncated)");
+}
+
 
 ImageInfo read_image_info(const fs::path& path) {
   auto input = open_input(path);

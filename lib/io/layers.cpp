@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "intrinsic/core/error.hpp"
+#include "decoded_size.hpp"
 #include "intrinsic/core/statistics.hpp"
 #include "intrinsic/core/version.hpp"
 #include "intrinsic/io/atomic_file.hpp"
@@ -144,17 +145,7 @@ IntrinsicLayers read_layers(const fs::path& path) {
   if (!input) throw IoError(path.string() + ": cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec spec = input->spec();
   if (spec.width <= 0 || spec.height <= 0) throw ParseError(path.string(), "image has no pixels");
-  // As image_io.cpp's read_pixels: a few bytes of header can declare pixels that would exhaust
-  // memory; ZIP expands at most ~1032:1, and up to 256 MiB is allowed whatever the file size.
-  constexpr double kAlwaysAllowed = 256.0 * 1024 * 1024;
-  constexpr double kMaxExpansion = 4096.0;
-  const double bytes = static_cast<double>(spec.width) * spec.height * spec.nchannels * sizeof(float);
-  std::error_code size_error;
-  const auto file_size = fs::file_size(path, size_error);
-  if (bytes > kAlwaysAllowed && (size_error || bytes > kMaxExpansion * static_cast<double>(file_size)))
-    throw IoError(path.string() + ": the header declares " + std::to_string(spec.width) + "x" +
-                  std::to_string(spec.height) + " pixels of " + std::to_string(spec.nchannels) +
-                  " channels, far more than the file can hold (corrupt or truncated)");
+  check_decoded_size(path, spec, sizeof(float));
   ImageF all(spec.width, spec.height, spec.nchannels);
   if (!input->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, all.data()) ||
       input->has_error())
