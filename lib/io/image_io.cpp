@@ -27,7 +27,6 @@ std::unique_ptr<OIIO::ImageInput> open_input(const fs::path& path) {
   return input;
 }
 
-// Refuses a header that declares far more pixels than a file of its size can hold: 69 bytes of
 // Reads the first subimage's pixels converted to `type`.
 template <typename T>
 Image<T> read_pixels(const fs::path& path, OIIO::TypeDesc type) {
