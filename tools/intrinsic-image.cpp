@@ -1,7 +1,6 @@
 // intrinsic-image: decomposes one image, or every image of a folder, into albedo and shading
 // layers (EXR, with sRGB PNG previews beside it).
 #include <algorithm>
-#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -61,18 +60,57 @@ void write_strip(const fs::path& path, const io::IntrinsicLayers& layers) {
   io::write_png(path, strip);
 }
 
-// Sets every pixel with a NaN or infinite channel to black and returns how many there were: one
-// policy for every method, the solver's own reading of such pixels, and the EXR layers
-// (half floats) can hold the input then.
-std::int64_t blacken_non_finite(ImageF& image) {
-  std::int64_t count = 0;
-  for (std::size_t i = 0; i < image.pixel_count(); ++i) {
-    float* pixel = image.data() + i * static_cast<std::size_t>(image.channels());
-    if (std::all_of(pixel, pixel + image.channels(), [](float v) { return std::isfinite(v); })) continue;
-    std::fill(pixel, pixel + image.channels(), 0.0f);
-    ++count;
+// A scribble mask marks pixels of the image: one of another size would put strokes elsewhere.
+void check_scribbles_size(const fs::path& scribbles, const fs::path& input, const ImageF& image) {
+  const io::ImageInfo info = io::read_image_info(scribbles);
+  if (info.width != image.width() || info.height != image.height())
+    throw InvalidArgument(scribbles.string() + ": the scribble mask is " + std::to_string(info.width) + "x" +
+                          std::to_string(info.height) + ", the image " + input.string() + " is " +
+                          std::to_string(image.width()) + "x" + std::to_string(image.height()));
+}
+
+// The folders of every output, made before the solve: one that cannot be made fails the image
+// before anything is written.
+void make_output_folders(const fs::path& output, const Settings& settings) {
+  for (const fs::path& file : {output, settings.preview}) {
+    if (file.empty() || !file.has_parent_path()) continue;
+    std::error_code error;
+    fs::create_directories(file.parent_path(), error);
+    if (error) throw IoError(file.parent_path().string() + ": cannot create folder: " + error.message());
   }
-  return count;
+}
+
+// The three PNG previews io::write_previews writes beside an output EXR.
+std::vector<fs::path> preview_files(const fs::path& exr) {
+  const std::string stem = fs::path(exr).replace_extension().string();
+  return {stem + ".input.png", stem + ".albedo.png", stem + ".shading.png"};
+}
+
+// Writes the strip, the previews and then the EXR: --resume takes the EXR as the mark of a
+// complete output, so it comes last. A failed write removes the files this call created before
+// it, so a failed image leaves no output of its own.
+void write_outputs(const fs::path& output, const io::IntrinsicLayers& layers, const Settings& settings) {
+  std::vector<fs::path> created;
+  const auto about_to_write = [&](const std::vector<fs::path>& files) {
+    for (const fs::path& file : files)
+      if (!fs::exists(file)) created.push_back(file);
+  };
+  try {
+    if (!settings.preview.empty()) {
+      about_to_write({settings.preview});
+      write_strip(settings.preview, layers);
+    }
+    if (settings.previews) {
+      about_to_write(preview_files(output));
+      io::write_previews(fs::path(output).replace_extension(), layers);
+    }
+    about_to_write({output});
+    io::write_layers(output, layers);
+  } catch (...) {
+    std::error_code ignored;
+    for (const fs::path& file : created) fs::remove(file, ignored);
+    throw;
+  }
 }
 
 // Decomposes one image and writes its EXR (and previews); returns a one-line summary.
@@ -80,9 +118,10 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
                            solver::IntrinsicSolver& meka_solver) {
   solver::IntrinsicProblem problem;
   problem.image = io::read_rgb(input, parse_encoding(settings.encoding));
-  if (const std::int64_t blackened = blacken_non_finite(problem.image))
+  if (const std::int64_t blackened = io::blacken_non_finite(problem.image))
     std::cerr << "warning: " << input.string() << ": " << blackened
               << " pixels with a NaN or infinite channel, read as black\n";
+  make_output_folders(output, settings);
   if (!settings.mask.empty()) {
     problem.mask = io::read_mask(settings.mask);
     if (!problem.mask.same_size(problem.image))
@@ -91,6 +130,7 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
   const bool has_strokes = !settings.strokes.empty() || !settings.scribbles.empty();
   std::vector<io::Stroke> strokes;
   if (has_strokes) {
+    if (!settings.scribbles.empty()) check_scribbles_size(settings.scribbles, input, problem.image);
     strokes = settings.strokes.empty() ? io::read_scribbles(settings.scribbles) : io::read_strokes(settings.strokes);
     problem.strokes = strokes::rasterize(strokes, problem.width(), problem.height());
   }
@@ -133,9 +173,7 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
       settings.method == "constant" ? "albedo scaled so that the largest channel of its brightest pixel is 1"
       : recoloured                  ? "none: the recolour strokes fix the albedo's scale"
                                     : "albedo scaled so that its 99th percentile of max(R,G,B) is 1";
-  io::write_layers(output, layers);
-  if (settings.previews) io::write_previews(fs::path(output).replace_extension(), layers);
-  if (!settings.preview.empty()) write_strip(settings.preview, layers);
+  write_outputs(output, layers, settings);
   if (settings.method == "meka") return meka_brief;
   char text[64];
   std::snprintf(text, sizeof text, "%s, %.1f ms", settings.method.c_str(), 1000.0 * result.summary.total_seconds);
@@ -143,15 +181,13 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
 }
 
 // Whether an earlier run wrote this output in full: the EXR and, when previews are on, the three
-// PNGs written after it. Every file is renamed into place once written, so one that exists is
+// PNGs written before it. Every file is renamed into place once written, so one that exists is
 // whole.
 bool output_complete(const fs::path& exr, const Settings& settings) {
   if (!fs::exists(exr)) return false;
   if (!settings.previews) return true;
-  const fs::path stem = fs::path(exr).replace_extension();
-  for (const char* suffix : {".input.png", ".albedo.png", ".shading.png"})
-    if (!fs::exists(stem.string() + suffix)) return false;
-  return true;
+  const std::vector<fs::path> previews = preview_files(exr);
+  return std::all_of(previews.begin(), previews.end(), [](const fs::path& file) { return fs::exists(file); });
 }
 
 int run(const Settings& settings) {

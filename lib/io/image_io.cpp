@@ -112,6 +112,18 @@ ImageF read_rgb(const fs::path& path, std::optional<ColorEncoding> encoding) {
   return rgb;
 }
 
+std::int64_t blacken_non_finite(ImageF& image) {
+  std::int64_t count = 0;
+  const auto channels = static_cast<std::size_t>(image.channels());
+  for (std::size_t i = 0; i < image.pixel_count(); ++i) {
+    float* pixel = image.data() + i * channels;
+    if (std::all_of(pixel, pixel + channels, [](float v) { return std::isfinite(v); })) continue;
+    std::fill(pixel, pixel + channels, 0.0f);
+    ++count;
+  }
+  return count;
+}
+
 ImageF read_mask(const fs::path& path) {
   const ImageF image = read_image(path, ColorEncoding::kLinear);
   const int n = image.channels();

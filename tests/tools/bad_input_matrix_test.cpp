@@ -400,6 +400,31 @@ std::vector<Row> matrix_rows() {
        "error: IntrinsicOptions.levels = 0: must be in [1, 16]"},
       {"image_threads_negative", "image", "--threads -1", img, "img.png -o out.exr --threads -1",
        "error: --threads: must be >= 0, got -1"},
+      {"image_scribbles_size_differs", "image",
+       "a 64x48 scribble mask, red outside the 32x24 image",
+       [](Case& c) {
+         copy_in(c, "img.png");
+         ImageF scribbles(64, 48, 3, 0.0f);
+         for (int y = 30; y < 40; ++y)
+           for (int x = 40; x < 50; ++x) scribbles(x, y, 0) = 1.0f;
+         io::write_png(c / "scribbles.png", scribbles);
+       },
+       "img.png -o out.exr --scribbles scribbles.png",
+       "error: scribbles.png: the scribble mask is 64x48, the image img.png is 32x24"},
+      {"image_preview_under_file", "image",
+       "--preview under a regular file (nothing written: the folder fails before the solve)",
+       [](Case& c) {
+         copy_in(c, "img.png");
+         test::write_text(c / "afile", "a regular file\n");
+       },
+       "img.png -o out.exr --preview afile/strip.png", "error: afile: cannot create folder: Not a directory"},
+      {"image_preview_write_fails", "image",
+       "out.albedo.png is a folder: the strip and out.input.png, written before it, are removed again",
+       [](Case& c) {
+         copy_in(c, "img.png");
+         fs::create_directories(c / "out.albedo.png");
+       },
+       "img.png -o out.exr --preview strip.png", "error: out.albedo.png: cannot replace file: Is a directory"},
       {"image_encoding_unknown", "image", "--input-encoding bt709", img, "img.png -o out.exr --input-encoding bt709",
        "error: --input-encoding: bt709 not in {"},
       {"image_input_missing", "image", "an input that does not exist", {}, "missing.png -o out.exr",
@@ -853,31 +878,6 @@ std::vector<Row> matrix_rows() {
   return rows;
 }
 
-// What intrinsic-image answers wrongly today (tools/intrinsic-image.cpp is being changed
-// elsewhere; docs/bad-input.md, "Known problems"). Disabled: run them with
-// --gtest_also_run_disabled_tests once it is fixed, then move them into matrix_rows().
-std::vector<Row> known_image_rows() {
-  return {
-      {"image_scribbles_size_differs", "image",
-       "a 64x48 scribble mask, red outside the 32x24 image (today: accepted, the stroke dropped)",
-       [](Case& c) {
-         copy_in(c, "img.png");
-         ImageF scribbles(64, 48, 3, 0.0f);
-         for (int y = 30; y < 40; ++y)
-           for (int x = 40; x < 50; ++x) scribbles(x, y, 0) = 1.0f;
-         io::write_png(c / "scribbles.png", scribbles);
-       },
-       "img.png -o out.exr --scribbles scribbles.png", "error: scribbles.png: "},
-      {"image_preview_under_file", "image",
-       "--preview under a regular file (today: the error comes after out.exr and its previews are written)",
-       [](Case& c) {
-         copy_in(c, "img.png");
-         test::write_text(c / "afile", "a regular file\n");
-       },
-       "img.png -o out.exr --preview afile/strip.png", "error: afile: cannot create folder: Not a directory"},
-  };
-}
-
 // ---------------------------------------------------------------------------------------------
 // Running
 
@@ -933,10 +933,6 @@ class Matrix {
   // Each table runs once, when its first case is checked.
   static const Matrix& main() {
     static const Matrix matrix(selected(matrix_rows()));
-    return matrix;
-  }
-  static const Matrix& known() {
-    static const Matrix matrix(selected(known_image_rows()));
     return matrix;
   }
   const Row& row(const std::string& name) const { return *rows_.at(name); }
@@ -1047,18 +1043,13 @@ class BadInput : public ::testing::TestWithParam<std::string> {};
 TEST_P(BadInput, AnswersAsTheTableSays) { check_case(Matrix::main(), GetParam()); }
 INSTANTIATE_TEST_SUITE_P(Tools, BadInput, ::testing::ValuesIn(names_of(matrix_rows())), param_name);
 
-class KnownImageProblem : public ::testing::TestWithParam<std::string> {};
-TEST_P(KnownImageProblem, AnswersAsTheTableSays) { check_case(Matrix::known(), GetParam()); }
-INSTANTIATE_TEST_SUITE_P(DISABLED_UntilIntrinsicImageIsFixed, KnownImageProblem,
-                         ::testing::ValuesIn(names_of(known_image_rows())), param_name);
 
 // docs/bad-input.md is the table in words: it must name every case.
 TEST(BadInputTable, EveryCaseIsDocumented) {
   const std::string doc = test::read_text(fs::path(INTRINSIC_SOURCE_DIR) / "docs" / "bad-input.md");
   ASSERT_FALSE(doc.empty()) << "cannot read docs/bad-input.md";
-  for (const std::vector<Row>& rows : {matrix_rows(), known_image_rows()})
-    for (const Row& row : rows)
-      EXPECT_NE(doc.find("`" + row.name + "`"), std::string::npos) << row.name << " is not in docs/bad-input.md";
+  for (const Row& row : matrix_rows())
+    EXPECT_NE(doc.find("`" + row.name + "`"), std::string::npos) << row.name << " is not in docs/bad-input.md";
 }
 
 }  // namespace

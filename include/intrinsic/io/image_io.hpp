@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -33,6 +34,11 @@ ImageF read_image(const std::filesystem::path& path,
 // read_image as exactly three colour channels: grey (and grey + alpha) files are replicated
 // to RGB, a 4th (alpha) channel is dropped; other channel counts raise IoError naming the file.
 ImageF read_rgb(const std::filesystem::path& path, std::optional<ColorEncoding> encoding = std::nullopt);
+
+// The project's one policy for non-finite input: every pixel with a NaN or infinite channel
+// becomes black (all channels 0), which the solvers read as a pixel without information.
+// Returns how many pixels there were, for the tools to report.
+std::int64_t blacken_non_finite(ImageF& image);
 
 // A mask image as one channel of 0 and 1: a pixel is inside (1) when any of its colour
 // channels (all but a 4th, alpha) is non-zero.
