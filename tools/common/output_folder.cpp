@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <mutex>
+#include <set>
 #include <string>
 #include <system_error>
 
@@ -22,6 +24,11 @@ fs::path sibling(const fs::path& target, const std::string& tag) {
   name += std::to_string(::getpid());
   return target.parent_path() / name;
 }
+
+// The staging folders of the StagedFolders alive and not committed, for remove_staging_folders.
+// The mutex is held while a folder is made, committed or removed.
+std::mutex g_staging_mutex;
+std::set<fs::path> g_staging_folders;
 
 // Moves every file of `from` into `into`, replacing files of the same path and keeping the others.
 void merge_into(const fs::path& from, const fs::path& into) {
@@ -52,17 +59,31 @@ StagedFolder::StagedFolder(fs::path target, Existing existing) : target_(std::mo
   }
   // Before any work: a path under a regular file, or a read-only parent, fails here.
   staging_ = sibling(target_, "partial");
+  const std::lock_guard lock(g_staging_mutex);
+  g_staging_folders.insert(staging_);
   std::error_code error;
   fs::create_directories(target_.parent_path(), error);
   if (!error) fs::remove_all(staging_, error);
   if (!error) fs::create_directory(staging_, error);
-  if (error) throw IoError(shown_.string() + ": cannot create the output folder: " + error.message());
+  if (error) {
+    g_staging_folders.erase(staging_);
+    throw IoError(shown_.string() + ": cannot create the output folder: " + error.message());
+  }
 }
 
 StagedFolder::~StagedFolder() {
+  const std::lock_guard lock(g_staging_mutex);
+  g_staging_folders.erase(staging_);
   if (committed_) return;
   std::error_code ignored;
   fs::remove_all(staging_, ignored);
+}
+
+void remove_staging_folders() noexcept {
+  const std::lock_guard lock(g_staging_mutex);
+  std::error_code ignored;
+  for (const fs::path& folder : g_staging_folders) fs::remove_all(folder, ignored);
+  g_staging_folders.clear();
 }
 
 std::string StagedFolder::for_target(std::string message) const {
@@ -73,6 +94,8 @@ std::string StagedFolder::for_target(std::string message) const {
 }
 
 void StagedFolder::commit() {
+  const std::lock_guard lock(g_staging_mutex);
+  g_staging_folders.erase(staging_);
   if (existing_ == Existing::kMerge && fs::exists(target_)) {
     try {
       merge_into(staging_, target_);

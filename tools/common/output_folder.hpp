@@ -43,4 +43,9 @@ class StagedFolder {
   bool committed_ = false;
 };
 
+// Removes the staging folders of every StagedFolder alive and not committed, for the tools'
+// stop-signal thread (tool_main.hpp). A commit in progress finishes first: its folder is then in
+// place, not removed.
+void remove_staging_folders() noexcept;
+
 }  // namespace intrinsic::tools

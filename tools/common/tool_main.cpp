@@ -4,24 +4,46 @@
 #include <iostream>
 #include <string>
 
+#include <thread>
+
+#include <pthread.h>
 #include <csignal>
 
 #include "intrinsic/core/parallel.hpp"
+#include "common/output_folder.hpp"
 #include "intrinsic/io/atomic_file.hpp"
 
 namespace intrinsic::tools {
 namespace {
 
-// Ctrl-C, a kill or a closed terminal: the files being written are removed, then the signal
-// takes its default course (the exit status still tells which signal it was).
-extern "C" void remove_partial_files_and_stop(int signal) {
-  io::remove_writes_in_progress();
-  std::signal(signal, SIG_DFL);
-  std::raise(signal);
+// Ctrl-C, a kill or a closed terminal: the signals are blocked in every thread (the mask is set
+// before any thread starts, and threads inherit it), and one thread waits for them. It removes
+// the files being written and the staging folders of unfinished output folders, work a signal
+// handler could not do safely, then lets the signal take its default course, so the exit status
+// still tells which signal it was.
+constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT};
+
+void clean_up_on_stop_signals() {
+  sigset_t signals;
+  sigemptyset(&signals);
+  for (const int signal : kStopSignals) sigaddset(&signals, signal);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  std::thread([signals] {
+    int signal = 0;
+    if (sigwait(&signals, &signal) != 0) return;
+    io::remove_writes_in_progress();
+    remove_staging_folders();
+    std::signal(signal, SIG_DFL);
+    sigset_t this_one;
+    sigemptyset(&this_one);
+    sigaddset(&this_one, signal);
+    pthread_sigmask(SIG_UNBLOCK, &this_one, nullptr);
+    std::raise(signal);
+  }).detach();
 }
 
 void install_signal_handlers() {
-  for (const int signal : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) std::signal(signal, remove_partial_files_and_stop);
+  clean_up_on_stop_signals();
   // Past a file size limit (ulimit -f) a write then fails with EFBIG, which the writers report as
   // an error naming the file, instead of the process being killed mid-write.
   std::signal(SIGXFSZ, SIG_IGN);
