@@ -193,6 +193,7 @@ json report_json(const Settings& settings, const collection::PhotoCollection& ph
        {{"points_in_model", load.points_in_model},
         {"points_unobserved", load.points_without_observations},
         {"missing_images", load.missing_images},
+        {"non_finite_pixels", load.non_finite_pixels},
         {"lens_distortion", load.distorted},
         {"points_dropped_on_edges", s.resampling.dropped_on_edges},
         {"points_dropped_over_limit", s.resampling.dropped_over_limit},
@@ -219,7 +220,10 @@ void decompose(Settings& settings, const Clock::time_point begin, const fs::path
   const collection::PhotoCollection photos = load(settings, names, load_summary);
   const double load_seconds = seconds_since(begin);
   if (!load_summary.missing_images.empty())
-    std::cerr << "skipped " << load_summary.missing_images.size() << " registered images missing on disk\n";
+    std::cerr << "warning: skipped " << load_summary.missing_images.size() << " registered images missing on disk\n";
+  for (const auto& [name, count] : load_summary.non_finite_pixels)
+    std::cerr << "warning: " << (settings.images / name).string() << ": " << count
+              << " pixels with a NaN or infinite channel, read as black\n";
   StageProgress progress;
   const collection::CoherentResult result = collection::decompose_collection(
       photos, settings.options, [&](const std::string& stage, std::size_t done, std::size_t total) { progress(stage, done, total); });

@@ -35,11 +35,13 @@ ImageF resize_to_working(ImageF pixels, int width, int height) {
   return pixels;
 }
 
+// Sets `non_finite` to the pixels of the file read as black.
 CollectionPhoto load_photo(const io::ColmapModel& model, const io::ColmapImage& image, const std::filesystem::path& file,
-                           const LoadOptions& options) {
+                           const LoadOptions& options, std::int64_t& non_finite) {
   const io::ColmapCamera& camera = model.cameras.at(image.camera_id);
   const io::ImageInfo info = io::read_image_info(file);
   ImageF pixels = to_rgb(io::read_image(file, info.is_float ? std::optional<ColorEncoding>() : options.encoding));
+  non_finite = io::blacken_non_finite(pixels);  // before area averaging spreads them
   if (pixels.width() != camera.width || pixels.height() != camera.height)
     throw InvalidArgument(file.string() + " is " + std::to_string(pixels.width()) + "x" + std::to_string(pixels.height()) +
                           " but its camera " + std::to_string(camera.id) + " is " + std::to_string(camera.width) + "x" +
@@ -108,15 +110,18 @@ PhotoCollection load_photo_collection(const io::ColmapModel& model, const std::f
   }
 
   std::vector<CollectionPhoto> photos(present.size());
+  std::vector<std::int64_t> non_finite(present.size(), 0);
   parallel_for(
       static_cast<std::int64_t>(present.size()),
       [&](std::int64_t first, std::int64_t last) {
         for (std::int64_t k = first; k < last; ++k) {
           const io::ColmapImage& image = model.images.at(present[k]);
-          photos[k] = load_photo(model, image, images_dir / image.name, options);
+          photos[k] = load_photo(model, image, images_dir / image.name, options, non_finite[k]);
         }
       },
       1);
+  for (std::size_t k = 0; k < present.size(); ++k)
+    if (non_finite[k] > 0) info.non_finite_pixels[photos[k].name] = non_finite[k];
   info.distorted = std::any_of(photos.begin(), photos.end(), [](const CollectionPhoto& p) { return p.lens.has_value(); });
 
   std::map<std::uint32_t, int> photo_of_id;

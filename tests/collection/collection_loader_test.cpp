@@ -1,8 +1,11 @@
 #include "intrinsic/collection/collection_loader.hpp"
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <limits>
+#include <map>
 
 #include <gtest/gtest.h>
 
@@ -70,6 +73,28 @@ TEST(CollectionLoader, ResizesToMaxSizeAndScalesTheCamera) {
   EXPECT_FLOAT_EQ(collection.photos[0].camera.fx, 20.0f);
   EXPECT_FLOAT_EQ(collection.photos[0].camera.cx, 11.5f);
   EXPECT_EQ(collection.decomposed.size(), 3u);
+}
+
+// Non-finite pixels are counted per photo and read as black before the resize, so that the
+// 2x2 blocks around them average the finite pixels with black, and no NaN reaches the solver.
+TEST(CollectionLoader, CountsNonFinitePixelsAndReadsThemAsBlack) {
+  auto rendered = test::render_collection({.photos = 3, .width = 48, .height = 36, .focal = 40.0f});
+  ImageF& radiance = rendered.photos[1].radiance;
+  const std::array<float, 3> pixel{radiance(11, 7, 0), radiance(11, 7, 1), radiance(11, 7, 2)};
+  radiance(10, 6, 0) = std::numeric_limits<float>::quiet_NaN();
+  radiance(30, 20, 2) = -std::numeric_limits<float>::infinity();
+  radiance(31, 20, 1) = std::numeric_limits<float>::infinity();
+  TempDir dir;
+  const io::ColmapModel model = write_collection(rendered, dir);
+  LoadOptions options;
+  options.max_size = 24;
+  LoadSummary summary;
+  const PhotoCollection collection = load_photo_collection(model, dir.path(), options, &summary);
+  EXPECT_EQ(summary.non_finite_pixels, (std::map<std::string, std::int64_t>{{"photo_1.exr", 3}}));
+  for (const float value : collection.photos[1].radiance.values()) ASSERT_TRUE(std::isfinite(value));
+  // Working pixel (5, 3) averages file pixels (10..11, 6..7), one of them black.
+  const float expected = (radiance(11, 6, 1) + pixel[1] + radiance(10, 7, 1)) / 4.0f;
+  EXPECT_NEAR(collection.photos[1].radiance(5, 3, 1), expected, 1e-6f);
 }
 
 TEST(CollectionLoader, BringsAnotherImageOfAPhotoToItsWorkingGeometry) {

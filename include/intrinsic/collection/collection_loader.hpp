@@ -1,6 +1,8 @@
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -35,6 +37,9 @@ struct LoadSummary {
   std::size_t points_in_model = 0;
   std::size_t points_without_observations = 0;  // dropped: no photo sees them at the working size
   bool distorted = false;  // some camera has lens distortion (applied when projecting points)
+  // Per photo name with any: pixels of its file with a NaN or infinite channel, read as black
+  // (io::blacken_non_finite) before resizing, so they take part in no ratio or pair term.
+  std::map<std::string, std::int64_t> non_finite_pixels;
 };
 
 // Photos at the working size, at their files' geometry (area-resized; a camera's lens
