@@ -60,5 +60,5 @@ foreach(name IN LISTS INTRINSIC_FUZZ_TARGETS)
   endif()
   add_test(NAME fuzz/${name} COMMAND ${target} ${replay} ${inputs})
   set_tests_properties(fuzz/${name} PROPERTIES LABELS fuzz TIMEOUT 300
-                       ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+                       ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/cmake/lsan.supp")
 endforeach()

@@ -138,7 +138,7 @@ double relative_difference(const LogLayers& a, const LogLayers& b) {
 // only the CG's dot products add their lanes in another order (8 against 4), which changes the
 // step lengths, and through them the iterates, by float rounding. Measured (GCC 12): 8e-8 of
 // the largest unknown after 1 sweep, 1.6e-7 after 30, i.e. 1 to 2 float ulps; allowed 2e-6.
-// Zero would mean that one path ran twice. Tiles of 8 on a 45 x 37 grid, shifted by 3 more at
+// Zero is possible too: Clang under AddressSanitizer vectorises neither path. Tiles of 8 on a 45 x 37 grid, shifted by 3 more at
 // each sweep, give partial tiles and rows that are no multiple of either vector width.
 TEST(SchwarzSweep, Avx2AndBaselinePathsAgreeToRounding) {
   if (!intrinsic::detail::use_avx2()) GTEST_SKIP() << "the AVX2 path is not taken on this machine";
@@ -161,11 +161,10 @@ TEST(SchwarzSweep, Avx2AndBaselinePathsAgreeToRounding) {
     const LogLayers avx2 = sweep(sweeps);
     const LogLayers baseline = [&] {
       const intrinsic::detail::ScopedBaselineIsa scoped;
+      EXPECT_FALSE(intrinsic::detail::use_avx2()) << "the baseline path is not taken";
       return sweep(sweeps);
     }();
-    const double difference = relative_difference(avx2, baseline);
-    EXPECT_LT(difference, 2e-6) << sweeps << " sweeps";
-    EXPECT_GT(difference, 0.0) << sweeps << " sweeps";
+    EXPECT_LT(relative_difference(avx2, baseline), 2e-6) << sweeps << " sweeps";
   }
 }
 
