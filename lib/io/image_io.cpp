@@ -5,7 +5,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
 #include <limits>
+#include <map>
+#include <optional>
+#include <string>
 
 #include "intrinsic/core/error.hpp"
 #include "decoded_size.hpp"
@@ -22,6 +28,7 @@ std::unique_ptr<OIIO::ImageInput> open_input(const fs::path& path) {
   // Colour as stored: OpenImageIO would otherwise premultiply PNG/TIFF colour by alpha.
   OIIO::ImageSpec config;
   config.attribute("oiio:UnassociatedAlpha", 1);
+  check_exr_header(path);
   auto input = OIIO::ImageInput::open(path.string(), &config);
   if (!input) throw IoError(path.string() + ": cannot read image: " + OIIO::geterror());
   return input;
@@ -79,6 +86,82 @@ void check_decoded_size(const fs::path& path, const OIIO::ImageSpec& spec, std::
                   " channels, far more than the file can hold (corrupt or truncated)");
 }
 
+namespace {
+
+// The value size of each fixed-size attribute type of the OpenEXR file format. OpenEXR reads
+// such a value by its type, whatever size the file declares, and the variable ones (string,
+// stringvector, floatvector, unknown types) by the declared size.
+std::optional<std::int64_t> fixed_value_size(const std::string& type) {
+  static const std::map<std::string, std::int64_t> sizes = {
+      {"box2i", 16},  {"box2f", 16},   {"chromaticities", 32}, {"compression", 1}, {"double", 8},
+      {"envmap", 1},  {"float", 4},    {"int", 4},             {"keycode", 28},    {"lineOrder", 1},
+      {"m33f", 36},   {"m33d", 72},    {"m44f", 64},           {"m44d", 128},      {"rational", 8},
+      {"tiledesc", 9}, {"timecode", 8}, {"v2i", 8},            {"v2f", 8},         {"v2d", 16},
+      {"v3i", 12},    {"v3f", 12},     {"v3d", 24},            {"deepImageState", 1}};
+  const auto it = sizes.find(type);
+  return it == sizes.end() ? std::nullopt : std::optional<std::int64_t>(it->second);
+}
+
+}  // namespace
+
+void check_exr_header(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::error_code error;
+  const auto file_size = static_cast<std::int64_t>(fs::file_size(path, error));
+  char magic[4] = {};
+  if (error || !in.read(magic, 4) || std::memcmp(magic, "\x76\x2f\x31\x01", 4) != 0) return;  // not EXR
+  const auto fail = [&](const std::string& what) {
+    throw IoError(path.string() + ": corrupt or truncated EXR header: " + what);
+  };
+  const auto read_u32 = [&](const std::string& where) {
+    std::uint32_t value = 0;
+    if (!in.read(reinterpret_cast<char*>(&value), 4)) fail("ends within " + where);
+    return value;
+  };
+  // A NUL-terminated name of at most 255 characters (the long-names limit), "" at a list's end.
+  const auto read_name = [&](const std::string& what) {
+    std::string name;
+    for (char c; in.get(c) && c != '\0';)
+      if ((name += c).size() > 255) fail(what + " longer than 255 characters");
+    if (!in) fail("ends within " + what);
+    return name;
+  };
+  const auto position = [&] { return static_cast<std::int64_t>(in.tellg()); };
+  // The bytes OpenEXR reads for one value, which must be what the header declares: reading by
+  // type, it would otherwise go on at another position than the declared size says.
+  const auto check_value = [&](const std::string& name, const std::string& type, std::int64_t size) {
+    const std::string attribute = "attribute '" + name + "' (" + type + ")";
+    const std::int64_t start = position(), left = file_size - start;
+    if (size < 0 || size > left)
+      fail(attribute + " declares " + std::to_string(size) + " bytes, " + std::to_string(left) + " follow");
+    if (type == "chlist") {
+      while (!read_name("a channel name of " + attribute).empty()) in.seekg(16, std::ios::cur);
+      if (!in || position() - start != size) fail(attribute + ": the channel list does not fill its declared size");
+      return;
+    }
+    std::int64_t expected = size;
+    if (const auto fixed = fixed_value_size(type)) expected = *fixed;
+    if (type == "preview") {
+      const std::uint64_t width = read_u32(attribute), height = read_u32(attribute);
+      expected = static_cast<std::int64_t>(std::min<std::uint64_t>(8 + 4 * width * height, 1ull << 62));
+      in.seekg(start);
+    }
+    if (expected != size)
+      fail(attribute + " declares " + std::to_string(size) + " bytes, its value has " + std::to_string(expected));
+    in.seekg(size, std::ios::cur);
+  };
+  const bool multipart = (read_u32("the version field") & 0x1000u) != 0;  // "" ends the headers
+  for (int header = 0;; ++header) {
+    std::string name = read_name("an attribute name");
+    if (name.empty() && (!multipart || header > 0)) break;
+    for (; !name.empty(); name = read_name("an attribute name")) {
+      const std::string type = read_name("the type of attribute '" + name + "'");
+      const auto size = static_cast<std::int32_t>(read_u32("the size of attribute '" + name + "'"));
+      check_value(name, type, size);
+    }
+    if (!multipart) break;
+  }
+}
 
 ImageInfo read_image_info(const fs::path& path) {
   auto input = open_input(path);

@@ -141,6 +141,7 @@ void write_layers(const fs::path& path, const IntrinsicLayers& layers) {
 
 IntrinsicLayers read_layers(const fs::path& path) {
   if (!fs::is_regular_file(path)) throw IoError(path.string() + ": no such file");
+  check_exr_header(path);
   auto input = OIIO::ImageInput::open(path.string());
   if (!input) throw IoError(path.string() + ": cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec spec = input->spec();

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <fstream>
+#include <functional>
 
 #include "intrinsic/core/error.hpp"
 #include "support/test_support.hpp"
@@ -146,6 +148,38 @@ TEST(ImageIo, AHeaderDeclaringFarMorePixelsThanTheFileHoldsIsRefused) {
   } catch (const IoError& e) {
     EXPECT_NE(std::string(e.what()).find("far more than the file can hold"), std::string::npos) << e.what();
   }
+}
+
+// Found by fuzz/: an EXR header attribute declaring 271 MB, in a file of 600 bytes, made
+// OpenEXR allocate that much before it found the bytes missing; a size field can declare 2 GB.
+TEST(ImageIo, AnExrHeaderAttributeLargerThanTheFileIsRefused) {
+  test::TempDir dir;
+  write_exr(dir / "good.exr", ImageF(4, 3, 3, 0.5f));
+  std::string bytes = test::read_text(dir / "good.exr");
+  // The first attribute: name and type, each NUL-terminated, after the 8 bytes of magic number
+  // and version, then its int32 size.
+  const std::size_t type_at = bytes.find('\0', 8) + 1;
+  const std::size_t size_at = bytes.find('\0', type_at) + 1;
+  const std::string name = bytes.substr(8, type_at - 9);
+  const std::int32_t huge = 0x7fffffff;
+  bytes.replace(size_at, 4, reinterpret_cast<const char*>(&huge), 4);
+  test::write_text(dir / "huge.exr", bytes);
+  for (const auto& read : {std::function<void()>([&] { read_image(dir / "huge.exr"); }),
+                           std::function<void()>([&] { read_image_info(dir / "huge.exr"); })}) {
+    try {
+      read();
+      FAIL() << "expected IoError";
+    } catch (const IoError& e) {
+      EXPECT_NE(std::string(e.what()).find("huge.exr: corrupt or truncated EXR header: attribute '" + name + "'"),
+                std::string::npos)
+          << e.what();
+      EXPECT_NE(std::string(e.what()).find("declares 2147483647 bytes"), std::string::npos) << e.what();
+    }
+  }
+  // Cut within the header: the attribute walk runs out of bytes.
+  test::write_text(dir / "cut.exr", bytes.substr(0, size_at + 2));
+  EXPECT_THROW(read_image(dir / "cut.exr"), IoError);
+  EXPECT_EQ(read_image(dir / "good.exr").width(), 4);
 }
 
 TEST(ImageIo, FailedWriteLeavesNoFile) {
