@@ -70,17 +70,22 @@ void write_pixels(const fs::path& path, OIIO::ImageSpec spec, OIIO::TypeDesc sou
   write_text_atomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
+// Whether decoding a file of `file_size` bytes can need `bytes`: deflate (PNG, ZIP-compressed
+// EXR) expands at most ~1032:1, and up to 256 MiB is allowed whatever the file size.
+bool fits_the_file(double bytes, std::uintmax_t file_size) {
+  return bytes <= 256.0 * 1024 * 1024 || bytes <= 4096.0 * static_cast<double>(file_size);
+}
+
 }  // namespace
 
 void check_decoded_size(const fs::path& path, const OIIO::ImageSpec& spec, std::size_t value_size) {
-  // Deflate (PNG, ZIP-compressed EXR) expands at most ~1032:1; up to 256 MiB is allowed whatever
-  // the file size.
-  constexpr double kAlwaysAllowed = 256.0 * 1024 * 1024;
-  constexpr double kMaxExpansion = 4096.0;
-  const double bytes = static_cast<double>(spec.width) * spec.height * spec.nchannels * static_cast<double>(value_size);
+  // OpenImageIO converts scanlines in chunks of 256 rows, allocated whole even for fewer: a
+  // corrupt EXR of 568 bytes declaring 4194305 x 1 pixels made it allocate 19 GB.
+  const double rows = std::max(spec.height, 256);
+  const double bytes = static_cast<double>(spec.width) * rows * spec.nchannels * static_cast<double>(value_size);
   std::error_code error;
   const auto file_size = fs::file_size(path, error);
-  if (bytes > kAlwaysAllowed && (error || bytes > kMaxExpansion * static_cast<double>(file_size)))
+  if (!fits_the_file(bytes, error ? 0 : file_size))
     throw IoError(path.string() + ": the header declares " + std::to_string(spec.width) + "x" +
                   std::to_string(spec.height) + " pixels of " + std::to_string(spec.nchannels) +
                   " channels, far more than the file can hold (corrupt or truncated)");
@@ -127,6 +132,16 @@ void check_exr_header(const fs::path& path) {
     return name;
   };
   const auto position = [&] { return static_cast<std::int64_t>(in.tellg()); };
+  // What OpenEXR's decompressor allocates when it opens a part: a chunk of rows of the data
+  // window's width (zip: 16 rows, piz and b44: 32, dwab: 256), whatever the file holds.
+  struct Part {
+    std::int64_t width = 0, pixel_bytes = 0;
+    unsigned compression = 0;
+    std::int64_t chunk_bytes() const {
+      static constexpr std::int64_t kRows[] = {1, 1, 1, 16, 32, 16, 32, 32, 32, 256};
+      return width * pixel_bytes * (compression < std::size(kRows) ? kRows[compression] : 256);
+    }
+  } part;
   // The bytes OpenEXR reads for one value, which must be what the header declares: reading by
   // type, it would otherwise go on at another position than the declared size says.
   const auto check_value = [&](const std::string& name, const std::string& type, std::int64_t size) {
@@ -135,9 +150,26 @@ void check_exr_header(const fs::path& path) {
     if (size < 0 || size > left)
       fail(attribute + " declares " + std::to_string(size) + " bytes, " + std::to_string(left) + " follow");
     if (type == "chlist") {
-      while (!read_name("a channel name of " + attribute).empty()) in.seekg(16, std::ios::cur);
+      while (!read_name("a channel name of " + attribute).empty()) {
+        const std::uint32_t pixel_type = read_u32(attribute);  // UINT, HALF, FLOAT
+        part.pixel_bytes += pixel_type == 1 ? 2 : 4;
+        in.seekg(12, std::ios::cur);
+      }
       if (!in || position() - start != size) fail(attribute + ": the channel list does not fill its declared size");
       return;
+    }
+    if (name == "dataWindow" && type == "box2i" && size == 16) {
+      const auto x_min = static_cast<std::int32_t>(read_u32(attribute));
+      in.seekg(4, std::ios::cur);
+      const auto x_max = static_cast<std::int32_t>(read_u32(attribute));
+      part.width = static_cast<std::int64_t>(x_max) - x_min + 1;
+      in.seekg(start);
+    }
+    if (name == "compression" && type == "compression" && size == 1) {
+      char compression = 0;
+      in.get(compression);
+      part.compression = static_cast<unsigned char>(compression);
+      in.seekg(start);
     }
     std::int64_t expected = size;
     if (const auto fixed = fixed_value_size(type)) expected = *fixed;
@@ -159,6 +191,10 @@ void check_exr_header(const fs::path& path) {
       const auto size = static_cast<std::int32_t>(read_u32("the size of attribute '" + name + "'"));
       check_value(name, type, size);
     }
+    if (const std::int64_t bytes = part.chunk_bytes(); !fits_the_file(static_cast<double>(bytes), file_size))
+      fail("a data window " + std::to_string(part.width) + " pixels wide makes chunks of " + std::to_string(bytes) +
+           " bytes, far more than the file can hold");
+    part = {};
     if (!multipart) break;
   }
 }
