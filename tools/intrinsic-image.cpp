@@ -1,9 +1,11 @@
 // intrinsic-image: decomposes one image, or every image of a folder, into albedo and shading
 // layers (EXR, with sRGB PNG previews beside it).
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <future>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -12,6 +14,7 @@
 
 #include "common/progress.hpp"
 #include "common/tool_main.hpp"
+#include "intrinsic/core/timer.hpp"
 #include "intrinsic/core/color.hpp"
 #include "intrinsic/core/error.hpp"
 #include "intrinsic/io/image_io.hpp"
@@ -57,7 +60,7 @@ void write_strip(const fs::path& path, const io::IntrinsicLayers& layers) {
         strip(x + w, y, c) = layers.albedo(x, y, c);
         strip(x + 2 * w, y, c) = shading(x, y, shading.channels() == 3 ? c : 0);
       }
-  io::write_png(path, strip);
+  io::write_png(path, strip, ColorEncoding::kSrgb, 8, io::kPreviewCompression);
 }
 
 // A scribble mask marks pixels of the image: one of another size would put strokes elsewhere.
@@ -113,10 +116,17 @@ void write_outputs(const fs::path& output, const io::IntrinsicLayers& layers, co
   }
 }
 
-// Decomposes one image and writes its EXR (and previews); returns a one-line summary.
-std::string decompose_file(const fs::path& input, const fs::path& output, const Settings& settings,
-                           solver::IntrinsicSolver& meka_solver) {
+// One image, read and checked, with its mask and strokes: what the solve needs.
+struct LoadedImage {
+  fs::path input;
   solver::IntrinsicProblem problem;
+  std::vector<io::Stroke> strokes;
+};
+
+// Reads `input` (and the single-image options' files) and makes the folders of its outputs.
+LoadedImage load_image(const fs::path& input, const fs::path& output, const Settings& settings) {
+  LoadedImage loaded{input, {}, {}};
+  solver::IntrinsicProblem& problem = loaded.problem;
   problem.image = io::read_rgb(input, parse_encoding(settings.encoding));
   if (const std::int64_t blackened = io::blacken_non_finite(problem.image))
     std::cerr << "warning: " << input.string() << ": " << blackened
@@ -127,19 +137,30 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
     if (!problem.mask.same_size(problem.image))
       throw InvalidArgument(settings.mask.string() + ": mask size differs from " + input.string());
   }
-  const bool has_strokes = !settings.strokes.empty() || !settings.scribbles.empty();
-  std::vector<io::Stroke> strokes;
-  if (has_strokes) {
+  if (!settings.strokes.empty() || !settings.scribbles.empty()) {
     if (!settings.scribbles.empty()) check_scribbles_size(settings.scribbles, input, problem.image);
-    strokes = settings.strokes.empty() ? io::read_scribbles(settings.scribbles) : io::read_strokes(settings.strokes);
-    problem.strokes = strokes::rasterize(strokes, problem.width(), problem.height());
+    loaded.strokes = settings.strokes.empty() ? io::read_scribbles(settings.scribbles) : io::read_strokes(settings.strokes);
+    problem.strokes = strokes::rasterize(loaded.strokes, problem.width(), problem.height());
   }
+  return loaded;
+}
 
+// The layers of one image, a one-line summary of its solve and the solve's wall time.
+struct DecomposedImage {
+  io::IntrinsicLayers layers;
+  std::string brief;
+  double solve_seconds = 0.0;
+};
+
+DecomposedImage decompose(LoadedImage loaded, const Settings& settings, solver::IntrinsicSolver& meka_solver) {
+  solver::IntrinsicProblem& problem = loaded.problem;
+  const auto solve_start = std::chrono::steady_clock::now();
   solver::IntrinsicResult result;
   std::string meka_brief;
-  if (settings.method == "meka" && has_strokes) {
+  if (settings.method == "meka" && !loaded.strokes.empty()) {
     // Strokes with `fill` grow over a first decomposition's albedo, then the image is solved again.
-    solver::StrokeGuidedResult guided = solver::decompose_with_strokes(meka_solver, problem, strokes, settings.fill);
+    solver::StrokeGuidedResult guided =
+        solver::decompose_with_strokes(meka_solver, problem, loaded.strokes, settings.fill);
     meka_brief = guided.brief();
     result = std::move(guided.result);
     problem.strokes = std::move(guided.strokes);
@@ -152,14 +173,16 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
     result = solver::constant_shading(problem);
   }
 
-  io::IntrinsicLayers layers;
-  layers.input = problem.image;
-  layers.albedo = result.albedo;
-  layers.shading = result.shading;
-  layers.mask = problem.mask;
+  DecomposedImage out;
+  out.solve_seconds = seconds_since(solve_start);
+  io::IntrinsicLayers& layers = out.layers;
+  layers.input = std::move(problem.image);
+  layers.albedo = std::move(result.albedo);
+  layers.shading = std::move(result.shading);
+  layers.mask = std::move(problem.mask);
   if (!problem.strokes.empty()) layers.stroke_id = problem.strokes.id;
   layers.metadata["method"] = settings.method;
-  layers.metadata["source"] = input.filename().string();
+  layers.metadata["source"] = loaded.input.filename().string();
   layers.metadata["options"] = settings.method == "meka" ? settings.options.to_string()
                                : settings.method == "retinex"
                                    ? "threshold_gray=" + std::to_string(settings.retinex.threshold_gray) +
@@ -173,11 +196,14 @@ std::string decompose_file(const fs::path& input, const fs::path& output, const 
       settings.method == "constant" ? "albedo scaled so that the largest channel of its brightest pixel is 1"
       : recoloured                  ? "none: the recolour strokes fix the albedo's scale"
                                     : "albedo scaled so that its 99th percentile of max(R,G,B) is 1";
-  write_outputs(output, layers, settings);
-  if (settings.method == "meka") return meka_brief;
-  char text[64];
-  std::snprintf(text, sizeof text, "%s, %.1f ms", settings.method.c_str(), 1000.0 * result.summary.total_seconds);
-  return text;
+  if (settings.method == "meka") {
+    out.brief = meka_brief;
+  } else {
+    char text[64];
+    std::snprintf(text, sizeof text, "%s, %.1f ms", settings.method.c_str(), 1000.0 * result.summary.total_seconds);
+    out.brief = text;
+  }
+  return out;
 }
 
 // Whether an earlier run wrote this output in full: the EXR and, when previews are on, the three
@@ -197,8 +223,9 @@ int run(const Settings& settings) {
   if (!fs::is_directory(settings.input)) {
     if (fs::is_directory(settings.output))
       throw InvalidArgument(settings.output.string() + ": is a folder; give the output EXR's path");
-    std::cout << settings.input.filename().string() << ": " << decompose_file(settings.input, settings.output, settings, meka_solver)
-              << "\n";
+    DecomposedImage image = decompose(load_image(settings.input, settings.output, settings), settings, meka_solver);
+    write_outputs(settings.output, image.layers, settings);
+    std::cout << settings.input.filename().string() << ": " << image.brief << "\n";
     return 0;
   }
 
@@ -211,27 +238,69 @@ int run(const Settings& settings) {
   if (inputs.empty()) throw IoError(settings.input.string() + ": no images (PNG, JPEG, EXR, TIFF) in this folder");
   fs::create_directories(settings.output);
 
+  // The next image is read, and the last one's outputs are written, on threads of their own
+  // while the solver works: a folder run is bound by the solve, not by the files.
+  const auto start = std::chrono::steady_clock::now();
+  double solve_seconds = 0.0;
   std::vector<std::string> failures;
+  std::vector<fs::path> todo;
   std::size_t complete = 0;
-  tools::Progress progress("decomposing", inputs.size());
+  const auto output_of = [&](const fs::path& input) { return settings.output / (input.stem().string() + ".exr"); };
   for (const fs::path& input : inputs) {
-    const fs::path output = settings.output / (input.stem().string() + ".exr");
-    if (settings.resume && output_complete(output, settings)) {
-      ++complete;
-    } else {
-      try {
-        decompose_file(input, output, settings, meka_solver);
-      } catch (const std::exception& e) {
-        failures.push_back(e.what());
-      }
+    if (settings.resume && output_complete(output_of(input), settings)) ++complete;
+    else todo.push_back(input);
+  }
+  tools::Progress progress("decomposing", inputs.size(), "images");
+  progress.advance(complete);
+  const auto read = [&](const fs::path& input) {
+    return std::async(std::launch::async, [&settings, input, output = output_of(input)] {
+      return load_image(input, output, settings);
+    });
+  };
+  std::future<void> writing;
+  const auto written = [&] {
+    if (!writing.valid()) return;
+    try {
+      writing.get();
+    } catch (const std::exception& e) {
+      failures.push_back(e.what());
     }
     progress.advance();
+  };
+  std::future<LoadedImage> reading;
+  if (!todo.empty()) reading = read(todo.front());
+  for (std::size_t k = 0; k < todo.size(); ++k) {
+    std::optional<DecomposedImage> image;
+    std::string failure;
+    try {
+      LoadedImage loaded = reading.get();
+      if (k + 1 < todo.size()) reading = read(todo[k + 1]);
+      image = decompose(std::move(loaded), settings, meka_solver);
+      solve_seconds += image->solve_seconds;
+    } catch (const std::exception& e) {
+      if (k + 1 < todo.size() && !reading.valid()) reading = read(todo[k + 1]);
+      failure = e.what();
+    }
+    written();  // the image before, so that failures stay in name order
+    if (!image) {
+      failures.push_back(failure);
+      progress.advance();
+      continue;
+    }
+    writing = std::async(std::launch::async, [&settings, output = output_of(todo[k]), image = std::move(*image)] {
+      write_outputs(output, image.layers, settings);
+    });
   }
+  written();
   progress.finish();
   for (const std::string& failure : failures) std::cerr << "error: " << failure << "\n";
   std::cout << inputs.size() - failures.size() - complete << " of " << inputs.size() << " images decomposed into "
             << settings.output.string();
   if (settings.resume) std::cout << ", " << complete << " already complete";
+  // How close the run came to the solve alone: the rest is reading and writing not hidden.
+  char timing[96];
+  std::snprintf(timing, sizeof timing, " in %.1f s (solving %.1f s)", seconds_since(start), solve_seconds);
+  std::cout << timing;
   std::cout << "\n";
   return failures.empty() ? 0 : 1;
 }

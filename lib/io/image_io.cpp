@@ -316,14 +316,16 @@ void write_exr(const fs::path& path, const ImageF& image, std::vector<std::strin
   write_pixels(path, spec, OIIO::TypeDesc::FLOAT, image.data());
 }
 
-void write_png(const fs::path& path, const ImageF& linear, ColorEncoding encoding, int bits) {
+void write_png(const fs::path& path, const ImageF& linear, ColorEncoding encoding, int bits, int compression) {
   require(bits == 8 || bits == 16, path.string() + ": PNG bits must be 8 or 16");
+  require(compression >= 1 && compression <= 9, path.string() + ": PNG compression must be 1 to 9");
   require(!linear.empty(), path.string() + ": cannot write an empty image");
   ImageF encoded = linear;
   for (float& v : encoded.values()) v = std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 0.0f;
   encode_from_linear(encoded, encoding);
   OIIO::ImageSpec spec(encoded.width(), encoded.height(), encoded.channels(),
                        bits == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
+  spec.attribute("png:compressionLevel", compression);
   // OpenImageIO rounds float to integer types to nearest.
   write_pixels(path, spec, OIIO::TypeDesc::FLOAT, encoded.data());
 }

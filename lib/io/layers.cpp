@@ -121,7 +121,7 @@ void write_layers(const fs::path& path, const IntrinsicLayers& layers) {
 
   OIIO::ImageSpec spec(w, h, nc, OIIO::TypeDesc::HALF);
   spec.channelnames = names;
-  spec.attribute("compression", "zip");
+  spec.attribute("compression", "zip:1");
   for (const auto& [key, value] : layers.metadata)
     if (key != "version") spec.attribute(std::string(kAttributePrefix) + key, value);
   spec.attribute(std::string(kAttributePrefix) + "version", kVersionString);
@@ -232,9 +232,9 @@ std::vector<fs::path> write_previews(const fs::path& stem, const IntrinsicLayers
   const auto named = [&](const char* suffix) { return fs::path(stem.string() + suffix); };
   const std::vector<fs::path> paths = {named(".input.png"), named(".albedo.png"),
                                        named(".shading.png")};
-  write_png(paths[0], layers.input);
-  write_png(paths[1], layers.albedo);
-  write_png(paths[2], preview_shading(layers));
+  write_png(paths[0], layers.input, ColorEncoding::kSrgb, 8, kPreviewCompression);
+  write_png(paths[1], layers.albedo, ColorEncoding::kSrgb, 8, kPreviewCompression);
+  write_png(paths[2], preview_shading(layers), ColorEncoding::kSrgb, 8, kPreviewCompression);
   return paths;
 }
 

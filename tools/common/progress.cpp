@@ -8,8 +8,8 @@
 
 namespace intrinsic::tools {
 
-Progress::Progress(std::string label, std::size_t total)
-    : label_(std::move(label)), total_(total), terminal_(::isatty(STDERR_FILENO) != 0),
+Progress::Progress(std::string label, std::size_t total, std::string unit)
+    : label_(std::move(label)), total_(total), unit_(std::move(unit)), terminal_(::isatty(STDERR_FILENO) != 0),
       start_(std::chrono::steady_clock::now()) {}
 
 Progress::~Progress() { finish(); }
@@ -40,8 +40,14 @@ void Progress::draw(bool final_line) {
   const double seconds = seconds_since(start_);
   std::string bar(static_cast<std::size_t>(filled), '#');
   bar.append(static_cast<std::size_t>(kWidth - filled), '.');
-  std::fprintf(stderr, "%s%s [%s] %zu/%zu %.1f s%s", terminal_ ? "\r" : "", label_.c_str(), bar.c_str(),
-               done_, total_, seconds, terminal_ && !final_line ? "" : "\n");
+  std::string rate;
+  if (!unit_.empty() && seconds > 0.0) {
+    char text[64];
+    std::snprintf(text, sizeof text, ", %.1f %s/s", static_cast<double>(done_) / seconds, unit_.c_str());
+    rate = text;
+  }
+  std::fprintf(stderr, "%s%s [%s] %zu/%zu %.1f s%s%s", terminal_ ? "\r" : "", label_.c_str(), bar.c_str(), done_,
+               total_, seconds, rate.c_str(), terminal_ && !final_line ? "" : "\n");
   std::fflush(stderr);
 }
 

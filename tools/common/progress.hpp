@@ -6,11 +6,12 @@
 
 namespace intrinsic::tools {
 
-// A one-line progress bar on stderr: "label [#####.....] 12/40 3.1 s". Redrawn in place when
-// stderr is a terminal; otherwise a line every 10% so logs stay short.
+// A one-line progress bar on stderr: "label [#####.....] 12/40 3.1 s", with the rate when a
+// unit is given ("..., 3.9 images/s"). Redrawn in place when stderr is a terminal; otherwise a
+// line every 10% so logs stay short.
 class Progress {
  public:
-  Progress(std::string label, std::size_t total);
+  Progress(std::string label, std::size_t total, std::string unit = "");
   ~Progress();
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;
@@ -23,6 +24,7 @@ class Progress {
 
   std::string label_;
   std::size_t total_;
+  std::string unit_;
   std::size_t done_ = 0;
   std::size_t last_reported_decile_ = 0;
   bool terminal_;

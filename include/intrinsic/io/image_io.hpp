@@ -62,9 +62,9 @@ void write_exr(const std::filesystem::path& path, const ImageF& image,
                std::vector<std::string> channel_names = {}, bool half = true);
 
 // Writes an 8- or 16-bit PNG of a linear image, encoded by `encoding` (sRGB by default) and
-// clamped to [0, 1], atomically.
+// clamped to [0, 1], atomically. `compression` is zlib's level, 1 (fastest) to 9 (smallest).
 void write_png(const std::filesystem::path& path, const ImageF& linear,
-               ColorEncoding encoding = ColorEncoding::kSrgb, int bits = 8);
+               ColorEncoding encoding = ColorEncoding::kSrgb, int bits = 8, int compression = 6);
 
 // Writes raw 16-bit values (depth maps), atomically.
 void write_png_u16(const std::filesystem::path& path, const ImageU16& image);

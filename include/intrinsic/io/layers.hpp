@@ -48,9 +48,14 @@ IntrinsicLayers read_layers(const std::filesystem::path& path);
 // saturate. Unscaled when no pixel counts or p is not > 0.
 ImageF preview_shading(const IntrinsicLayers& layers);
 
+// The zlib level of preview PNGs: the fastest. Previews are for looking at, written once per
+// decomposed image, and at the default level (6) they took more time than the solve.
+inline constexpr int kPreviewCompression = 1;
+
 // sRGB PNGs (8-bit) for people, beside `stem` (its name extended, not replaced):
 // <stem>.input.png, <stem>.albedo.png, <stem>.shading.png: input and albedo as they are and
-// preview_shading, clamped to [0, 1]. Returns the paths written, in that order.
+// preview_shading, clamped to [0, 1], at kPreviewCompression. Returns the paths written, in
+// that order.
 std::vector<std::filesystem::path> write_previews(const std::filesystem::path& stem,
                                                   const IntrinsicLayers& layers);
 
