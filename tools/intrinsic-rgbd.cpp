@@ -9,6 +9,7 @@
 #include <iostream>
 #include <optional>
 #include <sstream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -102,7 +103,8 @@ struct Settings {
 
 // Frames whose files cannot be read or do not fit the sequence (--on-bad-frame): skipped with a
 // warning and listed in the report, so that one bad file does not lose a long run; or, with
-// stop, the end of the run before anything is written.
+// stop, the end of the run before anything is written. Frames read with non-finite pixels are
+// warned of and listed too.
 class BadFrames {
  public:
   BadFrames(const io::RgbdSequence& sequence, std::size_t first, bool skip)
@@ -122,6 +124,16 @@ class BadFrames {
     }
   }
   const json& skipped() const { return skipped_; }
+  // Warns, once per frame, of its pixels with a NaN or infinite value, and lists them for
+  // report.json (non_finite_frames).
+  void note_non_finite(std::size_t i, std::int64_t pixels) {
+    if (pixels == 0 || !noted_.insert(i).second) return;
+    const std::string& name = sequence_.frames()[i].name;
+    std::cerr << "\nwarning: frame " << first_ + i << " (" << name << "): " << pixels
+              << " pixels with a NaN or infinite value, read as black (colour) or invalid (depth)\n";
+    non_finite_.push_back({{"index", first_ + i}, {"name", name}, {"pixels", pixels}});
+  }
+  const json& non_finite() const { return non_finite_; }
   void require_one_read() const {
     if (skipped_.size() == sequence_.size())
       throw Error("none of the " + std::to_string(sequence_.size()) + " frames could be read");
@@ -139,6 +151,8 @@ class BadFrames {
   std::size_t first_;
   bool skip_;
   json skipped_ = json::array();
+  std::set<std::size_t> noted_;
+  json non_finite_ = json::array();
 };
 
 tracking::ReconstructionOptions reconstruction_options(const Settings& settings) {
@@ -223,11 +237,13 @@ int run_reconstruction(const Settings& settings, const fs::path& output) {
     tools::Progress progress("reconstruct", sequence.size());
     for (std::size_t i = 0; i < sequence.size(); ++i) {
       const io::RgbdFrameInfo& info = sequence.frames()[i];
-      const std::optional<ImageF> depth = bad_frames.read(i, [&] { return sequence.load_depth(i); });
+      std::int64_t non_finite = 0;
+      const std::optional<ImageF> depth = bad_frames.read(i, [&] { return sequence.load_depth(i, &non_finite); });
       if (!depth) {
         progress.advance();
         continue;
       }
+      bad_frames.note_non_finite(i, non_finite);
       any_depth = any_depth || has_depth_in_range(*depth, settings);
       std::optional<Rigid3f> pose;
       if (given_poses) pose = info.world_from_camera->cast<float>();
@@ -295,6 +311,7 @@ int run_reconstruction(const Settings& settings, const fs::path& output) {
       {"tracking_failures", lost.size()},
       {"lost_frames", lost},
       {"skipped_frames", bad_frames.skipped()},
+      {"non_finite_frames", bad_frames.non_finite()},
       {"mesh", {{"vertices", mesh.positions.size()}, {"triangles", mesh.faces.size()}}},
       {"per_frame", per_frame},
   };
@@ -396,6 +413,7 @@ int run_video(const Settings& settings, const fs::path& output) {
   auto load = [&](std::size_t i) -> std::optional<video::RgbdInput> {
     std::optional<io::RgbdFrame> frame = bad_frames.read(i, [&] { return sequence.load(i); });
     if (!frame) return std::nullopt;
+    bad_frames.note_non_finite(i, frame->non_finite_pixels);
     any_depth = any_depth || has_depth_in_range(frame->depth, settings);
     video::RgbdInput input{std::move(frame->color), std::move(frame->depth), std::nullopt};
     if (given_poses) input.world_from_camera = sequence.frames()[i].world_from_camera->cast<float>();
@@ -479,6 +497,7 @@ int run_video(const Settings& settings, const fs::path& output) {
       {"pass2", pass_json(second_pass)},
       {"strokes", stroke_reports},
       {"skipped_frames", bad_frames.skipped()},
+      {"non_finite_frames", bad_frames.non_finite()},
       {"mesh", {{"vertices", mesh.positions.size()}, {"triangles", mesh.faces.size()}}},
       {"per_frame", per_frame},
   };

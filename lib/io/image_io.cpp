@@ -268,7 +268,7 @@ ImageU16 read_image_u16(const fs::path& path) {
   return out;
 }
 
-ImageF read_depth(const fs::path& path, double depth_scale) {
+ImageF read_depth(const fs::path& path, double depth_scale, std::int64_t* non_finite) {
   require(depth_scale > 0.0, "read_depth: depth_scale must be > 0");
   const ImageInfo info = read_image_info(path);
   // A colour image listed as depth would otherwise pass as the depth of its first channel.
@@ -284,8 +284,12 @@ ImageF read_depth(const fs::path& path, double depth_scale) {
     std::transform(raw.values().begin(), raw.values().end(), depth.values().begin(),
                    [inverse](std::uint16_t v) { return static_cast<float>(v) * inverse; });
   }
-  for (float& z : depth.values())
+  std::int64_t non_finite_values = 0;
+  for (float& z : depth.values()) {
+    non_finite_values += !std::isfinite(z);
     if (!std::isfinite(z) || z < 0.0f) z = 0.0f;
+  }
+  if (non_finite) *non_finite = non_finite_values;
   return depth;
 }
 

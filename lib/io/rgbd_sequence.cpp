@@ -480,22 +480,25 @@ RgbdFrame RgbdSequence::load(std::size_t index) const {
   require(index < frames_.size(), "RgbdSequence::load: frame index " + std::to_string(index) + " out of range (" +
                                       std::to_string(frames_.size()) + " frames)");
   const RgbdFrameInfo& info = frames_[index];
-  const ImageF color = read_image(info.color_path);
+  ImageF color = read_image(info.color_path);
   check_size(info.color_path, camera_, color.width(), color.height());
   RgbdFrame frame;
+  frame.non_finite_pixels = blacken_non_finite(color);
   frame.color = ImageF(color.width(), color.height(), 3);
   for (std::size_t i = 0; i < color.pixel_count(); ++i)
     for (int c = 0; c < 3; ++c)
       frame.color.data()[i * 3 + c] = color.data()[i * color.channels() + (color.channels() >= 3 ? c : 0)];
-  frame.depth = load_depth(index);
+  std::int64_t non_finite_depth = 0;
+  frame.depth = load_depth(index, &non_finite_depth);
+  frame.non_finite_pixels += non_finite_depth;
   return frame;
 }
 
-ImageF RgbdSequence::load_depth(std::size_t index) const {
+ImageF RgbdSequence::load_depth(std::size_t index, std::int64_t* non_finite) const {
   require(index < frames_.size(), "RgbdSequence::load_depth: frame index " + std::to_string(index) +
                                       " out of range (" + std::to_string(frames_.size()) + " frames)");
   const RgbdFrameInfo& info = frames_[index];
-  ImageF depth = read_depth(info.depth_path, depth_scale_);
+  ImageF depth = read_depth(info.depth_path, depth_scale_, non_finite);
   check_size(info.depth_path, camera_, depth.width(), depth.height());
   if (depth.channels() != 1)
     throw IoError(info.depth_path.string() + ": a depth image must have one channel, found " +

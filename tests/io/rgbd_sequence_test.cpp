@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -485,6 +486,35 @@ TEST(RgbdSequence, GreyColourIsRepeatedAndEmptyFolderIsAnError) {
   fs::create_directories(empty / "color");
   fs::create_directories(empty / "depth");
   expect_error<IoError>([&] { RgbdSequence::open(empty.path()); }, "no frames");
+}
+
+// Float frames (EXR) may hold NaN or infinite values: colour pixels are read as black, depth
+// values as invalid, and the frame counts both (negative depth is invalid but finite).
+TEST(RgbdSequence, NonFinitePixelsAreCountedAndReadAsBlackOrInvalid) {
+  test::TempDir dir;
+  ImageF color = test_color(0);
+  color(1, 0, 2) = std::numeric_limits<float>::quiet_NaN();
+  color(2, 1, 0) = std::numeric_limits<float>::infinity();
+  ImageF depth = test_depth(0);
+  depth(0, 0) = std::numeric_limits<float>::quiet_NaN();
+  depth(1, 1) = -std::numeric_limits<float>::infinity();
+  depth(2, 0) = -1.0f;
+  write_exr(dir / "color" / "0.exr", color, {}, false);
+  write_exr(dir / "depth" / "0.exr", depth, {}, false);
+  test::write_text(dir / "camera.json", camera_json());
+  const RgbdSequence sequence = RgbdSequence::open(dir.path());
+  const RgbdFrame frame = sequence.load(0);
+  EXPECT_EQ(frame.non_finite_pixels, 4);
+  for (int c = 0; c < 3; ++c) EXPECT_EQ(frame.color(1, 0, c), 0.0f);
+  EXPECT_EQ(frame.color(2, 1, 1), 0.0f);
+  EXPECT_EQ(frame.color(0, 0, 0), color(0, 0, 0));
+  EXPECT_EQ(frame.depth(0, 0), 0.0f);
+  EXPECT_EQ(frame.depth(1, 1), 0.0f);
+  EXPECT_EQ(frame.depth(2, 0), 0.0f);
+  EXPECT_EQ(frame.depth(1, 0), depth(1, 0));
+  std::int64_t non_finite_depth = -1;
+  sequence.load_depth(0, &non_finite_depth);
+  EXPECT_EQ(non_finite_depth, 2);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -50,8 +50,9 @@ ImageU16 read_image_u16(const std::filesystem::path& path);
 
 // Depth in metres: 16-bit files are divided by `depth_scale` (TUM: 5000, 7-Scenes: 1000),
 // float files are taken as metres. 0 marks invalid pixels; so do non-finite and negative values.
-// A file with more than one channel is an IoError naming it.
-ImageF read_depth(const std::filesystem::path& path, double depth_scale);
+// A file with more than one channel is an IoError naming it. `non_finite`, when given, is set to
+// the count of NaN or infinite values read as invalid.
+ImageF read_depth(const std::filesystem::path& path, double depth_scale, std::int64_t* non_finite = nullptr);
 
 // Channel names of a plain image of `channels` channels: Y, RGB or RGBA.
 std::vector<std::string> default_channel_names(int channels);

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -57,6 +58,9 @@ struct RgbdFrameInfo {
 struct RgbdFrame {
   ImageF color;  // linear RGB (sRGB-decoded), 3 channels
   ImageF depth;  // metres, 0 = invalid, 1 channel
+  // Pixels with a NaN or infinite value (the project's one policy): colour pixels read as
+  // black (io::blacken_non_finite), depth values as invalid (0).
+  std::int64_t non_finite_pixels = 0;
 };
 
 // An RGB-D sequence on disk. The layout is detected from the folder's content.
@@ -80,8 +84,9 @@ class RgbdSequence {
   // Reads frame `index`; colour and depth must have the camera's size (IoError otherwise).
   // Grey colour files are repeated to three channels, alpha is dropped.
   RgbdFrame load(std::size_t index) const;
-  // Only the depth of frame `index` (metres), checked as load() checks it.
-  ImageF load_depth(std::size_t index) const;
+  // Only the depth of frame `index` (metres), checked as load() checks it; `non_finite`, when
+  // given, is set to its NaN or infinite values (read as invalid).
+  ImageF load_depth(std::size_t index, std::int64_t* non_finite = nullptr) const;
 
   // Keeps frames [first, last) only (InvalidArgument unless first <= last <= size()).
   void restrict_to(std::size_t first, std::size_t last);
