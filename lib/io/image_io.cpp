@@ -43,7 +43,7 @@ Image<T> read_pixels(const fs::path& path, OIIO::TypeDesc type) {
     throw IoError(path.string() + ": image has no pixels");
   check_decoded_size(path, spec, sizeof(T));
   Image<T> image(spec.width, spec.height, spec.nchannels);
-  const bool ok = input->read_image(0, 0, 0, spec.nchannels, type, image.data());
+  const bool ok = read_all_pixels(*input, type, image.data());
   // Decoders report truncation and corruption through the error state even where they return
   // partial pixels.
   const std::string error = input->geterror();
@@ -70,6 +70,20 @@ void write_pixels(const fs::path& path, OIIO::ImageSpec spec, OIIO::TypeDesc sou
   write_text_atomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
+}  // namespace
+
+bool read_all_pixels(OIIO::ImageInput& input, OIIO::TypeDesc type, void* data) {
+  const OIIO::ImageSpec& spec = input.spec();
+  if (spec.tile_width > 0) return input.read_image(0, 0, 0, spec.nchannels, type, data);
+  const std::size_t row_bytes = static_cast<std::size_t>(spec.width) * spec.nchannels * type.size();
+  auto* rows = static_cast<unsigned char*>(data);
+  for (int y = 0; y < spec.height; ++y)
+    if (!input.read_scanline(spec.y + y, spec.z, type, rows + static_cast<std::size_t>(y) * row_bytes)) return false;
+  return true;
+}
+
+namespace {
+
 // Whether decoding a file of `file_size` bytes can need `bytes`: deflate (PNG, ZIP-compressed
 // EXR) expands at most ~1032:1, and up to 256 MiB is allowed whatever the file size.
 bool fits_the_file(double bytes, std::uintmax_t file_size) {
@@ -79,10 +93,8 @@ bool fits_the_file(double bytes, std::uintmax_t file_size) {
 }  // namespace
 
 void check_decoded_size(const fs::path& path, const OIIO::ImageSpec& spec, std::size_t value_size) {
-  // OpenImageIO converts scanlines in chunks of 256 rows, allocated whole even for fewer: a
-  // corrupt EXR of 568 bytes declaring 4194305 x 1 pixels made it allocate 19 GB.
-  const double rows = std::max(spec.height, 256);
-  const double bytes = static_cast<double>(spec.width) * rows * spec.nchannels * static_cast<double>(value_size);
+  const double bytes =
+      static_cast<double>(spec.width) * spec.height * spec.nchannels * static_cast<double>(value_size);
   std::error_code error;
   const auto file_size = fs::file_size(path, error);
   if (!fits_the_file(bytes, error ? 0 : file_size))

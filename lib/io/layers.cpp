@@ -148,7 +148,7 @@ IntrinsicLayers read_layers(const fs::path& path) {
   if (spec.width <= 0 || spec.height <= 0) throw ParseError(path.string(), "image has no pixels");
   check_decoded_size(path, spec, sizeof(float));
   ImageF all(spec.width, spec.height, spec.nchannels);
-  if (!input->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, all.data()) ||
+  if (!read_all_pixels(*input, OIIO::TypeDesc::FLOAT, all.data()) ||
       input->has_error())
     throw IoError(path.string() + ": cannot decode image: " + input->geterror());
   input->close();
