@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <set>
@@ -456,6 +457,30 @@ std::vector<Row> matrix_rows() {
          test::write_text(c / "one/camera.json", R"({"fx": 1, "fy": 1, "cx": 0, "cy": 0})");
        },
        "one -o out --no-previews --threads 1", "", Outcome::kSuccess, {"out/frames/0.exr", "out/mesh.ply"}},
+      {"rgbd_frames_non_finite", "rgbd",
+       "color/ + depth/ folders of two 4x4 EXR frames, frame 1 with a NaN colour and an infinite depth (success)",
+       [](Case& c) {
+         for (const char* k : {"0", "1"}) {
+           ImageF color(4, 4, 3, 0.5f), depth(4, 4, 1, 2.0f);
+           if (k[0] == '1') {
+             color(1, 2, 0) = std::numeric_limits<float>::quiet_NaN();
+             depth(3, 0) = std::numeric_limits<float>::infinity();
+           }
+           io::write_exr(c / (std::string("exr/color/") + k + ".exr"), color, {}, false);
+           io::write_exr(c / (std::string("exr/depth/") + k + ".exr"), depth, {}, false);
+         }
+         test::write_text(c / "exr/camera.json", R"({"fx": 4, "fy": 4, "cx": 1.5, "cy": 1.5})");
+       },
+       "exr -o out --no-previews --threads 1",
+       "warning: frame 1 (1): 2 pixels with a NaN or infinite value, read as black (colour) or invalid (depth)",
+       Outcome::kSuccess, {"out/report.json"},
+       [](const Case& c, const std::string&) -> std::string {
+         const std::string report = test::read_text(c / "out/report.json");
+         return report.find("\"non_finite_frames\"") != std::string::npos &&
+                        report.find("\"pixels\": 2") != std::string::npos
+                    ? ""
+                    : "report.json does not list frame 1's 2 non-finite pixels:\n" + report;
+       }},
       {"rgbd_first_depth_smaller", "rgbd", "frame 0's depth PNG 16x12 in a 32x24 sequence",
        [](Case& c) {
          copy_in(c, "seq");
