@@ -1,20 +1,8 @@
 // read_colmap_model on a text model: the input is an archive (fuzz_support.hpp) of cameras.txt,
 // images.txt and points3D.txt; a file it lacks is absent from the model folder.
 
-#include "fuzz_support.hpp"
-#include "intrinsic/io/colmap.hpp"
-
-using namespace intrinsic;
+#include "colmap_model_target.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const fuzz::fs::path folder = [] {
-    const fuzz::fs::path path = fuzz::scratch_dir() / "sparse";
-    fuzz::fs::create_directories(path);
-    return path;
-  }();
-  fuzz::lay_out(folder, data, size, {"cameras.txt", "images.txt", "points3D.txt"});
-  const auto model = fuzz::parse([&] { return io::read_colmap_model(folder); });
-  if (!model) return 0;
-  fuzz::expect_valid([&] { model->check_consistency("fuzz"); }, "ColmapModel::check_consistency");
-  return 0;
+  return intrinsic::fuzz::read_colmap_model_from(data, size, {"cameras.txt", "images.txt", "points3D.txt"});
 }
