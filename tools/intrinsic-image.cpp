@@ -216,6 +216,67 @@ bool output_complete(const fs::path& exr, const Settings& settings) {
   return std::all_of(previews.begin(), previews.end(), [](const fs::path& file) { return fs::exists(file); });
 }
 
+// Where a folder run writes the layers of `input`.
+fs::path output_of(const Settings& settings, const fs::path& input) {
+  return settings.output / (input.stem().string() + ".exr");
+}
+
+// What a folder run ends with: the failed images' messages, in name order, and the solves' time.
+struct FolderRun {
+  std::vector<std::string> failures;
+  double solve_seconds = 0.0;
+};
+
+// Decomposes `inputs` in turn. The next image is read, and the last one's outputs are written,
+// on threads of their own while the solver works: a folder run is bound by the solve, not by
+// the files. `progress` advances once an image is written or has failed.
+FolderRun decompose_in_turn(const std::vector<fs::path>& inputs, const Settings& settings,
+                            solver::IntrinsicSolver& meka_solver, tools::Progress& progress) {
+  FolderRun run;
+  const auto read = [&](const fs::path& input) {
+    return std::async(std::launch::async, [&settings, input, output = output_of(settings, input)] {
+      return load_image(input, output, settings);
+    });
+  };
+  std::future<void> writing;
+  const auto written = [&] {
+    if (!writing.valid()) return;
+    try {
+      writing.get();
+    } catch (const std::exception& e) {
+      run.failures.push_back(e.what());
+    }
+    progress.advance();
+  };
+  std::future<LoadedImage> reading;
+  if (!inputs.empty()) reading = read(inputs.front());
+  for (std::size_t k = 0; k < inputs.size(); ++k) {
+    std::optional<DecomposedImage> image;
+    std::string failure;
+    try {
+      LoadedImage loaded = reading.get();
+      if (k + 1 < inputs.size()) reading = read(inputs[k + 1]);
+      image = decompose(std::move(loaded), settings, meka_solver);
+      run.solve_seconds += image->solve_seconds;
+    } catch (const std::exception& e) {
+      if (k + 1 < inputs.size() && !reading.valid()) reading = read(inputs[k + 1]);
+      failure = e.what();
+    }
+    written();  // the image before, so that failures stay in name order
+    if (!image) {
+      run.failures.push_back(failure);
+      progress.advance();
+      continue;
+    }
+    const fs::path output = output_of(settings, inputs[k]);
+    writing = std::async(std::launch::async, [&settings, output, image = std::move(*image)] {
+      write_outputs(output, image.layers, settings);
+    });
+  }
+  written();
+  return run;
+}
+
 int run(const Settings& settings) {
   // One solver for every image: same-sized images reuse its workspace.
   solver::IntrinsicSolver meka_solver(settings.options);
@@ -238,68 +299,25 @@ int run(const Settings& settings) {
   if (inputs.empty()) throw IoError(settings.input.string() + ": no images (PNG, JPEG, EXR, TIFF) in this folder");
   fs::create_directories(settings.output);
 
-  // The next image is read, and the last one's outputs are written, on threads of their own
-  // while the solver works: a folder run is bound by the solve, not by the files.
   const auto start = std::chrono::steady_clock::now();
-  double solve_seconds = 0.0;
-  std::vector<std::string> failures;
   std::vector<fs::path> todo;
   std::size_t complete = 0;
-  const auto output_of = [&](const fs::path& input) { return settings.output / (input.stem().string() + ".exr"); };
   for (const fs::path& input : inputs) {
-    if (settings.resume && output_complete(output_of(input), settings)) ++complete;
+    if (settings.resume && output_complete(output_of(settings, input), settings)) ++complete;
     else todo.push_back(input);
   }
   tools::Progress progress("decomposing", inputs.size(), "images");
   progress.advance(complete);
-  const auto read = [&](const fs::path& input) {
-    return std::async(std::launch::async, [&settings, input, output = output_of(input)] {
-      return load_image(input, output, settings);
-    });
-  };
-  std::future<void> writing;
-  const auto written = [&] {
-    if (!writing.valid()) return;
-    try {
-      writing.get();
-    } catch (const std::exception& e) {
-      failures.push_back(e.what());
-    }
-    progress.advance();
-  };
-  std::future<LoadedImage> reading;
-  if (!todo.empty()) reading = read(todo.front());
-  for (std::size_t k = 0; k < todo.size(); ++k) {
-    std::optional<DecomposedImage> image;
-    std::string failure;
-    try {
-      LoadedImage loaded = reading.get();
-      if (k + 1 < todo.size()) reading = read(todo[k + 1]);
-      image = decompose(std::move(loaded), settings, meka_solver);
-      solve_seconds += image->solve_seconds;
-    } catch (const std::exception& e) {
-      if (k + 1 < todo.size() && !reading.valid()) reading = read(todo[k + 1]);
-      failure = e.what();
-    }
-    written();  // the image before, so that failures stay in name order
-    if (!image) {
-      failures.push_back(failure);
-      progress.advance();
-      continue;
-    }
-    writing = std::async(std::launch::async, [&settings, output = output_of(todo[k]), image = std::move(*image)] {
-      write_outputs(output, image.layers, settings);
-    });
-  }
-  written();
+  const FolderRun folder = decompose_in_turn(todo, settings, meka_solver, progress);
   progress.finish();
+  const std::vector<std::string>& failures = folder.failures;
   for (const std::string& failure : failures) std::cerr << "error: " << failure << "\n";
   std::cout << inputs.size() - failures.size() - complete << " of " << inputs.size() << " images decomposed into "
             << settings.output.string();
   if (settings.resume) std::cout << ", " << complete << " already complete";
   // How close the run came to the solve alone: the rest is reading and writing not hidden.
   char timing[96];
-  std::snprintf(timing, sizeof timing, " in %.1f s (solving %.1f s)", seconds_since(start), solve_seconds);
+  std::snprintf(timing, sizeof timing, " in %.1f s (solving %.1f s)", seconds_since(start), folder.solve_seconds);
   std::cout << timing;
   std::cout << "\n";
   return failures.empty() ? 0 : 1;
